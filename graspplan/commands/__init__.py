@@ -1,0 +1,1 @@
+"""Subcommands of the ``graspplan`` CLI, one module each (see :mod:`graspplan.cli`)."""

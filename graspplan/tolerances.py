@@ -1,0 +1,28 @@
+"""Numerical tolerances, in one place for code and tests alike."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """Tolerances used across graspplan.
+
+    Attributes:
+        zero: absolute threshold below which a float is treated as zero.
+        rank: relative threshold on singular values (times the largest) for numerical rank.
+        closure: margin by which the origin must lie inside a wrench space to count as strictly
+            inside (unit-free, wrench space is normalised by ``torque_scale``).
+        unit_normal: how far a normal's norm may be from 1 before it is renormalised silently.
+        surface_m: distance in metres within which a point counts as on a surface.
+    """
+
+    zero: float = 1e-12
+    rank: float = 1e-9
+    closure: float = 1e-9
+    unit_normal: float = 1e-6
+    surface_m: float = 1e-3
+
+
+TOL = Tolerances()
