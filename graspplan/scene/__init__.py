@@ -1,0 +1,16 @@
+"""Scenes: the target object, the obstacles, and the collision world of a robot among them."""
+
+from graspplan.scene.acm import AllowedCollisionMatrix, compute_acm
+from graspplan.scene.collision import CollisionWorld
+from graspplan.scene.objects import Primitive, SceneObject
+from graspplan.scene.scene import Scene, load_scene
+
+__all__ = [
+    "AllowedCollisionMatrix",
+    "CollisionWorld",
+    "Primitive",
+    "Scene",
+    "SceneObject",
+    "compute_acm",
+    "load_scene",
+]

@@ -1,0 +1,418 @@
+"""The collision world: the robot (and an attached object) against the scene and itself, on fcl.
+
+Every query runs in two phases. A numpy broad phase, vectorised over configurations, bounds each
+robot shape by a sphere and each scene object by its oriented box and drops every pair whose
+bounds are apart (exact-conservative: a dropped pair cannot touch). fcl's narrow phase then
+decides the remaining pairs, stopping at the first contact when only a verdict is asked. An fcl
+broadphase manager over the static scene answers point-clearance queries.
+
+The moving set is the robot's collision shapes plus, while an object is attached, that object
+(rigidly fixed to the palm). Pairs that are checked:
+- every robot shape against every static scene object (obstacles and the target unless it is
+  attached); while :meth:`CollisionWorld.closing` is active, finger links against the target are
+  skipped;
+- robot shape pairs on different links unless the allowed-collision matrix allows them;
+- the attached object against the obstacles and against every robot link except the hand's.
+"""
+
+from __future__ import annotations
+
+import logging
+from contextlib import contextmanager
+from dataclasses import dataclass, replace
+from typing import Iterator
+
+import fcl
+import numpy as np
+
+from graspplan.scene.acm import AllowedCollisionMatrix, acm_for, shape_pairs
+from graspplan.scene.geometry import fcl_object_geometry, fcl_transform
+from graspplan.scene.objects import SceneObject
+from graspplan.scene.shapes import SPHERE_PAD_M, RobotShapes
+
+log = logging.getLogger(__name__)
+
+_POINT_RADIUS_M = 1e-9  # a point as an fcl sphere
+
+
+@dataclass(frozen=True, eq=False)
+class _StaticSet:
+    """Static scene objects with their fcl objects and oriented bounding boxes.
+
+    Attributes:
+        objects: the scene objects (n,).
+        fcl_objects: placed fcl objects (n,).
+        R_obj_world: (n, 3, 3); t_obj_world: (n, 3) world -> object frame.
+        box_centre: (n, 3), box_half: (n, 3) bounding box in the object frame [m].
+    """
+
+    objects: tuple[SceneObject, ...]
+    fcl_objects: tuple[fcl.CollisionObject, ...]
+    R_obj_world: np.ndarray
+    t_obj_world: np.ndarray
+    box_centre: np.ndarray
+    box_half: np.ndarray
+
+    @classmethod
+    def build(cls, objects: tuple[SceneObject, ...], fcl_objects: tuple[fcl.CollisionObject, ...]) -> _StaticSet:
+        """From objects and their fcl objects (already placed at the objects' poses)."""
+        T_obj_world = np.array([np.linalg.inv(o.T_world_obj) for o in objects]).reshape(-1, 4, 4)
+        lo = np.array([o.mesh.bounds[0] for o in objects]).reshape(-1, 3)
+        hi = np.array([o.mesh.bounds[1] for o in objects]).reshape(-1, 3)
+        return cls(
+            objects=objects,
+            fcl_objects=tuple(fcl_objects),
+            R_obj_world=T_obj_world[:, :3, :3],
+            t_obj_world=T_obj_world[:, :3, 3],
+            box_centre=0.5 * (lo + hi),
+            box_half=0.5 * (hi - lo) + SPHERE_PAD_M,
+        )
+
+    def box_distance(self, points_world: np.ndarray) -> np.ndarray:
+        """Distance [m] from points (..., 3) to each bounding box, shape (..., n); 0 inside."""
+        p_obj = np.einsum("nij,...j->...ni", self.R_obj_world, points_world) + self.t_obj_world
+        outside = np.maximum(np.abs(p_obj - self.box_centre) - self.box_half, 0.0)
+        return np.linalg.norm(outside, axis=-1)
+
+
+@dataclass(frozen=True, eq=False)
+class _MovingSet:
+    """What moves with the robot: its shapes, plus the attached object as one extra shape.
+
+    Attributes:
+        names: (k,) link name of each shape (the attached object's name for it).
+        link_index: (k,) row in the robot's link transforms.
+        T_link_shape: (k, 4, 4).
+        centre_shape: (k, 3), radius: (k,) bounding spheres.
+        fcl_objects: (k,).
+        env_mask: (k, n_static) which shape/static-object pairs are checked.
+        self_pairs: (p, 2) moving-set index pairs that are checked.
+    """
+
+    names: tuple[str, ...]
+    link_index: np.ndarray
+    T_link_shape: np.ndarray
+    centre_shape: np.ndarray
+    radius: np.ndarray
+    fcl_objects: tuple[fcl.CollisionObject, ...]
+    env_mask: np.ndarray
+    self_pairs: np.ndarray
+
+
+class CollisionWorld:
+    """Collision and distance queries of a robot in a scene.
+
+    Args:
+        robot: a :class:`graspplan.robot.RobotModel` (with ``hand``).
+        obstacles: the static obstacles.
+        target: the object to grasp (static until :meth:`attach`).
+        acm: the allowed-collision matrix; default: derived from the robot once per process.
+
+    Attributes:
+        collision_checks: configurations (or floating-hand poses) checked so far, for statistics.
+    """
+
+    def __init__(self, robot, obstacles, target: SceneObject, *, acm: AllowedCollisionMatrix | None = None):
+        self.robot = robot
+        self.hand = robot.hand
+        self.obstacles = tuple(obstacles)
+        self.target = target
+        self._shapes = RobotShapes.from_robot(robot)
+        self.acm = acm if acm is not None else acm_for(robot, self._shapes)
+        self._hand_links = frozenset(self.hand.link_names)
+        self._finger_links = self._hand_links - {self.hand.palm_link}
+        self._palm_index = robot.link_names.index(self.hand.palm_link)
+        self._robot_pairs = np.array(
+            [
+                (i, j)
+                for i, j in shape_pairs(self._shapes)
+                if not self.acm.allows(self._shapes.links[i], self._shapes.links[j])
+            ],
+            dtype=int,
+        ).reshape(-1, 2)
+        self._obstacle_set = _StaticSet.build(
+            self.obstacles,
+            tuple(fcl.CollisionObject(fcl_object_geometry(o), fcl_transform(o.T_world_obj)) for o in self.obstacles),
+        )
+        target_geometry = fcl_object_geometry(target)  # built once, shared by the static and attached roles
+        self._target_static = fcl.CollisionObject(target_geometry)
+        self._target_attached = fcl.CollisionObject(target_geometry)
+        self._manager = fcl.DynamicAABBTreeCollisionManager()
+        self._manager.registerObjects(list(self._obstacle_set.fcl_objects))
+        self._manager.setup()
+        self._T_palm_attached: np.ndarray | None = None
+        self._T_world_target = np.array(target.T_world_obj, dtype=float)
+        self._closing = False
+        self.collision_checks = 0
+        self._rebuild()
+
+    # ----- state: closing permission and the attached object -----
+
+    @property
+    def attached(self) -> bool:
+        """Whether the target is attached to the palm."""
+        return self._T_palm_attached is not None
+
+    @property
+    def T_world_target(self) -> np.ndarray:
+        """(4, 4) current pose of the target while it is not attached."""
+        return self._T_world_target.copy()
+
+    @contextmanager
+    def closing(self) -> Iterator[CollisionWorld]:
+        """Allow finger-target contact inside the block (the hand closing on the target)."""
+        previous = self._closing
+        self._closing = True
+        self._rebuild()
+        try:
+            yield self
+        finally:
+            self._closing = previous
+            self._rebuild()
+
+    def attach(self, T_palm_obj: np.ndarray) -> None:
+        """Attach the target to the palm at ``T_palm_obj`` (4, 4): it now moves with the hand.
+
+        The attached target is checked against the obstacles and the arm links, not the hand's.
+        """
+        T = np.asarray(T_palm_obj, dtype=float)
+        if T.shape != (4, 4):
+            raise ValueError(f"T_palm_obj must be (4, 4), got {T.shape}")
+        self._T_palm_attached = T.copy()
+        self._rebuild()
+
+    def detach(self, q: np.ndarray | None = None) -> None:
+        """Release the target: placed where the palm holds it at ``q``, or back at its start pose."""
+        if self._T_palm_attached is None:
+            raise ValueError("no object is attached")
+        if q is not None:
+            T_world_palm = self.robot.link_transforms(np.asarray(q, dtype=float))[self._palm_index]
+            self._T_world_target = T_world_palm @ self._T_palm_attached
+        else:
+            self._T_world_target = np.array(self.target.T_world_obj, dtype=float)
+        self._T_palm_attached = None
+        self._rebuild()
+
+    def _rebuild(self) -> None:
+        """Recompute the static set, the moving set and the pair masks after a state change."""
+        shapes = self._shapes
+        statics = list(self.obstacles)
+        static_fcl = list(self._obstacle_set.fcl_objects)
+        if self._T_palm_attached is None:
+            statics.append(replace(self.target, T_world_obj=self._T_world_target))
+            self._target_static.setTransform(fcl_transform(self._T_world_target))
+            static_fcl.append(self._target_static)
+        self._static = _StaticSet.build(tuple(statics), tuple(static_fcl))
+        names = list(shapes.links)
+        link_index = list(shapes.link_index)
+        T_link_shape = list(shapes.T_link_shape)
+        centres = list(shapes.centre_shape)
+        radii = list(shapes.radius)
+        fcl_objects = list(shapes.objects)
+        env_mask = np.ones((len(shapes), len(statics)), dtype=bool)
+        if self._closing and self._T_palm_attached is None:
+            for i, link in enumerate(shapes.links):
+                env_mask[i, -1] = link not in self._finger_links
+        self_pairs = [tuple(p) for p in self._robot_pairs]
+        if self._T_palm_attached is not None:
+            vertices = np.asarray(self.target.mesh.vertices)
+            centre = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))
+            a = len(names)
+            names.append(self.target.name)
+            link_index.append(self._palm_index)
+            T_link_shape.append(self._T_palm_attached)
+            centres.append(centre)
+            radii.append(float(np.max(np.linalg.norm(vertices - centre, axis=1))) + SPHERE_PAD_M)
+            fcl_objects.append(self._target_attached)
+            env_mask = np.vstack([env_mask, np.ones((1, len(statics)), dtype=bool)])
+            self_pairs += [(i, a) for i, link in enumerate(shapes.links) if link not in self._hand_links]
+        self._moving = _MovingSet(
+            names=tuple(names),
+            link_index=np.array(link_index, dtype=int),
+            T_link_shape=np.array(T_link_shape, dtype=float),
+            centre_shape=np.array(centres, dtype=float),
+            radius=np.array(radii, dtype=float),
+            fcl_objects=tuple(fcl_objects),
+            env_mask=env_mask,
+            self_pairs=np.array(self_pairs, dtype=int).reshape(-1, 2),
+        )
+        hand_rows = [i for i, n in enumerate(shapes.links) if n in self._hand_links]
+        self._hand_rows = np.array(hand_rows, dtype=int)
+        self._hand_link_row = np.array([self.hand.link_names.index(shapes.links[i]) for i in hand_rows], dtype=int)
+        hand_set = set(hand_rows)
+        self._hand_self_pairs = np.array(
+            [p for p in self._robot_pairs if p[0] in hand_set and p[1] in hand_set], dtype=int
+        ).reshape(-1, 2)
+
+    # ----- core: candidate pairs and narrow phase -----
+
+    def _moving_poses(self, T_world_links: np.ndarray) -> np.ndarray:
+        """(m, k, 4, 4) poses of the moving set from link poses (m, n_links, 4, 4)."""
+        mv = self._moving
+        return T_world_links[:, mv.link_index] @ mv.T_link_shape
+
+    def _candidates(self, T_shapes: np.ndarray, rows: np.ndarray, self_pairs: np.ndarray):
+        """Pairs whose bounds overlap: env (m, len(rows), n_static) and self (m, p) bool masks."""
+        mv = self._moving
+        centres = np.einsum("mkij,kj->mki", T_shapes[..., :3, :3], mv.centre_shape[rows]) + T_shapes[..., :3, 3]
+        env = (self._static.box_distance(centres) <= mv.radius[rows, None]) & mv.env_mask[rows]
+        if len(self_pairs):
+            position = {r: n for n, r in enumerate(rows)}
+            a = np.array([position[i] for i in self_pairs[:, 0]], dtype=int)
+            b = np.array([position[j] for j in self_pairs[:, 1]], dtype=int)
+            gap = np.linalg.norm(centres[:, a] - centres[:, b], axis=-1)
+            own = gap <= mv.radius[self_pairs[:, 0]] + mv.radius[self_pairs[:, 1]]
+        else:
+            a = b = np.zeros(0, dtype=int)
+            own = np.zeros((len(T_shapes), 0), dtype=bool)
+        return env, own, a, b
+
+    def _place(self, row: int, T: np.ndarray) -> fcl.CollisionObject:
+        obj = self._moving.fcl_objects[row]
+        obj.setRotation(T[:3, :3])
+        obj.setTranslation(T[:3, 3])
+        return obj
+
+    def _narrow(self, T_shapes, rows, self_pairs, *, first_only: bool):
+        """Run fcl on candidate pairs.
+
+        Returns:
+            (hit (m,) bool, pairs: list of (config, name_a, name_b)).
+        """
+        env, own, a, b = self._candidates(T_shapes, rows, self_pairs)
+        m = len(T_shapes)
+        hit = np.zeros(m, dtype=bool)
+        found: list[tuple[int, str, str]] = []
+        request = fcl.CollisionRequest()
+        names = self._moving.names
+        static = self._static
+        for c, s, e in zip(*np.nonzero(env)):
+            if first_only and hit[c]:
+                continue
+            obj = self._place(rows[s], T_shapes[c, s])
+            if fcl.collide(obj, static.fcl_objects[e], request, fcl.CollisionResult()):
+                hit[c] = True
+                found.append((int(c), names[rows[s]], static.objects[e].name))
+        for c, p in zip(*np.nonzero(own)):
+            if first_only and hit[c]:
+                continue
+            oa = self._place(self_pairs[p, 0], T_shapes[c, a[p]])
+            ob = self._place(self_pairs[p, 1], T_shapes[c, b[p]])
+            if fcl.collide(oa, ob, request, fcl.CollisionResult()):
+                hit[c] = True
+                found.append((int(c), names[self_pairs[p, 0]], names[self_pairs[p, 1]]))
+        return hit, found
+
+    def _robot_shape_poses(self, Q: np.ndarray) -> np.ndarray:
+        Q = np.asarray(Q, dtype=float)
+        if Q.ndim != 2 or Q.shape[1] != self.robot.n_dof:
+            raise ValueError(f"expected configurations of shape (m, {self.robot.n_dof}), got {Q.shape}")
+        return self._moving_poses(self.robot.link_transforms_batch(Q))
+
+    # ----- robot queries -----
+
+    def in_collision_batch(self, Q: np.ndarray) -> np.ndarray:
+        """Collision verdicts (m,) bool for configurations Q (m, n_dof): environment + self."""
+        T_shapes = self._robot_shape_poses(Q)
+        self.collision_checks += len(T_shapes)
+        rows = np.arange(len(self._moving.names))
+        return self._narrow(T_shapes, rows, self._moving.self_pairs, first_only=True)[0]
+
+    def in_collision(self, q: np.ndarray) -> bool:
+        """Whether configuration q (n_dof,) touches the scene, the target or itself."""
+        return bool(self.in_collision_batch(np.asarray(q, dtype=float)[None])[0])
+
+    def colliding_pairs(self, q: np.ndarray) -> tuple[tuple[str, str], ...]:
+        """Every colliding (link or attached object, object or link) pair at q, sorted, unique."""
+        T_shapes = self._robot_shape_poses(np.asarray(q, dtype=float)[None])
+        rows = np.arange(len(self._moving.names))
+        _, found = self._narrow(T_shapes, rows, self._moving.self_pairs, first_only=False)
+        return tuple(sorted({(x, y) for _, x, y in found}))
+
+    def _min_distance(self, T_shapes: np.ndarray, rows: np.ndarray) -> float:
+        """Minimum distance [m] of the given moving shapes (one configuration) to the static set.
+
+        Negative (minus the deepest fcl penetration) or 0 when in collision.
+        """
+        mv, static = self._moving, self._static
+        centres = np.einsum("kij,kj->ki", T_shapes[:, :3, :3], mv.centre_shape[rows]) + T_shapes[:, :3, 3]
+        lower = self._static.box_distance(centres) - mv.radius[rows, None]
+        lower = np.where(mv.env_mask[rows], lower, np.inf)
+        best = np.inf
+        request = fcl.DistanceRequest(enable_signed_distance=True)
+        collide_request = fcl.CollisionRequest(num_max_contacts=16, enable_contact=True)
+        deepest = None
+        for flat in np.argsort(lower, axis=None):
+            s, e = np.unravel_index(flat, lower.shape)
+            if lower[s, e] >= best or not np.isfinite(lower[s, e]):
+                break
+            obj = self._place(rows[s], T_shapes[s])
+            result = fcl.CollisionResult()
+            if fcl.collide(obj, static.fcl_objects[e], collide_request, result):
+                depth = max((c.penetration_depth for c in result.contacts), default=0.0)
+                deepest = depth if deepest is None else max(deepest, depth)
+                best = min(best, 0.0)
+                continue
+            d = fcl.distance(obj, static.fcl_objects[e], request, fcl.DistanceResult())
+            best = min(best, max(float(d), 0.0))
+        if deepest is not None:
+            return -float(deepest)
+        return float(best)
+
+    def distance(self, q: np.ndarray) -> float:
+        """Minimum distance [m] between the robot (and attached object) and the scene; <= 0 in collision.
+
+        Only pairs that :meth:`in_collision` checks against the scene count; self-distance is not
+        included. In collision the value is minus the deepest penetration fcl reports (or 0).
+        """
+        T_shapes = self._robot_shape_poses(np.asarray(q, dtype=float)[None])[0]
+        return self._min_distance(T_shapes, np.arange(len(self._moving.names)))
+
+    def clearance(self, points_world: np.ndarray) -> np.ndarray:
+        """Distance [m] from each point (m, 3) to the nearest obstacle (the target excluded); 0 inside."""
+        points = np.asarray(points_world, dtype=float).reshape(-1, 3)
+        static = self._obstacle_set
+        if not static.objects:
+            return np.full(len(points), np.inf)
+        lower = static.box_distance(points)  # (m, n): the object lies inside its box
+        probe = fcl.CollisionObject(fcl.Sphere(_POINT_RADIUS_M))
+        out = np.empty(len(points))
+        for k, p in enumerate(points):
+            probe.setTranslation(p)
+            data = fcl.DistanceData(fcl.DistanceRequest())
+            self._manager.distance(probe, data, fcl.defaultDistanceCallback)
+            d = max(float(data.result.min_distance), 0.0)
+            if d > 0.0:
+                # fcl's meshes are surfaces: a point inside a mesh obstacle is at distance 0
+                for e in np.flatnonzero(lower[k] == 0.0):
+                    obj = static.objects[e]
+                    if obj.primitive is None:
+                        p_obj = static.R_obj_world[e] @ p + static.t_obj_world[e]
+                        if obj.mesh.contains(p_obj[None])[0]:
+                            d = 0.0
+                            break
+            out[k] = d
+        return out
+
+    # ----- the floating hand -----
+
+    def _hand_shape_poses(self, T_world_palm: np.ndarray, u_hand: np.ndarray) -> np.ndarray:
+        T_links = self.hand.link_transforms(np.asarray(u_hand, dtype=float), np.asarray(T_world_palm, dtype=float))
+        return T_links[self._hand_link_row] @ self._moving.T_link_shape[self._hand_rows]
+
+    def hand_in_collision(self, T_world_palm: np.ndarray, u_hand: np.ndarray) -> bool:
+        """Whether the hand alone, palm at T_world_palm (4, 4) with hand coordinates u_hand
+        (n_actuated,), touches the scene (the target too, except fingers while closing) or itself."""
+        T_shapes = self._hand_shape_poses(T_world_palm, u_hand)[None]
+        self.collision_checks += 1
+        return bool(self._narrow(T_shapes, self._hand_rows, self._hand_self_pairs, first_only=True)[0][0])
+
+    def hand_colliding_pairs(self, T_world_palm: np.ndarray, u_hand: np.ndarray) -> tuple[tuple[str, str], ...]:
+        """Every colliding pair of the floating hand (see :meth:`hand_in_collision`)."""
+        T_shapes = self._hand_shape_poses(T_world_palm, u_hand)[None]
+        _, found = self._narrow(T_shapes, self._hand_rows, self._hand_self_pairs, first_only=False)
+        return tuple(sorted({(x, y) for _, x, y in found}))
+
+    def hand_distance(self, T_world_palm: np.ndarray, u_hand: np.ndarray) -> float:
+        """Minimum distance [m] of the floating hand to the scene (as :meth:`distance`)."""
+        return self._min_distance(self._hand_shape_poses(T_world_palm, u_hand), self._hand_rows)

@@ -1,0 +1,202 @@
+"""Scene objects: the target and the obstacles, loaded from mesh files or built as primitives.
+
+Meshes come from files in assorted units (pybullet_data's mug is in metres, its random blobs need a
+scale of about 0.015), so every mesh has a scale. A mesh that is not watertight has no inside, so
+neither collision depth nor a centre of mass is defined for it: it is replaced by its convex hull
+(with a warning) when the hull hugs the mesh, and rejected otherwise.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+from graspplan.errors import SceneError
+from graspplan.scene.schema import BoxSpec, CapsuleSpec, CylinderSpec, MeshSpec, ObjectSpec, PoseSpec, SphereSpec
+
+log = logging.getLogger(__name__)
+
+PYBULLET_DATA_PREFIX = "pybullet_data:"
+# The convex hull may stand in for a non-watertight mesh when hull surface samples lie, on average,
+# within this fraction of the object's size of the original surface.
+HULL_SAFE_MEAN_GAP = 0.05
+_HULL_SAMPLES = 400
+
+
+@dataclass(frozen=True)
+class Primitive:
+    """A primitive shape in its own frame, centred on the origin, axis along z.
+
+    Attributes:
+        kind: "box" | "sphere" | "cylinder" | "capsule".
+        params: box: full extents (x, y, z) [m]; sphere: (r,); cylinder and capsule: (r, length
+            of the cylindrical part along z) [m].
+    """
+
+    kind: str
+    params: tuple[float, ...]
+
+
+@dataclass(frozen=True, eq=False)
+class SceneObject:
+    """A rigid object placed in the world.
+
+    Attributes:
+        name: unique within the scene.
+        mesh: the geometry as a triangle mesh in the object frame [m] (watertight).
+        T_world_obj: (4, 4) pose of the object frame in the world.
+        mass: [kg]; 0 for static obstacles.
+        friction: Coulomb friction coefficient (unit-free).
+        torsional_friction: torsional friction coefficient [m] (soft-finger contact).
+        center_of_mass: (3,) in the object frame [m], from the mesh (uniform density).
+        source: where the geometry came from: "<mesh path> scale <s>" or "primitive <kind> <params>".
+        primitive: the exact primitive when the object is one (fcl and pybullet then use it
+            directly), else None.
+    """
+
+    name: str
+    mesh: trimesh.Trimesh
+    T_world_obj: np.ndarray
+    mass: float
+    friction: float
+    torsional_friction: float
+    center_of_mass: np.ndarray
+    source: str
+    primitive: Primitive | None = None
+
+    @property
+    def mesh_world(self) -> trimesh.Trimesh:
+        """A copy of the mesh in world coordinates."""
+        return self.mesh.copy().apply_transform(self.T_world_obj)
+
+
+def transform_from_xyz_rpy(xyz, rpy) -> np.ndarray:
+    """(4, 4) transform from a translation [m] and fixed-axis roll, pitch, yaw [rad]."""
+    roll, pitch, yaw = (float(a) for a in rpy)
+    T = trimesh.transformations.euler_matrix(roll, pitch, yaw, axes="sxyz")
+    T[:3, 3] = np.asarray(xyz, dtype=float)
+    return T
+
+
+def transform_from_pose(pose: PoseSpec) -> np.ndarray:
+    """(4, 4) transform of a :class:`PoseSpec`."""
+    return transform_from_xyz_rpy(pose.xyz, pose.rpy)
+
+
+def resolve_mesh_path(path: str, base_dir: str | os.PathLike | None) -> Path:
+    """Turn a scene's mesh path into a file path (``pybullet_data:`` prefix, or relative to base_dir)."""
+    if path.startswith(PYBULLET_DATA_PREFIX):
+        import pybullet_data
+
+        return Path(pybullet_data.getDataPath()) / path[len(PYBULLET_DATA_PREFIX) :]
+    resolved = Path(path).expanduser()
+    if not resolved.is_absolute() and base_dir is not None:
+        resolved = Path(base_dir) / resolved
+    return resolved
+
+
+def primitive_mesh(primitive: Primitive) -> trimesh.Trimesh:
+    """The primitive as a watertight triangle mesh in its own frame."""
+    kind, p = primitive.kind, primitive.params
+    if kind == "box":
+        return trimesh.creation.box(extents=p)
+    if kind == "sphere":
+        return trimesh.creation.icosphere(subdivisions=3, radius=p[0])
+    if kind == "cylinder":
+        return trimesh.creation.cylinder(radius=p[0], height=p[1], sections=32)
+    if kind == "capsule":
+        return trimesh.creation.capsule(radius=p[0], height=p[1], count=[32, 32])
+    raise ValueError(f"unknown primitive kind {kind!r}")
+
+
+def primitive_from_spec(spec: BoxSpec | SphereSpec | CylinderSpec | CapsuleSpec) -> Primitive:
+    if isinstance(spec, BoxSpec):
+        return Primitive("box", tuple(float(e) for e in spec.extents))
+    if isinstance(spec, SphereSpec):
+        return Primitive("sphere", (float(spec.radius),))
+    return Primitive(spec.type, (float(spec.radius), float(spec.height)))
+
+
+def _hull_hugs_mesh(mesh: trimesh.Trimesh, hull: trimesh.Trimesh) -> tuple[bool, float]:
+    """Whether the hull surface stays close to the mesh surface (mean gap / object size)."""
+    rng = np.random.default_rng(0)  # fixed: the verdict must not change between loads
+    samples, _ = trimesh.sample.sample_surface(hull, _HULL_SAMPLES, seed=rng)
+    _, gap, _ = trimesh.proximity.closest_point(mesh, samples)
+    ratio = float(np.mean(gap) / max(np.max(mesh.extents), 1e-12))
+    return ratio <= HULL_SAFE_MEAN_GAP, ratio
+
+
+def load_mesh(mesh_spec: MeshSpec, *, base_dir=None, source=None, field: str = "mesh") -> tuple[trimesh.Trimesh, str]:
+    """Load and scale a mesh file; make it watertight (convex hull where safe).
+
+    Args:
+        mesh_spec: path and scale.
+        base_dir: directory relative paths are resolved against (the scene file's).
+        source, field: named in errors (the scene file and the key path of the mesh).
+
+    Returns:
+        (mesh in the object frame [m], source description).
+
+    Raises:
+        SceneError: missing or unreadable file, empty mesh, or a non-watertight mesh whose convex
+            hull would not be a faithful stand-in.
+    """
+    path = resolve_mesh_path(mesh_spec.path, base_dir)
+    if not path.is_file():
+        raise SceneError(f"mesh file not found: {path}", source=source, field=f"{field}.path")
+    try:
+        mesh = trimesh.load(path, force="mesh")
+    except Exception as exc:  # trimesh raises many kinds for unreadable files
+        raise SceneError(f"cannot read mesh {path}: {exc}", source=source, field=f"{field}.path") from None
+    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+        raise SceneError(f"mesh {path} has no triangles", source=source, field=f"{field}.path")
+    scale = np.broadcast_to(np.asarray(mesh_spec.scale, dtype=float), (3,))
+    mesh.apply_transform(np.diag([*scale, 1.0]))
+    if not mesh.is_watertight:
+        # Texture seams split vertices; merging them makes most real meshes watertight.
+        mesh.merge_vertices(merge_tex=True, merge_norm=True)
+    description = f"{mesh_spec.path} scale {np.asarray(mesh_spec.scale).tolist()}"
+    if not mesh.is_watertight:
+        hull = mesh.convex_hull
+        safe, gap = _hull_hugs_mesh(mesh, hull)
+        if not safe:
+            raise SceneError(
+                f"mesh {path} is not watertight and its convex hull departs from it by {gap:.0%} of its "
+                f"size on average (limit {HULL_SAFE_MEAN_GAP:.0%}); use a watertight collision mesh",
+                source=source,
+                field=f"{field}.path",
+            )
+        log.warning("%s: %s: mesh %s is not watertight; using its convex hull", source, field, path)
+        mesh = hull
+        description += " (convex hull)"
+    elif mesh.volume < 0:
+        mesh.invert()
+    return mesh, description
+
+
+def build_object(spec: ObjectSpec, *, base_dir=None, source=None, field: str = "object") -> SceneObject:
+    """Build a :class:`SceneObject` from its spec (loading the mesh file if it has one)."""
+    primitive = None
+    if spec.mesh is not None:
+        mesh, description = load_mesh(spec.mesh, base_dir=base_dir, source=source, field=f"{field}.mesh")
+    else:
+        primitive = primitive_from_spec(spec.primitive)
+        mesh = primitive_mesh(primitive)
+        description = f"primitive {primitive.kind} {list(primitive.params)}"
+    center_of_mass = np.asarray(mesh.center_mass, dtype=float) if primitive is None else np.zeros(3)
+    return SceneObject(
+        name=spec.name,
+        mesh=mesh,
+        T_world_obj=transform_from_pose(spec.pose),
+        mass=float(spec.mass),
+        friction=float(spec.friction),
+        torsional_friction=float(spec.torsional_friction),
+        center_of_mass=center_of_mass,
+        source=description,
+        primitive=primitive,
+    )

@@ -1,0 +1,124 @@
+"""A scene: the robot with its hand, the target object, the obstacles and their collision world."""
+
+from __future__ import annotations
+
+import logging
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from graspplan.errors import RobotError, SceneError
+from graspplan.schema import load_yaml_model
+from graspplan.scene.collision import CollisionWorld
+from graspplan.scene.objects import SceneObject, build_object, transform_from_pose
+from graspplan.scene.geometry import penetration_depth
+from graspplan.scene.schema import SceneSpec
+
+log = logging.getLogger(__name__)
+
+# Objects may rest on each other (depth 0) but not start inside each other by more than this [m].
+START_PENETRATION_TOL_M = 1e-3
+
+
+@dataclass(frozen=True, eq=False)
+class Scene:
+    """A loaded scene.
+
+    Attributes:
+        name: the scene's name (from the file).
+        path: the scene file.
+        robot: the :class:`graspplan.robot.RobotModel` (arm + hand) placed at the scene's base pose.
+        hand: ``robot.hand``.
+        target: the object to grasp.
+        obstacles: everything else.
+        collision: the :class:`CollisionWorld` over robot, obstacles and target.
+        q_start: (n_dof,) start configuration [rad, m].
+    """
+
+    name: str
+    path: Path
+    robot: object
+    hand: object
+    target: SceneObject
+    obstacles: tuple[SceneObject, ...]
+    collision: CollisionWorld
+    q_start: np.ndarray
+
+
+def _check_no_object_inside_another(objects: list[tuple[str, SceneObject]], source) -> None:
+    """Raise SceneError when one object starts inside another (resting contact is fine)."""
+    for i, (field_a, a) in enumerate(objects):
+        for field_b, b in objects[i + 1 :]:
+            depth = penetration_depth(a, b)
+            if depth > START_PENETRATION_TOL_M:
+                raise SceneError(
+                    f"object '{a.name}' starts inside '{b.name}' ({field_b}) by {depth * 1000:.1f} mm",
+                    source=source,
+                    field=field_a,
+                )
+
+
+def load_scene(path: str | os.PathLike, robot: str | None = None) -> Scene:
+    """Load a scene file.
+
+    Args:
+        path: a scene YAML file (see :mod:`graspplan.scene.schema`).
+        robot: a registered robot name overriding the file's (so one scene serves every hand);
+            None uses the robot the file names.
+
+    Raises:
+        ConfigError: missing file, broken YAML, unknown keys or wrong types (naming the key path).
+        SceneError: missing mesh, a bad q_start, or an object starting inside another.
+        RobotError: unknown robot (listing the registered ones) or a URDF that cannot be loaded.
+    """
+    from graspplan.robot import load_robot
+
+    path = Path(path)
+    spec = load_yaml_model(SceneSpec, path)
+    base_dir = path.parent
+    target = build_object(spec.target, base_dir=base_dir, source=path, field="target")
+    obstacles = [
+        build_object(o, base_dir=base_dir, source=path, field=f"obstacles[{i}]")
+        for i, o in enumerate(spec.obstacles)
+    ]
+    _check_no_object_inside_another(
+        [("target", target)] + [(f"obstacles[{i}]", o) for i, o in enumerate(obstacles)], path
+    )
+    robot_name = spec.robot if robot is None else robot
+    try:
+        robot_model = load_robot(robot_name, T_world_base=transform_from_pose(spec.base))
+    except RobotError as exc:
+        raise RobotError(exc.message, source=path, field="robot" if robot is None else None) from None
+    q_start = _check_q_start(spec.q_start, robot_model, path)
+    world = CollisionWorld(robot_model, obstacles, target)
+    if world.in_collision(q_start):
+        log.warning("%s: q_start is in collision: %s", path, world.colliding_pairs(q_start))
+    return Scene(
+        name=spec.name,
+        path=path,
+        robot=robot_model,
+        hand=robot_model.hand,
+        target=target,
+        obstacles=tuple(obstacles),
+        collision=world,
+        q_start=q_start,
+    )
+
+
+def _check_q_start(q_start, robot, source) -> np.ndarray:
+    if q_start is None:
+        return np.array(robot.q_home, dtype=float)
+    q = np.asarray(q_start, dtype=float)
+    if q.shape != (robot.n_dof,):
+        raise SceneError(
+            f"expected {robot.n_dof} joint values for robot '{robot.name}', got {q.size}",
+            source=source,
+            field="q_start",
+        )
+    outside = np.flatnonzero((q < robot.lower) | (q > robot.upper))
+    if outside.size:
+        names = ", ".join(robot.joint_names[i] for i in outside)
+        raise SceneError(f"outside the joint limits: {names}", source=source, field="q_start")
+    return q

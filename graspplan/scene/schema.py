@@ -1,0 +1,125 @@
+"""The scene YAML schema (``envs/scenes/*.yaml``).
+
+A scene names the robot, the pose of its base, one target object and any number of obstacles.
+Every object has exactly one geometry: a mesh file with a scale, or a primitive. Lengths are metres,
+angles radians, masses kilograms. Poses are ``xyz`` plus ``rpy`` (roll, pitch, yaw about the fixed
+x, y, z axes, i.e. R = Rz(yaw) Ry(pitch) Rx(roll)), mapping object to world coordinates.
+
+Example::
+
+    name: tabletop_clutter
+    robot: panda_gripper
+    base: {xyz: [0, 0, 0], rpy: [0, 0, 0]}
+    target:
+      name: mug
+      mesh: {path: "pybullet_data:objects/mug_col.obj", scale: 1.0}
+      pose: {xyz: [0.55, 0.0, 0.45], rpy: [0, 0, 0]}
+      mass: 0.3
+      friction: 0.8
+    obstacles:
+      - name: table
+        primitive: {type: box, extents: [0.8, 1.2, 0.05]}
+        pose: {xyz: [0.55, 0, 0.4]}
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import Field, model_validator
+
+from graspplan.schema import StrictModel
+
+Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
+PositiveFloat = Annotated[float, Field(gt=0.0)]
+
+
+class PoseSpec(StrictModel):
+    """A rigid transform: translation ``xyz`` [m] and fixed-axis ``rpy`` [rad]."""
+
+    xyz: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    rpy: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+
+
+class MeshSpec(StrictModel):
+    """A mesh file and its scale (one factor, or one per axis).
+
+    ``path`` is relative to the scene file, absolute, or ``pybullet_data:<path>`` inside the
+    installed pybullet_data package.
+    """
+
+    path: str = Field(min_length=1)
+    scale: PositiveFloat | Annotated[list[PositiveFloat], Field(min_length=3, max_length=3)] = 1.0
+
+
+class BoxSpec(StrictModel):
+    type: Literal["box"]
+    extents: Annotated[list[PositiveFloat], Field(min_length=3, max_length=3)]  # full side lengths [m]
+
+
+class SphereSpec(StrictModel):
+    type: Literal["sphere"]
+    radius: PositiveFloat
+
+
+class CylinderSpec(StrictModel):
+    type: Literal["cylinder"]
+    radius: PositiveFloat
+    height: PositiveFloat  # along the object's z axis, centred on the origin
+
+
+class CapsuleSpec(StrictModel):
+    type: Literal["capsule"]
+    radius: PositiveFloat
+    height: PositiveFloat  # length of the cylindrical part along z (total = height + 2 radius)
+
+
+PrimitiveSpec = Annotated[
+    BoxSpec | SphereSpec | CylinderSpec | CapsuleSpec, Field(discriminator="type")
+]
+
+
+class ObjectSpec(StrictModel):
+    """One object: geometry (``mesh`` xor ``primitive``), pose and physical properties.
+
+    ``mass`` 0 means static (obstacles); the target needs a positive mass.
+    """
+
+    name: str = Field(min_length=1)
+    mesh: MeshSpec | None = None
+    primitive: PrimitiveSpec | None = None
+    pose: PoseSpec = Field(default_factory=PoseSpec)
+    mass: Annotated[float, Field(ge=0.0)] = 0.0
+    friction: Annotated[float, Field(ge=0.0)] = 0.5
+    torsional_friction: Annotated[float, Field(ge=0.0)] = 0.0
+
+    @model_validator(mode="after")
+    def _one_geometry(self) -> ObjectSpec:
+        if (self.mesh is None) == (self.primitive is None):
+            raise ValueError("give exactly one of 'mesh' or 'primitive'")
+        return self
+
+
+class TargetSpec(ObjectSpec):
+    """The object to grasp: like an obstacle but it must have a mass."""
+
+    mass: PositiveFloat
+
+
+class SceneSpec(StrictModel):
+    """A whole scene file."""
+
+    name: str = Field(min_length=1)
+    robot: str = Field(min_length=1)
+    base: PoseSpec = Field(default_factory=PoseSpec)
+    q_start: list[float] | None = None  # (n_dof,) rad/m; default: the robot's q_home
+    target: TargetSpec
+    obstacles: list[ObjectSpec] = Field(default_factory=list)
+
+    @model_validator(mode="after")
+    def _unique_names(self) -> SceneSpec:
+        names = [self.target.name] + [o.name for o in self.obstacles]
+        duplicates = sorted({n for n in names if names.count(n) > 1})
+        if duplicates:
+            raise ValueError(f"object names must be unique, repeated: {', '.join(duplicates)}")
+        return self
