@@ -68,3 +68,9 @@ class PlanningError(GraspPlanError):
     """No plan (or no grasp) was found for valid input."""
 
     exit_code = 1
+
+
+class ReplayError(GraspPlanError):
+    """A replay could not be written although its input was valid (the meshcat server failed)."""
+
+    exit_code = 1
