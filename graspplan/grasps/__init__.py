@@ -1,0 +1,29 @@
+"""Grasp synthesis, precomputed (cached) grasp sets and their ranking in a scene.
+
+>>> cached = get_grasp_set(scene.robot, ObjectModel.from_scene_object(scene.target), SynthesisParams())
+>>> ranking = rank_grasps(cached.grasp_set, scene, RankingParams())
+>>> best = ranking.valid[0]          # RankedGrasp: scores, T_world_tcp, IK configuration q
+"""
+
+from graspplan.grasps.cache import CachedGraspSet, resolve_cache_dir
+from graspplan.grasps.grasp_set import Grasp, GraspContact, GraspSet
+from graspplan.grasps.params import RankingParams, RankingWeights, SynthesisParams
+from graspplan.grasps.ranking import RankedGrasp, Ranking, rank_grasps
+from graspplan.grasps.synthesis import ObjectModel, build_grasp_set, get_grasp_set
+
+__all__ = [
+    "CachedGraspSet",
+    "Grasp",
+    "GraspContact",
+    "GraspSet",
+    "ObjectModel",
+    "RankedGrasp",
+    "Ranking",
+    "RankingParams",
+    "RankingWeights",
+    "SynthesisParams",
+    "build_grasp_set",
+    "get_grasp_set",
+    "rank_grasps",
+    "resolve_cache_dir",
+]

@@ -1,0 +1,411 @@
+"""Grasp synthesis: approach, close, test (Allen et al.), over a process pool.
+
+For each hypothesis (see :mod:`graspplan.grasps.hypotheses`), in the object frame:
+
+1. place the hand in its pre-shape well behind the aimed-at surface point and move it along the
+   approach direction until it touches the object (conservative advancement: a translation no
+   longer than the current distance cannot penetrate), then back off by the standoff;
+2. close every finger until contact (``Hand.close_until_contact``);
+3. reject the grasp if the palm touches the object, if opening the fingers by ``relax`` does not
+   clear the object (the fingers penetrate rather than touch) or if the hand hits itself;
+4. turn the contacts into grasp-analysis contacts with the object's friction and evaluate them
+   (force closure, epsilon_l1, volume, smallest singular value, isotropy).
+
+Everything is geometric (python-fcl), no physics. Hypotheses are generated once in the calling
+process from the seed; workers only evaluate them, in chunks whose results are reassembled in
+hypothesis order, so the set is the same for any number of workers.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from collections import Counter
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+
+from graspplan.errors import InputError
+from graspplan.grasps.cache import CachedGraspSet, content_key, hand_fingerprint, load_or_build
+from graspplan.grasps.grasp_set import GraspSet
+from graspplan.grasps.hand_object import HandObjectChecker
+from graspplan.grasps.hypotheses import Hypotheses, expand, frames_from_approach, sample_rays
+from graspplan.grasps.params import SynthesisParams
+from graspplan.tolerances import TOL
+
+log = logging.getLogger(__name__)
+
+DEFAULT_FRICTION = 0.5
+DEFAULT_TORSIONAL_FRICTION = 0.005  # [m], a soft pad's contact patch radius times mu, roughly
+MAX_WORKERS = 2
+# Conservative advancement stops after this many steps (grazing approaches converge slowly).
+_MAX_ADVANCE_STEPS = 60
+
+ProgressCallback = Callable[[int, int], None]
+
+
+@dataclass(frozen=True)
+class ObjectModel:
+    """What synthesis needs of an object: mesh (object frame [m]), friction, centre of mass."""
+
+    mesh: trimesh.Trimesh
+    friction: float = DEFAULT_FRICTION
+    torsional_friction: float = DEFAULT_TORSIONAL_FRICTION
+    center_of_mass: np.ndarray | None = None
+
+    @classmethod
+    def from_scene_object(cls, obj) -> ObjectModel:
+        """From a :class:`graspplan.scene.SceneObject` (its friction and centre of mass)."""
+        return cls(obj.mesh, obj.friction, obj.torsional_friction, np.asarray(obj.center_of_mass, float))
+
+
+def check_mesh(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
+    """Reject meshes grasp synthesis cannot work on: empty, not watertight, or without volume."""
+    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+        raise InputError("object mesh has no triangles", field="mesh")
+    if not mesh.is_watertight:
+        raise InputError(
+            "object mesh is not watertight (it has no inside, so contacts and penetration are "
+            "undefined); repair it or use its convex hull",
+            field="mesh",
+        )
+    if not mesh.volume > TOL.zero:
+        raise InputError(f"object mesh has no volume ({mesh.volume:.3g} m^3)", field="mesh")
+    return mesh
+
+
+def make_hypotheses(mesh: trimesh.Trimesh, hand, params: SynthesisParams) -> Hypotheses:
+    """The hypotheses ``params`` describes for ``mesh`` and ``hand``, drawn from ``params.seed``."""
+    names = _preshape_names(hand, params)
+    rng = np.random.default_rng(params.seed)
+    rays = sample_rays(mesh, params.n_normal, params.box_step, rng)
+    hyps = expand(rays, params.n_rolls, params.standoffs, names, rng)
+    if params.max_hypotheses is not None and len(hyps) > params.max_hypotheses:
+        keep = np.sort(rng.choice(len(hyps), size=params.max_hypotheses, replace=False))
+        hyps = hyps.take(keep)
+    return hyps
+
+
+def _preshape_names(hand, params: SynthesisParams) -> tuple[str, ...]:
+    available = tuple(hand.preshapes)
+    if params.preshapes is None:
+        return tuple(n for n in available if n != "open") or available
+    unknown = [n for n in params.preshapes if n not in hand.preshapes]
+    if unknown:
+        raise InputError(
+            f"unknown pre-shape {unknown[0]!r} for hand '{hand.name}'; available: {', '.join(available)}",
+            field="preshapes",
+        )
+    return tuple(params.preshapes)
+
+
+def contact_model_for(hand, params: SynthesisParams) -> str:
+    """The contact model of ``params``; "auto" means soft finger for a two-finger (parallel-jaw) hand."""
+    if params.contact_model != "auto":
+        return params.contact_model
+    return "soft_finger" if len(hand.fingers) == 2 else "point_friction"
+
+
+@dataclass(frozen=True)
+class _Outcome:
+    """Result of one hypothesis: a grasp row, or a rejection reason."""
+
+    reason: str  # "" for a grasp
+    T_obj_palm: np.ndarray | None = None
+    u: np.ndarray | None = None
+    p_obj: np.ndarray | None = None
+    n_obj: np.ndarray | None = None
+    link: np.ndarray | None = None
+    force_closure: bool = False
+    quality: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+
+
+class HypothesisEvaluator:
+    """Evaluates hypotheses for one hand and one object (the per-process state of a worker)."""
+
+    def __init__(self, robot, obj: ObjectModel, params: SynthesisParams):
+        self.robot = robot
+        self.hand = robot.hand
+        self.obj = obj
+        self.params = params
+        self.checker = HandObjectChecker(robot, obj.mesh)
+        self.model = contact_model_for(self.hand, params)
+        self.T_tcp_palm = np.linalg.inv(np.asarray(self.hand.T_palm_tcp, float))
+        self.link_index = {name: i for i, name in enumerate(self.hand.link_names)}
+        self.center_of_mass = (
+            np.asarray(obj.mesh.center_mass, float) if obj.center_of_mass is None else obj.center_of_mass
+        )
+        # Start far enough back that the hand (any pre-shape) cannot overlap the object.
+        self.start_back = 2.0 * float(np.max(obj.mesh.extents)) + self._hand_reach()
+        # Opening step per actuated coordinate: against the fingers' closing directions, a fixed
+        # fraction of the coordinate's range (so rad and m coordinates are treated alike).
+        closing = np.sum([np.asarray(f.closing_direction, float) for f in self.hand.fingers], axis=0)
+        u_range = np.asarray(self.hand.u_upper, float) - np.asarray(self.hand.u_lower, float)
+        self.opening = -np.sign(closing) * params.relax * u_range
+
+    def _hand_reach(self) -> float:
+        """Largest distance of a hand link origin from the TCP over the pre-shapes, plus 0.1 m."""
+        reach = 0.0
+        for u in self.hand.preshapes.values():
+            T = self.hand.link_transforms(np.asarray(u, float), self.T_tcp_palm)
+            reach = max(reach, float(np.max(np.linalg.norm(T[:, :3, 3], axis=1))))
+        return reach + 0.1
+
+    def evaluate(self, hyps: Hypotheses) -> list[_Outcome]:
+        R = frames_from_approach(hyps.approach_obj, hyps.roll)
+        return [self._one(hyps, i, R[i]) for i in range(len(hyps))]
+
+    def _one(self, hyps: Hypotheses, i: int, R_obj_tcp: np.ndarray) -> _Outcome:
+        u0 = np.asarray(self.hand.preshapes[hyps.preshape_names[hyps.preshape[i]]], float)
+        approach = hyps.approach_obj[i]
+        T_obj_tcp = np.eye(4)
+        T_obj_tcp[:3, :3] = R_obj_tcp
+        T_obj_tcp[:3, 3] = hyps.p_obj[i] - self.start_back * approach
+        travel = self._advance(u0, T_obj_tcp, approach)
+        if travel is None:
+            return _Outcome("approach_missed")
+        T_obj_tcp[:3, 3] += (travel - hyps.standoff[i]) * approach
+        T_obj_palm = T_obj_tcp @ self.T_tcp_palm
+        closing = self.hand.close_until_contact(T_obj_palm, u0, self.obj.mesh, np.eye(4))
+        if len(closing.contacts) == 0:
+            return _Outcome("no_contact")
+        u = np.asarray(closing.u, float)
+        self.checker.place(u, T_obj_palm)
+        if self.checker.touching(~self.checker.is_finger_shape):
+            return _Outcome("palm_penetration")
+        if self.checker.self_collision():
+            return _Outcome("self_collision")
+        relaxed = np.clip(u + self.opening, self.hand.u_lower, self.hand.u_upper)
+        self.checker.place(relaxed, T_obj_palm)
+        if self.checker.touching():
+            return _Outcome("finger_penetration")
+        return self._analyse(closing, T_obj_palm, u)
+
+    def _advance(self, u0: np.ndarray, T_obj_tcp: np.ndarray, approach: np.ndarray) -> float | None:
+        """Distance the hand can move along ``approach`` before touching, None if it never does."""
+        limit = self.start_back + float(np.max(self.obj.mesh.extents))
+        travel = 0.0
+        T = T_obj_tcp.copy()
+        for _ in range(_MAX_ADVANCE_STEPS):
+            T[:3, 3] = T_obj_tcp[:3, 3] + travel * approach
+            self.checker.place(u0, T @ self.T_tcp_palm)
+            d = self.checker.distance()
+            if d < self.params.approach_tol:
+                return travel
+            travel += d
+            if travel > limit:
+                return None
+        return travel  # still approaching slowly (grazing): close from here
+
+    def _analyse(self, closing, T_obj_palm: np.ndarray, u: np.ndarray) -> _Outcome:
+        from graspplan.grasp import analyze
+
+        contacts = [
+            c.to_grasp_contact(
+                model=self.model, friction=self.obj.friction, torsional_friction=self.obj.torsional_friction
+            )
+            for c in closing.contacts
+        ]
+        result = analyze(contacts, center_of_mass=self.center_of_mass, cone_edges=self.params.cone_edges)
+        if self.params.require_force_closure and not result.force_closure:
+            return _Outcome("no_force_closure")
+        return _Outcome(
+            reason="",
+            T_obj_palm=T_obj_palm,
+            u=u,
+            p_obj=np.array([c.position for c in closing.contacts], float).reshape(-1, 3),
+            n_obj=np.array([c.normal for c in closing.contacts], float).reshape(-1, 3),
+            link=np.array([self.link_index[c.link] for c in closing.contacts], dtype=np.int64),
+            force_closure=bool(result.force_closure),
+            quality=(
+                float(result.epsilon_l1),
+                float(result.volume),
+                float(result.min_singular_value),
+                float(result.isotropy),
+            ),
+        )
+
+
+# Per-process evaluator of a pool worker, set once by _init_worker (fork or spawn alike).
+_WORKER: HypothesisEvaluator | None = None
+
+
+def _init_worker(robot_name: str, obj: ObjectModel, params: SynthesisParams) -> None:
+    global _WORKER
+    from graspplan.robot import load_robot
+
+    _WORKER = HypothesisEvaluator(load_robot(robot_name), obj, params)
+
+
+def _evaluate_in_worker(hyps: Hypotheses) -> list[_Outcome]:
+    assert _WORKER is not None, "worker not initialised"
+    return _WORKER.evaluate(hyps)
+
+
+def evaluate_hypotheses(
+    robot,
+    obj: ObjectModel,
+    hyps: Hypotheses,
+    params: SynthesisParams,
+    *,
+    workers: int = 1,
+    progress: ProgressCallback | None = None,
+) -> list[_Outcome]:
+    """Evaluate ``hyps`` in order on ``workers`` processes (1: in this process)."""
+    chunks = [hyps.take(slice(s, s + params.chunk_size)) for s in range(0, len(hyps), params.chunk_size)]
+    done = 0
+    outcomes: list[_Outcome] = []
+    if workers <= 1 or len(chunks) <= 1:
+        evaluator = HypothesisEvaluator(robot, obj, params)
+        for chunk in chunks:
+            outcomes.extend(evaluator.evaluate(chunk))
+            done += len(chunk)
+            if progress:
+                progress(done, len(hyps))
+        return outcomes
+    with ProcessPoolExecutor(
+        max_workers=min(workers, MAX_WORKERS), initializer=_init_worker, initargs=(robot.name, obj, params)
+    ) as pool:
+        futures = [pool.submit(_evaluate_in_worker, chunk) for chunk in chunks]
+        for chunk, future in zip(chunks, futures):  # in submission order: deterministic assembly
+            outcomes.extend(future.result())
+            done += len(chunk)
+            if progress:
+                progress(done, len(hyps))
+    return outcomes
+
+
+def build_grasp_set(
+    robot,
+    obj: ObjectModel | trimesh.Trimesh,
+    params: SynthesisParams | None = None,
+    *,
+    workers: int = 1,
+    progress: ProgressCallback | None = None,
+    key: str = "",
+) -> GraspSet:
+    """Synthesise the grasp set of ``obj`` for ``robot.hand`` (deterministic under ``params.seed``).
+
+    Args:
+        robot: a :class:`graspplan.robot.RobotModel` (its hand is used floating; workers reload the
+            robot by ``robot.name``).
+        obj: the object (or just its mesh, with default friction), object frame [m].
+        params: synthesis parameters (defaults if None).
+        workers: processes to evaluate on (at most 2 here); the result does not depend on it.
+        progress: called as ``progress(done, total)`` after each chunk.
+        key: the cache key to record in the set.
+
+    Returns:
+        The grasp set; when no hypothesis became a grasp it is empty and ``reason`` says why.
+
+    Raises:
+        InputError: a mesh without inside or volume, an unknown pre-shape.
+    """
+    params = SynthesisParams() if params is None else params
+    obj = obj if isinstance(obj, ObjectModel) else ObjectModel(obj)
+    check_mesh(obj.mesh)
+    obj = _with_param_friction(obj, params)
+    hand = robot.hand
+    hyps = make_hypotheses(obj.mesh, hand, params)
+    log.info("evaluating %d grasp hypotheses for hand '%s' on %d workers", len(hyps), hand.name, workers)
+    outcomes = evaluate_hypotheses(robot, obj, hyps, params, workers=workers, progress=progress)
+    return _assemble(robot, obj, params, hyps, outcomes, key)
+
+
+def _with_param_friction(obj: ObjectModel, params: SynthesisParams) -> ObjectModel:
+    return ObjectModel(
+        obj.mesh,
+        obj.friction if params.friction is None else params.friction,
+        obj.torsional_friction if params.torsional_friction is None else params.torsional_friction,
+        np.asarray(obj.mesh.center_mass, float) if obj.center_of_mass is None else obj.center_of_mass,
+    )
+
+
+def _assemble(robot, obj: ObjectModel, params, hyps: Hypotheses, outcomes: list[_Outcome], key: str) -> GraspSet:
+    hand = robot.hand
+    kept = [i for i, o in enumerate(outcomes) if not o.reason]
+    rejections = tuple(sorted(Counter(o.reason for o in outcomes if o.reason).items()))
+    reason = "" if kept else _empty_reason(len(hyps), dict(rejections))
+    if reason:
+        log.warning("empty grasp set for hand '%s': %s", hand.name, reason)
+    rows = [outcomes[i] for i in kept]
+    n_contacts = np.array([len(o.p_obj) for o in rows], dtype=np.int64)
+    quality = np.array([o.quality for o in rows], float).reshape(-1, 4)
+    index = np.array(kept, dtype=np.int64)
+    return GraspSet(
+        hand_name=hand.name,
+        robot_name=robot.name,
+        T_palm_tcp=np.asarray(hand.T_palm_tcp, float),
+        preshape_names=hyps.preshape_names,
+        link_names=tuple(hand.link_names),
+        contact_model=contact_model_for(hand, params),
+        friction=float(obj.friction),
+        torsional_friction=float(obj.torsional_friction),
+        center_of_mass=np.asarray(obj.center_of_mass, float),
+        key=key,
+        params=params.cache_dict(),
+        n_hypotheses=len(hyps),
+        rejections=rejections,
+        reason=reason,
+        T_obj_palm=np.array([o.T_obj_palm for o in rows], float).reshape(-1, 4, 4),
+        u=np.array([o.u for o in rows], float).reshape(-1, hand.n_actuated),
+        preshape=hyps.preshape[index].astype(np.int64),
+        approach_obj=hyps.approach_obj[index].reshape(-1, 3),
+        roll=hyps.roll[index],
+        standoff=hyps.standoff[index],
+        source=hyps.source[index].astype(np.int64),
+        hypothesis_index=index,
+        force_closure=np.array([o.force_closure for o in rows], dtype=bool),
+        epsilon_l1=quality[:, 0].copy(),
+        volume=quality[:, 1].copy(),
+        min_singular_value=quality[:, 2].copy(),
+        isotropy=quality[:, 3].copy(),
+        contact_offsets=np.concatenate([[0], np.cumsum(n_contacts)]).astype(np.int64),
+        contact_p_obj=np.concatenate([o.p_obj for o in rows]) if rows else np.zeros((0, 3)),
+        contact_n_obj=np.concatenate([o.n_obj for o in rows]) if rows else np.zeros((0, 3)),
+        contact_link=np.concatenate([o.link for o in rows]) if rows else np.zeros(0, dtype=np.int64),
+    )
+
+
+def _empty_reason(n: int, rejections: dict[str, int]) -> str:
+    if n == 0:
+        return "no approach hypotheses (no ray hit the object)"
+    counts = ", ".join(f"{k} {v}" for k, v in sorted(rejections.items()))
+    if rejections.get("no_contact", 0) + rejections.get("approach_missed", 0) == n:
+        return f"the hand closed on the object in none of {n} hypotheses ({counts})"
+    return f"none of {n} hypotheses gave a valid grasp ({counts})"
+
+
+def get_grasp_set(
+    robot,
+    obj: ObjectModel | trimesh.Trimesh,
+    params: SynthesisParams | None = None,
+    *,
+    cache_dir: str | os.PathLike | None = None,
+    workers: int = 1,
+    progress: ProgressCallback | None = None,
+) -> CachedGraspSet:
+    """The grasp set from the cache if (mesh, hand, parameters) are unchanged, else built and cached.
+
+    Friction and centre of mass are part of the key through the parameters and the mesh, so a set
+    built for one friction is never served for another.
+    """
+    params = SynthesisParams() if params is None else params
+    obj = obj if isinstance(obj, ObjectModel) else ObjectModel(obj)
+    check_mesh(obj.mesh)
+    resolved = _with_param_friction(obj, params)
+    key_params = {
+        **params.cache_dict(),
+        "friction": resolved.friction,
+        "torsional_friction": resolved.torsional_friction,
+        "center_of_mass": np.asarray(resolved.center_of_mass, float).round(12).tolist(),
+    }
+    key = content_key(obj.mesh, hand_fingerprint(robot), key_params)
+    return load_or_build(
+        key,
+        lambda: build_grasp_set(robot, obj, params, workers=workers, progress=progress, key=key),
+        cache_dir,
+    )
