@@ -1,0 +1,136 @@
+"""Forward kinematics of a URDF link tree in numpy: the hot path of collision checking.
+
+Rigid chains are collapsed once at construction: every link hangs off the frame of its nearest
+movable ancestor joint (or the root) by a constant offset. A query then multiplies only one 4x4
+per movable joint, and places all links with a single batched matrix product.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from graspplan.errors import RobotError
+from graspplan.robot.urdf import UrdfJoint, UrdfRobot
+
+
+class KinematicTree:
+    """FK of the subtree of ``urdf`` below ``root``.
+
+    Args:
+        urdf: the parsed URDF.
+        root: the link whose pose is given at query time (the robot base, or a hand's palm).
+        joint_names: the movable joints of the subtree in the order of the q vectors passed in.
+            Every movable joint of the subtree must be listed exactly once.
+
+    Attributes:
+        link_names: links of the subtree, root first, parents before children.
+        parent_link: for each link, the index of its parent link (-1 for the root).
+        parent_joint: for each link, the name of the joint that carries it (None for the root).
+    """
+
+    def __init__(self, urdf: UrdfRobot, root: str, joint_names: Sequence[str]):
+        by_parent: dict[str, list[UrdfJoint]] = {}
+        for joint in urdf.joints:
+            by_parent.setdefault(joint.parent, []).append(joint)
+        urdf.link(root)  # raises for an unknown root
+        link_names, parent_link, parent_joint, order = [root], [-1], [None], []
+        stack = [root]
+        while stack:  # breadth-first, children in file order
+            name = stack.pop(0)
+            for joint in by_parent.get(name, []):
+                link_names.append(joint.child)
+                parent_link.append(link_names.index(name))
+                parent_joint.append(joint)
+                order.append(joint)
+                stack.append(joint.child)
+        movable = [j for j in order if j.kind != "fixed"]
+        q_index = {name: i for i, name in enumerate(joint_names)}
+        if sorted(q_index) != sorted(j.name for j in movable) or len(q_index) != len(joint_names):
+            raise RobotError(f"joint list {list(joint_names)} does not match the movable joints below {root!r}: "
+                             f"{[j.name for j in movable]}", source=urdf.path, field="joints")
+        self.link_names = tuple(link_names)
+        self.parent_link = np.array(parent_link)
+        self.parent_joint = tuple(j.name if j is not None else None for j in parent_joint)
+        self.n_dof = len(joint_names)
+
+        # Frame 0 is the root; frame k+1 is the child frame of the k-th movable joint (tree order).
+        frame_of_link = {root: 0}
+        offset_of_link = {root: np.eye(4)}  # T_frame_link
+        static, frame_parent, kinds, axes, q_cols = [], [], [], [], []
+        for joint in order:
+            T_frame_joint = offset_of_link[joint.parent] @ joint.T_parent_joint
+            if joint.kind == "fixed":
+                frame_of_link[joint.child] = frame_of_link[joint.parent]
+                offset_of_link[joint.child] = T_frame_joint
+                continue
+            static.append(T_frame_joint)
+            frame_parent.append(frame_of_link[joint.parent])
+            kinds.append(joint.kind)
+            axes.append(joint.axis)
+            q_cols.append(q_index[joint.name])
+            frame_of_link[joint.child] = len(static)
+            offset_of_link[joint.child] = np.eye(4)
+        self._static = np.array(static).reshape(-1, 4, 4)
+        self._frame_parent = tuple(frame_parent)
+        self._revolute = np.array([k != "prismatic" for k in kinds], dtype=bool)
+        self._axes = np.array(axes, dtype=float).reshape(-1, 3)
+        self._q_cols = np.array(q_cols, dtype=int)
+        self._link_frame = np.array([frame_of_link[n] for n in link_names])
+        self._link_offset = np.array([offset_of_link[n] for n in link_names])
+        # For the Jacobian: which frame each q entry moves, and its axis in that frame.
+        self.joint_frame = np.empty(self.n_dof, dtype=int)
+        self.joint_frame[self._q_cols] = np.arange(1, len(static) + 1)
+        self.joint_axis = np.empty((self.n_dof, 3))
+        self.joint_axis[self._q_cols] = self._axes
+        self.joint_revolute = np.empty(self.n_dof, dtype=bool)
+        self.joint_revolute[self._q_cols] = self._revolute
+        self.link_frame = self._link_frame
+        self.link_offset = self._link_offset
+        # Antisymmetric K and K^2 of each axis for Rodrigues' formula R = I + sin K + (1 - cos) K^2.
+        a = self._axes
+        K = np.zeros((len(a), 3, 3))
+        K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -a[:, 2], a[:, 1], -a[:, 0]
+        K -= K.transpose(0, 2, 1)
+        K[~self._revolute] = 0.0
+        self._prismatic = (~self._revolute).astype(float)
+        self._K = K
+        self._K2 = K @ K
+
+    @staticmethod
+    def subtree_links(urdf: UrdfRobot, root: str) -> set[str]:
+        """Names of ``root`` and every link below it."""
+        out, stack = set(), [root]
+        while stack:
+            name = stack.pop()
+            out.add(name)
+            stack.extend(j.child for j in urdf.joints if j.parent == name)
+        return out
+
+    def frames_batch(self, Q: np.ndarray, T_world_root: np.ndarray) -> np.ndarray:
+        """Movable-joint frames. Q (m, n_dof); T_world_root (4, 4) or (m, 4, 4) -> (m, n_frames, 4, 4)."""
+        m = Q.shape[0]
+        theta = Q[:, self._q_cols]  # (m, nj)
+        motion = np.empty((m, len(self._q_cols), 4, 4))
+        # K is zero for prismatic joints, so their rotation is I; their translation is theta * axis.
+        s, c = np.sin(theta)[..., None, None], np.cos(theta)[..., None, None]
+        motion[..., :3, :3] = np.eye(3) + s * self._K + (1.0 - c) * self._K2
+        motion[..., :3, 3] = (theta * self._prismatic)[..., None] * self._axes
+        motion[..., 3, :3] = 0.0
+        motion[..., 3, 3] = 1.0
+        local = self._static @ motion  # (m, nj, 4, 4): parent frame -> joint child frame
+        frames = np.empty((m, len(self._q_cols) + 1, 4, 4))
+        frames[:, 0] = T_world_root
+        for k, parent in enumerate(self._frame_parent):
+            np.matmul(frames[:, parent], local[:, k], out=frames[:, k + 1])
+        return frames
+
+    def link_transforms_batch(self, Q: np.ndarray, T_world_root: np.ndarray) -> np.ndarray:
+        """T_world_link of every link. Q (m, n_dof) -> (m, n_links, 4, 4)."""
+        frames = self.frames_batch(Q, T_world_root)
+        return frames[:, self._link_frame] @ self._link_offset
+
+    def link_transforms(self, q: np.ndarray, T_world_root: np.ndarray) -> np.ndarray:
+        """T_world_link of every link for one q (n_dof,) -> (n_links, 4, 4)."""
+        return self.link_transforms_batch(q[None, :], T_world_root)[0]

@@ -1,0 +1,50 @@
+"""load_robot: build a RobotModel from a spec in envs/robots/<name>.yaml (or a spec file path)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from graspplan.errors import ConfigError, RobotError
+from graspplan.robot.model import RobotModel
+from graspplan.robot.spec import RobotSpec
+from graspplan.robot.urdf import assemble_urdf, default_cache_dir, parse_urdf
+from graspplan.schema import load_yaml_model
+
+ROBOTS_DIR = Path(__file__).resolve().parents[2] / "envs" / "robots"
+
+
+def available_robots() -> tuple[str, ...]:
+    """Names of the robots with a spec in envs/robots/."""
+    return tuple(sorted(p.stem for p in ROBOTS_DIR.glob("*.yaml")))
+
+
+def spec_path_of(name: str | os.PathLike) -> Path:
+    """The spec file of a registered robot name, or ``name`` itself if it is a .yaml path."""
+    if str(name).endswith((".yaml", ".yml")):
+        return Path(name)
+    path = ROBOTS_DIR / f"{name}.yaml"
+    if not path.is_file():
+        raise RobotError(f"unknown robot {str(name)!r}; available robots: {', '.join(available_robots())}")
+    return path
+
+
+def load_robot(name: str | os.PathLike, T_world_base: np.ndarray | None = None) -> RobotModel:
+    """The robot ``name`` (a registered name such as "panda_barrett", or a spec .yaml path) with its
+    base at T_world_base (4, 4; identity by default). RobotError names the file and field at fault."""
+    path = spec_path_of(name)
+    try:
+        spec = load_yaml_model(RobotSpec, path)
+    except ConfigError as exc:  # same message, but the robot's error type
+        raise RobotError(exc.message, source=exc.source, field=exc.field) from None
+    urdf_path = spec.urdf.resolve(path, "urdf")
+    if spec.mount is not None:
+        mount = spec.mount
+        urdf_path = assemble_urdf(urdf_path, remove_links=tuple(mount.remove_links),
+                                  hand_path=mount.hand_urdf.resolve(path, "mount.hand_urdf"),
+                                  mount_link=mount.parent_link, mount_xyz=tuple(mount.xyz),
+                                  mount_rpy=tuple(mount.rpy), name=spec.name, cache_dir=default_cache_dir())
+    urdf = parse_urdf(urdf_path)
+    return RobotModel(spec, path, urdf, np.eye(4) if T_world_base is None else T_world_base)

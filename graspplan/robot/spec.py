@@ -1,0 +1,95 @@
+"""The robot spec file (envs/robots/<name>.yaml): where the URDF comes from, which joints form the
+arm and the hand, tool frames, limits URDFs lack (acceleration), hand actuators, couplings, fingers
+and pre-shapes."""
+
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+
+from pydantic import Field
+
+from graspplan.errors import RobotError
+from graspplan.schema import StrictModel
+
+
+class UrdfSource(StrictModel):
+    """A URDF file: ``file`` relative to the spec's folder, or ``path`` inside an installed Python
+    package (``package``: its import name, e.g. pybullet_data)."""
+
+    file: str | None = None
+    package: str | None = None
+    path: str | None = None
+
+    def resolve(self, spec_path: Path, field: str) -> Path:
+        if (self.file is None) == (self.package is None):
+            raise RobotError("give either 'file' or 'package' + 'path'", source=spec_path, field=field)
+        if self.file is not None:
+            out = (spec_path.parent / self.file).resolve()
+        else:
+            if self.path is None:
+                raise RobotError("'package' needs 'path'", source=spec_path, field=f"{field}.path")
+            try:
+                module = importlib.import_module(self.package)
+            except ImportError:
+                raise RobotError(f"Python package {self.package!r} is not installed",
+                                 source=spec_path, field=f"{field}.package") from None
+            out = Path(module.__file__).parent / self.path
+        if not out.is_file():
+            raise RobotError(f"URDF file not found: {out}", source=spec_path, field=field)
+        return out
+
+
+class Frame(StrictModel):
+    """A frame rigidly attached to ``link``, offset by ``xyz`` (m) and URDF-style ``rpy`` (rad)."""
+
+    link: str
+    xyz: list[float] = Field(default_factory=lambda: [0.0, 0.0, 0.0], min_length=3, max_length=3)
+    rpy: list[float] = Field(default_factory=lambda: [0.0, 0.0, 0.0], min_length=3, max_length=3)
+
+
+class Mount(StrictModel):
+    """Mount a hand URDF on a link of the arm URDF with a fixed joint, after removing links."""
+
+    hand_urdf: UrdfSource
+    parent_link: str
+    xyz: list[float] = Field(default_factory=lambda: [0.0, 0.0, 0.0], min_length=3, max_length=3)
+    rpy: list[float] = Field(default_factory=lambda: [0.0, 0.0, 0.0], min_length=3, max_length=3)
+    remove_links: list[str] = Field(default_factory=list)
+
+
+class Actuator(StrictModel):
+    """One hand coordinate u_i: each listed joint moves by ratio * u_i (coupling)."""
+
+    name: str
+    lower: float
+    upper: float
+    joints: dict[str, float] = Field(min_length=1)
+
+
+class FingerSpec(StrictModel):
+    """A finger: its links and the direction in actuator space (by actuator name) that closes it."""
+
+    name: str
+    links: list[str] = Field(min_length=1)
+    closing: dict[str, float] = Field(min_length=1)
+
+
+class HandSpec(StrictModel):
+    name: str
+    palm_link: str
+    actuators: list[Actuator] = Field(min_length=1)
+    fingers: list[FingerSpec] = Field(min_length=1)
+    preshapes: dict[str, list[float]]
+
+
+class RobotSpec(StrictModel):
+    name: str
+    urdf: UrdfSource
+    mount: Mount | None = None
+    arm_joints: list[str] = Field(min_length=1)
+    acceleration_limits: dict[str, float]
+    arm_home: list[float]
+    home_preshape: str = "open"
+    tool_frames: dict[str, Frame]
+    hand: HandSpec
