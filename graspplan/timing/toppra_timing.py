@@ -1,0 +1,175 @@
+"""Time-optimal timing of a waypoint path under joint velocity and acceleration limits (toppra).
+
+The path is the :class:`~graspplan.timing.blended_path.BlendedPath` through the waypoints: the
+straight segments the planner collision-checked, with corners rounded within ``max_deviation``.
+toppra's reachability analysis (TOPP-RA) finds the fastest rest-to-rest path velocity profile
+``sd(s)`` on a grid of path positions, with the acceleration constraint in toppra's
+"interpolation" discretisation: it holds at both ends of every grid interval. Between gridpoints
+the path acceleration is constant (toppra's ``ParametrizeConstAccel`` model), which on this
+piecewise-quadratic path keeps joint accelerations linear within each interval and so within the
+limits. Joint velocities on a blend can bulge slightly between gridpoints, and the duration is
+rounded up to whole control periods, so the result is sampled at the control rate, checked, and
+uniformly slowed down (by the measured excess) until every sample respects every limit.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+from numpy.typing import ArrayLike
+from toppra.algorithm import TOPPRA
+from toppra.constraint import JointAccelerationConstraint, JointVelocityConstraint
+
+from graspplan.errors import InputError, SolverError
+from graspplan.timing.blended_path import BlendedPath, merge_duplicates
+from graspplan.timing.limits import limit_ratios
+from graspplan.timing.sampling import periods_to_cover, time_grid
+from graspplan.timing.trajectory import Segment, Trajectory
+from graspplan.tolerances import TOL
+from graspplan.timing.validation import check_joint_path, check_limit_vector, check_positive
+
+logger = logging.getLogger(__name__)
+
+_MAX_SLOWDOWNS = 8
+"""Uniform slow-downs tried before giving up; one is nearly always enough."""
+
+
+@dataclass(frozen=True)
+class PathVelocityProfile:
+    """A path velocity profile with constant path acceleration between gridpoints.
+
+    Attributes:
+        s: gridpoints (path positions), shape (N+1,), strictly increasing.
+        sd: path velocity ds/dt at each gridpoint, shape (N+1,), >= 0.
+        t: time at each gridpoint in s, shape (N+1,), t[0] == 0.
+        sdd: constant path acceleration on each grid interval, shape (N,).
+    """
+
+    s: np.ndarray
+    sd: np.ndarray
+    t: np.ndarray
+    sdd: np.ndarray
+
+    @classmethod
+    def from_velocities(cls, s: np.ndarray, sd: np.ndarray) -> PathVelocityProfile:
+        """Integrate gridpoint velocities: each interval is crossed at constant acceleration."""
+        ds = np.diff(s)
+        mean_speed = 0.5 * (sd[:-1] + sd[1:])
+        if np.any(mean_speed <= 0.0):
+            raise SolverError(f"toppra stalled: path velocity is zero on interval {np.argmin(mean_speed)}")
+        t = np.concatenate([[0.0], np.cumsum(ds / mean_speed)])
+        sdd = (sd[1:] ** 2 - sd[:-1] ** 2) / (2.0 * ds)
+        return cls(s=s, sd=sd, t=t, sdd=sdd)
+
+    @property
+    def duration(self) -> float:
+        """Time to traverse the whole path in s."""
+        return float(self.t[-1])
+
+    def evaluate(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Path position, velocity and acceleration at ``times`` (shape (m,), within [0, duration])."""
+        index = np.clip(np.searchsorted(self.t, times, side="right") - 1, 0, len(self.sdd) - 1)
+        dt = times - self.t[index]
+        sdd = self.sdd[index]
+        sd = np.maximum(self.sd[index] + sdd * dt, 0.0)
+        s = np.clip(self.s[index] + self.sd[index] * dt + 0.5 * sdd * dt**2, self.s[index], self.s[index + 1])
+        return s, sd, sdd
+
+
+def time_optimal(waypoints: ArrayLike, velocity_limits: ArrayLike, acceleration_limits: ArrayLike, *,
+                 control_rate_hz: float = 1000.0, max_deviation: float = 0.01, grid_intervals: int = 100,
+                 label: str = "motion") -> Trajectory:
+    """Fastest rest-to-rest motion along the waypoints within joint velocity and acceleration limits.
+
+    Args:
+        waypoints: configurations in rad/m, shape (N, n), N >= 1; consecutive duplicates (within
+            ``TOL.joint_equal``) are merged, and a single distinct point gives a one-sample
+            trajectory at rest.
+        velocity_limits: symmetric joint velocity limits in rad/s or m/s, shape (n,), > 0.
+        acceleration_limits: symmetric joint acceleration limits in rad/s^2 or m/s^2, shape (n,), > 0.
+        control_rate_hz: sampling rate of the result in Hz; the duration is rounded up to whole
+            periods.
+        max_deviation: how far (joint-space Euclidean, rad/m) the rounded corners may stray from the
+            straight segments, > 0. The result's ``max_deviation`` holds the bound actually used;
+            re-check collisions on the samples if the segments' clearance is smaller.
+        grid_intervals: about how many toppra grid intervals to spread over the path (plus a few
+            per corner); more is slightly faster motion and slower planning.
+        label: the label of the single segment of the result.
+
+    Returns:
+        A trajectory starting at ``waypoints[0]`` and ending at ``waypoints[-1]`` exactly, at rest,
+        with every sample within the limits.
+
+    Raises:
+        InputError: a malformed argument (named in the message).
+        SolverError: toppra found no parameterisation.
+    """
+    source = "time_optimal"
+    points = check_joint_path(waypoints, "waypoints", source)
+    n = points.shape[1]
+    vel = check_limit_vector(velocity_limits, n, "velocity_limits", source)
+    acc = check_limit_vector(acceleration_limits, n, "acceleration_limits", source)
+    period = 1.0 / check_positive(control_rate_hz, "control_rate_hz", source)
+    deviation = check_positive(max_deviation, "max_deviation", source)
+    if not isinstance(grid_intervals, int) or isinstance(grid_intervals, bool) or grid_intervals < 1:
+        raise InputError(f"expected an integer >= 1, got {grid_intervals!r}", source=source, field="grid_intervals")
+
+    points = merge_duplicates(points)
+    if len(points) == 1:
+        return Trajectory.at_rest(points[0], label)
+    path = BlendedPath(points, deviation)
+    profile = _optimal_profile(path, vel, acc, grid_intervals)
+
+    scale = 1.0  # wall time per profile time; > 1 slows the motion down uniformly
+    for _ in range(_MAX_SLOWDOWNS):
+        periods = periods_to_cover(profile.duration * scale, period)
+        scale = periods * period / profile.duration
+        trajectory = _sample(path, profile, time_grid(periods, period), scale, label)
+        ratios = limit_ratios(trajectory, vel, acc)
+        if ratios.worst <= 1.0 + TOL.limit_ratio:
+            logger.debug("timed %d waypoints: %.4f s (toppra %.4f s, slowed x%.6f), %d samples",
+                         len(points), trajectory.duration, profile.duration, scale, len(trajectory.t))
+            return trajectory
+        # Velocities scale with 1/scale and accelerations with 1/scale^2.
+        scale *= max(ratios.velocity, math.sqrt(ratios.acceleration))
+    raise SolverError(f"sampled trajectory still exceeds its limits after {_MAX_SLOWDOWNS} slow-downs "
+                      f"(worst ratio {ratios.worst:.6g})")
+
+
+def _optimal_profile(path: BlendedPath, vel: np.ndarray, acc: np.ndarray, grid_intervals: int) -> PathVelocityProfile:
+    gridpoints = path.gridpoints(grid_intervals)
+    instance = TOPPRA(list(_constraints(tuple(vel), tuple(acc))), path, gridpoints=gridpoints,
+                      solver_wrapper="seidel")
+    _, sd, _ = instance.compute_parameterization(0.0, 0.0)
+    if sd is None or not np.all(np.isfinite(sd)):
+        raise SolverError(f"toppra found no parameterisation: {instance.problem_data.return_code.value}")
+    # The LP solver can return -1e-17 for a zero squared velocity.
+    return PathVelocityProfile.from_velocities(gridpoints, np.maximum(sd, 0.0))
+
+
+@lru_cache(maxsize=8)
+def _constraints(vel: tuple[float, ...], acc: tuple[float, ...]) -> tuple[JointVelocityConstraint,
+                                                                         JointAccelerationConstraint]:
+    """toppra's joint limit constraints, reused across calls: building one formats its limits into
+    a description string, which costs more than a short toppra solve. They hold no per-path state."""
+    return JointVelocityConstraint(np.array(vel)), JointAccelerationConstraint(np.array(acc))
+
+
+def _sample(path: BlendedPath, profile: PathVelocityProfile, times: np.ndarray, scale: float,
+            label: str) -> Trajectory:
+    """Sample the motion at wall-clock ``times`` (s), running the profile ``scale`` times slower."""
+    s, sd, sdd = profile.evaluate(times / scale)
+    sd, sdd = sd / scale, sdd / scale**2
+    tangent, curvature = path(s, 1), path(s, 2)
+    q = path(s)
+    qd = tangent * sd[:, None]
+    qdd = curvature * (sd**2)[:, None] + tangent * sdd[:, None]
+    # Rest-to-rest at the exact waypoints, free of rounding in s and t.
+    q[0], q[-1] = path.waypoints[0], path.waypoints[-1]
+    qd[0] = qd[-1] = 0.0
+    return Trajectory(t=times, q=q, qd=qd, qdd=qdd, segments=(Segment(label, 0, len(times) - 1),),
+                      max_deviation=path.deviation_bound)
