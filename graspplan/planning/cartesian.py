@@ -1,0 +1,77 @@
+"""Small Cartesian moves of the tcp by Jacobian pseudo-inverse steps (approach and lift motions)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from graspplan.planning.problem import PlanningModel
+from graspplan.tolerances import TOL
+
+
+@dataclass(frozen=True)
+class StepLimits:
+    """Limits of one Cartesian step.
+
+    Attributes:
+        max_translation: largest tcp translation per step, m (Vahrenkamp et al.: 10 mm).
+        max_rotation: largest tcp rotation per step, rad (10 degrees).
+        damping: damping of the least-squares inverse (unit-free; 0 = plain pseudo-inverse).
+    """
+
+    max_translation: float = 0.01
+    max_rotation: float = math.radians(10.0)
+    damping: float = 1e-3
+
+    def __post_init__(self) -> None:
+        for name in ("max_translation", "max_rotation"):
+            value = getattr(self, name)
+            if not (value > 0 and math.isfinite(value)):
+                raise ValueError(f"{name}: expected a finite value > 0, got {value}")
+        if not self.damping >= 0:
+            raise ValueError(f"damping: expected >= 0, got {self.damping}")
+
+
+def rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Rotation vector (axis * angle, rad, shape (3,)) turning unit vector a onto unit vector b by the
+    smallest angle; zero if they are parallel (an anti-parallel pair also gives zero: no unique axis)."""
+    axis = np.cross(a, b)
+    s = float(np.linalg.norm(axis))
+    if s < TOL.unit_normal:
+        return np.zeros(3)
+    return axis / s * math.atan2(s, float(np.dot(a, b)))
+
+
+def damped_pinv_step(J: np.ndarray, twist: np.ndarray, damping: float) -> np.ndarray:
+    """Joint step dq (n_arm,) that best produces twist (6,) [v; w]: J^T (J J^T + d^2 I)^-1 twist."""
+    JJt = J @ J.T + damping**2 * np.eye(J.shape[0])
+    return J.T @ np.linalg.solve(JJt, twist)
+
+
+def cartesian_step(
+    model: PlanningModel,
+    x: np.ndarray,
+    p_target: np.ndarray,
+    z_target: np.ndarray | None,
+    limits: StepLimits,
+) -> np.ndarray:
+    """One step of the tcp toward position p_target (3,) and, if given, approach axis z_target (3,).
+
+    The whole twist is scaled down so that neither its translation nor its rotation exceeds the
+    limits; the hand coordinates of x are kept. Returns the new configuration (n,).
+    """
+    T = model.tcp_pose(x)
+    v = p_target - T[:3, 3]
+    w = np.zeros(3) if z_target is None else rotation_between(T[:3, 2], z_target)
+    scale = 1.0
+    nv, nw = float(np.linalg.norm(v)), float(np.linalg.norm(w))
+    if nv > limits.max_translation:
+        scale = min(scale, limits.max_translation / nv)
+    if nw > limits.max_rotation:
+        scale = min(scale, limits.max_rotation / nw)
+    J = model.tcp_jacobian(x)
+    x_new = np.array(x, dtype=float)
+    x_new[: model.n_arm] += damped_pinv_step(J, scale * np.concatenate([v, w]), limits.damping)
+    return x_new

@@ -1,0 +1,401 @@
+"""Grasp-RRT: one tree searching for an approach path and a force-closure grasp together.
+
+After Vahrenkamp, Asfour and Dillmann, "Simultaneous grasp and motion planning: humanoid robot
+ARMAR-III", IEEE Robotics & Automation Magazine 19(2), 2012. An RRT grows from the start
+configuration. With probability ``p_grasp`` an iteration is a grasp step instead of an exploration
+step: a tree node whose grasp centre point (tcp) is near the object is chosen so that approach
+directions spread evenly (nodes binned by the direction from the object centre to their tcp on a
+sphere; the least-used bin first), the grasp hypothesis is the closest point of the object with the
+hand turned toward it, and the tcp moves there by Jacobian pseudo-inverse steps (at most 10 mm and
+10 degrees each) that stop when trapped by a joint limit, a collision or a growing distance; every
+collision-free step joins the tree. At the object the hand closes until contact and the grasp is
+scored: enough contacts, force closure, epsilon at least a threshold. The planner stops at the first
+grasp that passes, or in anytime mode keeps the best by combined score for the whole budget.
+
+:class:`GraspRRT` is an ``ompl.base.Planner``; :func:`plan_grasp_rrt` runs one query and returns a
+:class:`~graspplan.planning.result.PlanResult`.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from ompl import base as ob
+from ompl import geometric as og
+
+from graspplan.planning.cartesian import StepLimits, cartesian_step
+from graspplan.planning.motion import DENSE_FACTOR, simplify_path
+from graspplan.planning.ompl_setup import seed_ompl
+from graspplan.planning.problem import GraspOutcome, GraspProblem
+from graspplan.planning.result import GraspChoice, PathSegment, PlanResult, PlanStats, PlanStatus
+from graspplan.planning.space import ConfigSpace, check_configuration
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class GraspRRTParams:
+    """Parameters of Grasp-RRT.
+
+    Attributes:
+        p_grasp: probability that an iteration is a grasp step, in [0, 1].
+        step_size: largest joint-space extension of an exploration step, rad.
+        resolution: joint-space resolution of collision checking along motions, rad.
+        limits: per-step limits of the approach and lift motions.
+        approach_steps: most Jacobian steps of one approach.
+        near_radius: nodes whose tcp is within this distance of the object centre are candidates
+            for a grasp step, m; with none that close, the node nearest the object is used.
+        grasp_distance: the hand closes when the approach ends with the tcp at most this far from
+            the object surface, m.
+        position_tolerance: the approach has reached its target within this distance, m.
+        direction_bins: number of approach-direction bins on the sphere around the object.
+        min_epsilon: smallest epsilon a grasp may have (unit-free, >= 0).
+        anytime: keep searching for the time budget and return the best grasp by score.
+        lift_height: height of the lift after closing, m (0: no lift).
+        lift_direction: lift direction in the world frame, shape (3,) (normalised here).
+    """
+
+    p_grasp: float = 0.1
+    step_size: float = 0.3
+    resolution: float = 0.02
+    limits: StepLimits = StepLimits()
+    approach_steps: int = 150
+    near_radius: float = 0.35
+    grasp_distance: float = 0.02
+    position_tolerance: float = 1e-3
+    direction_bins: int = 32
+    min_epsilon: float = 0.0
+    anytime: bool = False
+    lift_height: float = 0.1
+    lift_direction: tuple[float, float, float] = (0.0, 0.0, 1.0)
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.p_grasp <= 1.0:
+            raise ValueError(f"p_grasp: expected a probability in [0, 1], got {self.p_grasp}")
+        for name in ("step_size", "resolution", "near_radius", "grasp_distance", "position_tolerance"):
+            value = getattr(self, name)
+            if not (value > 0 and math.isfinite(value)):
+                raise ValueError(f"{name}: expected a finite value > 0, got {value}")
+        for name in ("approach_steps", "direction_bins"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name}: expected an integer >= 1, got {getattr(self, name)}")
+        if not (self.min_epsilon >= 0 and self.lift_height >= 0):
+            raise ValueError("min_epsilon and lift_height: expected values >= 0")
+        if np.linalg.norm(self.lift_direction) == 0:
+            raise ValueError("lift_direction: expected a non-zero vector")
+
+
+def sphere_directions(n: int) -> np.ndarray:
+    """n nearly evenly spread unit vectors (Fibonacci sphere), shape (n, 3)."""
+    i = np.arange(n) + 0.5
+    z = 1.0 - 2.0 * i / n
+    r = np.sqrt(1.0 - z * z)
+    phi = math.pi * (3.0 - math.sqrt(5.0)) * i
+    return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
+
+
+@dataclass(frozen=True)
+class _Candidate:
+    node: int  # tree index of the grasp configuration (hand in pre-shape)
+    approach_start: int  # tree index where the approach that reached it began
+    outcome: GraspOutcome
+    lift: np.ndarray  # (k, n) lift configurations after closing, k >= 1 (first = x_closed)
+
+
+class _Tree:
+    """Tree nodes with parents and cached tcp positions, in growable numpy arrays."""
+
+    def __init__(self, n: int, capacity: int = 1024):
+        self.X = np.zeros((capacity, n))
+        self.p_tcp = np.zeros((capacity, 3))
+        self.parent = np.full(capacity, -1, dtype=int)
+        self.size = 0
+
+    def add(self, x: np.ndarray, p_tcp: np.ndarray, parent: int) -> int:
+        if self.size == len(self.X):
+            self.X = np.vstack([self.X, np.zeros_like(self.X)])
+            self.p_tcp = np.vstack([self.p_tcp, np.zeros_like(self.p_tcp)])
+            self.parent = np.concatenate([self.parent, np.full(len(self.parent), -1, dtype=int)])
+        i = self.size
+        self.X[i], self.p_tcp[i], self.parent[i] = x, p_tcp, parent
+        self.size += 1
+        return i
+
+    def path_to(self, i: int) -> list[int]:
+        """Node indices from the root to node i."""
+        out = []
+        while i >= 0:
+            out.append(i)
+            i = int(self.parent[i])
+        return out[::-1]
+
+
+class GraspRRT(ob.Planner):
+    """Grasp-RRT as an OMPL planner.
+
+    Args:
+        cspace: the planning configuration space (its validity checker is ``problem.is_valid``).
+        problem: the query; the start state comes from the problem definition set on the planner.
+        params: planner parameters.
+        rng: the source of every random choice the planner makes.
+
+    ``solve`` takes a termination condition (or a time in s), reads the start from the problem
+    definition, adds the transit-plus-approach path to it on success and returns an OMPL
+    ``PlannerStatus``; :meth:`result` gives the full plan (segments, grasp, statistics).
+    """
+
+    def __init__(self, cspace: ConfigSpace, problem: GraspProblem, params: GraspRRTParams,
+                 rng: np.random.Generator):
+        super().__init__(cspace.si, "GraspRRT")
+        self._cspace = cspace
+        self._problem = problem
+        self._params = params
+        self._rng = rng
+        self._bins = sphere_directions(params.direction_bins)
+        self.clear()
+
+    # -- OMPL interface ---------------------------------------------------------------------------
+
+    def clear(self) -> None:
+        self._tree = _Tree(self._cspace.dim)
+        self._bin_of = np.zeros(1024, dtype=int)
+        self._bin_uses = np.zeros(len(self._bins), dtype=int)
+        self._tried = np.zeros(1024, dtype=bool)
+        self._candidates: list[_Candidate] = []
+        self._hypotheses = 0
+        self._evaluated = 0
+        self._iterations = 0
+        self._checks_before = self._cspace.checks
+        self._attached_checks = 0
+        self._elapsed = 0.0
+        self._start_valid = True
+
+    def solve(self, ptc) -> ob.PlannerStatus:
+        if isinstance(ptc, (int, float)):
+            ptc = ob.timedPlannerTerminationCondition(float(ptc))
+        t0 = time.perf_counter()
+        self.clear()
+        start = self.getPlannerInputStates().nextStart()
+        if start is None:
+            self._start_valid = False
+            return ob.PlannerStatus(ob.PlannerStatus.INVALID_START)
+        x0 = self._cspace.to_array(start)
+        if not self._cspace.is_valid(x0):
+            self._start_valid = False
+            return ob.PlannerStatus(ob.PlannerStatus.INVALID_START)
+        self._add(x0, -1)
+        while not ptc():
+            self._iterations += 1
+            if self._rng.random() < self._params.p_grasp:
+                self._grasp_step()
+            else:
+                self._explore_step()
+            if self._candidates and not self._params.anytime:
+                break
+        self._elapsed = time.perf_counter() - t0
+        if not self._candidates:
+            return ob.PlannerStatus(ob.PlannerStatus.TIMEOUT)
+        best = self._best()
+        path = og.PathGeometric(self._cspace.si, [self._cspace.to_state(self._tree.X[i])
+                                                  for i in self._tree.path_to(best.node)])
+        self.getProblemDefinition().addSolutionPath(path, False, 0.0, self.getName())
+        return ob.PlannerStatus(ob.PlannerStatus.EXACT_SOLUTION)
+
+    # -- tree growth ------------------------------------------------------------------------------
+
+    def _add(self, x: np.ndarray, parent: int) -> int:
+        p_tcp = self._problem.model.tcp_pose(x)[:3, 3]
+        i = self._tree.add(x, p_tcp, parent)
+        if i >= len(self._bin_of):
+            self._bin_of = np.concatenate([self._bin_of, np.zeros_like(self._bin_of)])
+            self._tried = np.concatenate([self._tried, np.zeros_like(self._tried)])
+        direction = p_tcp - self._problem.target.center
+        self._bin_of[i] = int(np.argmax(self._bins @ direction))
+        return i
+
+    def _explore_step(self) -> None:
+        n_arm = self._problem.model.n_arm
+        tree = self._tree
+        x_rand = tree.X[0].copy()  # hand coordinates stay in the start's pre-shape
+        x_rand[:n_arm] = self._rng.uniform(self._cspace.lower[:n_arm], self._cspace.upper[:n_arm])
+        d = np.linalg.norm(tree.X[: tree.size, :n_arm] - x_rand[:n_arm], axis=1)
+        i_near = int(np.argmin(d))
+        x_near = tree.X[i_near]
+        if d[i_near] > self._params.step_size:
+            x_rand = x_near + (x_rand - x_near) * (self._params.step_size / d[i_near])
+        if self._cspace.motion_valid(x_near, x_rand):
+            self._add(x_rand, i_near)
+
+    def _select_grasp_node(self) -> int | None:
+        """An untried node near the object from the least-used direction bin, or the untried node
+        nearest the object; None if every node has been tried."""
+        size = self._tree.size
+        untried = ~self._tried[:size]
+        if not untried.any():
+            return None
+        dist = np.linalg.norm(self._tree.p_tcp[:size] - self._problem.target.center, axis=1)
+        near = np.flatnonzero(untried & (dist <= self._params.near_radius))
+        if len(near) == 0:
+            candidates = np.flatnonzero(untried)
+            return int(candidates[np.argmin(dist[candidates])])
+        bins = self._bin_of[near]
+        used = np.unique(bins)
+        least = used[self._bin_uses[used] == self._bin_uses[used].min()]
+        chosen_bin = int(self._rng.choice(least))
+        self._bin_uses[chosen_bin] += 1
+        return int(self._rng.choice(near[bins == chosen_bin]))
+
+    def _grasp_step(self) -> None:
+        i = self._select_grasp_node()
+        if i is None:
+            return
+        self._tried[i] = True
+        problem, params = self._problem, self._params
+        x = self._tree.X[i].copy()
+        p_target = problem.target.closest_point(self._tree.p_tcp[i])
+        self._hypotheses += 1
+        node, previous = i, math.inf
+        for _ in range(params.approach_steps):
+            error = p_target - problem.model.tcp_pose(x)[:3, 3]
+            dist = float(np.linalg.norm(error))
+            if dist <= params.position_tolerance or dist > previous:
+                break  # reached, or the distance grows: trapped
+            previous = dist
+            # Turn the hand toward the target; near it the direction is ill-defined, keep the axis.
+            z_target = error / dist if dist > 5 * params.position_tolerance else None
+            x_new = cartesian_step(problem.model, x, p_target, z_target, params.limits)
+            if not self._cspace.within_bounds(x_new) or not self._cspace.motion_valid(x, x_new):
+                break  # trapped by a joint limit or a collision
+            node = self._add(x_new, node)
+            x = x_new
+        p_tcp = self._tree.p_tcp[node]
+        if np.linalg.norm(problem.target.closest_point(p_tcp) - p_tcp) > params.grasp_distance:
+            return
+        self._tried[node] = True
+        self._evaluated += 1
+        outcome = problem.evaluator.close_and_score(x)
+        if not (outcome.n_contacts >= problem.evaluator.required_contacts and outcome.force_closure
+                and outcome.epsilon >= params.min_epsilon):
+            return
+        lift = self._lift(outcome.x_closed)
+        if lift is None:
+            return
+        log.debug("grasp found at node %d: %d contacts, epsilon %.4f, score %.4f",
+                  node, outcome.n_contacts, outcome.epsilon, outcome.score)
+        self._candidates.append(_Candidate(node=node, approach_start=i, outcome=outcome, lift=lift))
+
+    def _lift(self, x_closed: np.ndarray) -> np.ndarray | None:
+        """Configurations lifting the closed hand by lift_height, (k, n); None if it is blocked."""
+        problem, params = self._problem, self._params
+        if params.lift_height == 0 or problem.is_valid_attached is None:
+            return x_closed[None, :]
+        direction = np.asarray(params.lift_direction, dtype=float)
+        T0 = problem.model.tcp_pose(x_closed)
+        p_goal = T0[:3, 3] + params.lift_height * direction / np.linalg.norm(direction)
+        z_keep = T0[:3, 2]
+        states, x = [x_closed], x_closed
+        for _ in range(params.approach_steps):
+            if np.linalg.norm(p_goal - problem.model.tcp_pose(x)[:3, 3]) <= params.position_tolerance:
+                return np.array(states)
+            x_new = cartesian_step(problem.model, x, p_goal, z_keep, params.limits)
+            if not self._cspace.within_bounds(x_new):
+                return None
+            for x_mid in self._cspace.interpolate(x, x_new):
+                self._attached_checks += 1
+                if not problem.is_valid_attached(x_mid):
+                    return None
+            states.append(x_new)
+            x = x_new
+        return None
+
+    # -- results ----------------------------------------------------------------------------------
+
+    def _best(self) -> _Candidate:
+        return max(self._candidates, key=lambda c: c.outcome.score)  # first one wins ties
+
+    def stats(self) -> PlanStats:
+        return PlanStats(
+            planning_time_s=self._elapsed,
+            tree_size=self._tree.size,
+            collision_checks=self._cspace.checks - self._checks_before + self._attached_checks,
+            grasp_hypotheses=self._hypotheses,
+            grasps_evaluated=self._evaluated,
+            iterations=self._iterations,
+        )
+
+    def result(self, seed: int | None = None) -> PlanResult:
+        """The plan of the last ``solve``: segments transit, approach, close (and lift)."""
+        model = self._problem.model
+        names = tuple(model.joint_names)
+        if not self._start_valid:
+            return PlanResult(status=PlanStatus.START_INVALID, planner="grasp_rrt", joint_names=names,
+                              stats=self.stats(), seed=seed,
+                              message="start configuration is outside the limits or in collision")
+        if not self._candidates:
+            status = PlanStatus.NO_GRASP_FOUND if self._evaluated or self._hypotheses else PlanStatus.TIMEOUT
+            return PlanResult(status=status, planner="grasp_rrt", joint_names=names, stats=self.stats(),
+                              seed=seed, message=f"no grasp passed within {self._elapsed:.3g} s "
+                              f"({self._hypotheses} hypotheses, {self._evaluated} closed)")
+        best = self._best()
+        nodes = self._tree.path_to(best.node)
+        k = nodes.index(best.approach_start)
+        transit = simplify_path(self._cspace, self._tree.X[nodes[: k + 1]])
+        approach = self._tree.X[nodes[k:]]
+        fine = self._cspace.resolution / DENSE_FACTOR
+        if not (self._cspace.path_valid(transit, fine) and self._cspace.path_valid(approach, fine)):
+            return PlanResult(status=PlanStatus.PATH_INVALID, planner="grasp_rrt", joint_names=names,
+                              stats=self.stats(), seed=seed, message="the plan failed the dense collision re-check")
+        x_grasp = approach[-1]
+        segments = [
+            PathSegment("transit", np.array([model.full_q(x) for x in transit])),
+            PathSegment("approach", np.array([model.full_q(x) for x in approach])),
+            PathSegment("close", np.array([model.full_q(x_grasp), model.full_q(best.outcome.x_closed)])),
+        ]
+        if len(best.lift) > 1:
+            segments.append(PathSegment("lift", np.array([model.full_q(x) for x in best.lift]), attached=True))
+        outcome = best.outcome
+        grasp = GraspChoice(
+            q_grasp=model.full_q(x_grasp),
+            q_closed=model.full_q(outcome.x_closed),
+            T_world_tcp=model.tcp_pose(x_grasp),
+            n_contacts=outcome.n_contacts,
+            force_closure=outcome.force_closure,
+            epsilon=outcome.epsilon,
+            score=outcome.score,
+            scores=outcome.scores,
+        )
+        return PlanResult(status=PlanStatus.SOLVED, planner="grasp_rrt", joint_names=names,
+                          segments=tuple(segments), grasp=grasp, stats=self.stats(), seed=seed)
+
+
+def plan_grasp_rrt(problem: GraspProblem, *, time_limit: float, seed: int,
+                   params: GraspRRTParams | None = None) -> PlanResult:
+    """Run Grasp-RRT on one query; deterministic under ``seed`` (wall-clock limits aside).
+
+    Bad input (a time limit <= 0, a start of the wrong shape) gives status INVALID_INPUT, a start
+    outside the limits or in collision START_INVALID; neither raises.
+    """
+    params = params or GraspRRTParams()
+    model = problem.model
+    names = tuple(model.joint_names)
+    if not (isinstance(time_limit, (int, float)) and math.isfinite(time_limit) and time_limit > 0):
+        return PlanResult(status=PlanStatus.INVALID_INPUT, planner="grasp_rrt", joint_names=names, seed=seed,
+                          message=f"time_limit: expected a finite number > 0 s, got {time_limit!r}")
+    try:
+        x_start = check_configuration(problem.x_start, len(model.coordinate_names), "x_start")
+    except ValueError as exc:
+        return PlanResult(status=PlanStatus.INVALID_INPUT, planner="grasp_rrt", joint_names=names, seed=seed,
+                          message=str(exc))
+    cspace = ConfigSpace(model.coordinate_names, model.lower, model.upper, problem.is_valid,
+                         resolution=params.resolution)
+    seed_ompl(seed)
+    planner = GraspRRT(cspace, problem, params, np.random.default_rng(seed))
+    pdef = ob.ProblemDefinition(cspace.si)
+    pdef.addStartState(cspace.to_state(x_start))
+    planner.setProblemDefinition(pdef)
+    planner.solve(ob.timedPlannerTerminationCondition(float(time_limit)))
+    return planner.result(seed=seed)

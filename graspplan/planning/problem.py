@@ -1,0 +1,111 @@
+"""What the planners need to know about the robot, the object and grasping, as small Protocols.
+
+The planners work in planning coordinates ``x`` = (arm joints, hand actuated coordinates), shape
+(n,) with n = n_arm + n_hand. Anything that provides these methods can be planned for: the real
+robot and scene (through an adapter over :mod:`graspplan.robot`, :mod:`graspplan.scene` and
+:mod:`graspplan.grasp`) or the planar toy arm of the tests.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from graspplan.planning.space import ValidityFn
+
+
+class PlanningModel(Protocol):
+    """Kinematics of the arm and hand in planning coordinates.
+
+    Attributes:
+        coordinate_names: names of the n planning coordinates (arm joints first).
+        lower, upper: bounds of the planning coordinates, shape (n,).
+        n_arm: number of arm joints (the first n_arm coordinates).
+        joint_names: names of the full robot joint vector q that plans are reported in.
+    """
+
+    coordinate_names: tuple[str, ...]
+    lower: np.ndarray
+    upper: np.ndarray
+    n_arm: int
+    joint_names: tuple[str, ...]
+
+    def full_q(self, x: np.ndarray) -> np.ndarray:
+        """Full robot joint vector for planning configuration x (couplings expanded)."""
+        ...
+
+    def tcp_pose(self, x: np.ndarray) -> np.ndarray:
+        """T_world_tcp, shape (4, 4): the grasp centre point; its z axis is the approach direction."""
+        ...
+
+    def tcp_jacobian(self, x: np.ndarray) -> np.ndarray:
+        """Geometric Jacobian [v; w] of the tcp in the world frame w.r.t. the arm joints, (6, n_arm)."""
+        ...
+
+
+class GraspTarget(Protocol):
+    """The object to grasp, as seen by the approach motion."""
+
+    center: np.ndarray
+    """A point inside the object (its centre of mass), world frame, shape (3,), m."""
+
+    def closest_point(self, p_world: np.ndarray) -> np.ndarray:
+        """The point of the object's surface closest to p_world (3,), world frame, shape (3,)."""
+        ...
+
+
+@dataclass(frozen=True)
+class GraspOutcome:
+    """What closing the hand at a configuration gave.
+
+    Attributes:
+        x_closed: planning configuration with the fingers closed on the object, shape (n,).
+        n_contacts: finger-object contacts.
+        force_closure: whether the contacts are in force closure.
+        epsilon: Ferrari-Canny epsilon (unit-free, >= 0; 0 without force closure).
+        score: combined score ranking grasps (higher is better).
+        scores: the named parts of the score.
+    """
+
+    x_closed: np.ndarray
+    n_contacts: int
+    force_closure: bool
+    epsilon: float
+    score: float
+    scores: dict[str, float] = field(default_factory=dict)
+
+
+class GraspEvaluator(Protocol):
+    """Closes the hand and scores the grasp (hand.close_until_contact + grasp analysis)."""
+
+    required_contacts: int
+    """Contacts a grasp needs: 3 for the three-finger hand, 2 per jaw pair for the gripper."""
+
+    def close_and_score(self, x: np.ndarray) -> GraspOutcome:
+        """Close the fingers from the pre-shape in x and score the resulting contacts."""
+        ...
+
+
+@dataclass(frozen=True)
+class GraspProblem:
+    """One grasp-planning query.
+
+    Attributes:
+        model: arm and hand kinematics.
+        is_valid: collision test of a planning configuration with the object as an obstacle.
+        target: the object to grasp.
+        evaluator: closes the hand and scores the grasp.
+        x_start: start configuration, shape (n,); its hand coordinates are the pre-shape the arm
+            moves with until the hand closes.
+        is_valid_attached: collision test with the object held in the hand (for the lift), or None
+            to plan no lift.
+    """
+
+    model: PlanningModel
+    is_valid: ValidityFn
+    target: GraspTarget
+    evaluator: GraspEvaluator
+    x_start: np.ndarray
+    is_valid_attached: ValidityFn | None = None

@@ -1,0 +1,258 @@
+"""What a planner returns: a status, the path in named segments, the chosen grasp and statistics.
+
+All types are frozen dataclasses with ``to_dict`` / ``from_dict`` (plain JSON-able values: lists of
+floats, strings, ints), so a result can be written to disk and read back unchanged.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+
+class PlanStatus(str, enum.Enum):
+    """Outcome of a planning query (the value is what ``to_dict`` writes)."""
+
+    SOLVED = "solved"
+    NO_GRASP_FOUND = "no_grasp_found"
+    TIMEOUT = "timeout"
+    START_INVALID = "start_invalid"
+    GOAL_INVALID = "goal_invalid"
+    INVALID_INPUT = "invalid_input"
+    PATH_INVALID = "path_invalid"  # a path was found but failed the dense re-check; it is not returned
+
+
+SEGMENT_NAMES = ("transit", "approach", "close", "lift")
+"""Segment names in the order they occur in a grasp plan (a motion-only plan has just "transit")."""
+
+
+def _array(values: Any, ndim: int, what: str) -> np.ndarray:
+    out = np.array(values, dtype=float)
+    if out.ndim != ndim:
+        raise ValueError(f"{what}: expected a {ndim}-d array, got shape {out.shape}")
+    out.setflags(write=False)
+    return out
+
+
+@dataclass(frozen=True)
+class PathSegment:
+    """One part of a plan, as waypoints joined by straight lines in joint space.
+
+    Attributes:
+        name: one of :data:`SEGMENT_NAMES`.
+        waypoints: joint values, shape (m, n_joints), rad / m; m >= 1. Consecutive segments share
+            their boundary waypoint.
+        attached: True when the object moves with the hand along this segment (the lift).
+    """
+
+    name: str
+    waypoints: np.ndarray
+    attached: bool = False
+
+    def __post_init__(self) -> None:
+        if self.name not in SEGMENT_NAMES:
+            raise ValueError(f"segment name {self.name!r}: expected one of {', '.join(SEGMENT_NAMES)}")
+        waypoints = _array(self.waypoints, 2, f"segment {self.name!r} waypoints")
+        if waypoints.shape[0] < 1:
+            raise ValueError(f"segment {self.name!r} has no waypoints")
+        object.__setattr__(self, "waypoints", waypoints)
+
+    @property
+    def length(self) -> float:
+        """Sum of Euclidean joint-space distances between consecutive waypoints (rad)."""
+        return float(np.linalg.norm(np.diff(self.waypoints, axis=0), axis=1).sum())
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"name": self.name, "waypoints": self.waypoints.tolist(), "attached": self.attached}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> PathSegment:
+        return cls(name=data["name"], waypoints=data["waypoints"], attached=bool(data["attached"]))
+
+
+@dataclass(frozen=True)
+class GraspChoice:
+    """The grasp a plan ends in.
+
+    Attributes:
+        q_grasp: joint values with the hand in its pre-shape at the grasp pose, shape (n_joints,).
+        q_closed: joint values with the fingers closed on the object, shape (n_joints,).
+        T_world_tcp: grasp centre frame at the grasp pose, shape (4, 4); z is the approach direction.
+        n_contacts: number of finger-object contacts after closing.
+        force_closure: whether the contacts are in force closure.
+        epsilon: Ferrari-Canny epsilon quality (unit-free, >= 0).
+        score: the combined score the planner ranked grasps by (higher is better).
+        scores: the named parts of ``score`` (e.g. quality, clearance, reachability).
+    """
+
+    q_grasp: np.ndarray
+    q_closed: np.ndarray
+    T_world_tcp: np.ndarray
+    n_contacts: int
+    force_closure: bool
+    epsilon: float
+    score: float
+    scores: dict[str, float] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "q_grasp", _array(self.q_grasp, 1, "q_grasp"))
+        object.__setattr__(self, "q_closed", _array(self.q_closed, 1, "q_closed"))
+        T = _array(self.T_world_tcp, 2, "T_world_tcp")
+        if T.shape != (4, 4):
+            raise ValueError(f"T_world_tcp: expected shape (4, 4), got {T.shape}")
+        object.__setattr__(self, "T_world_tcp", T)
+        object.__setattr__(self, "scores", {str(k): float(v) for k, v in self.scores.items()})
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "q_grasp": self.q_grasp.tolist(),
+            "q_closed": self.q_closed.tolist(),
+            "T_world_tcp": self.T_world_tcp.tolist(),
+            "n_contacts": self.n_contacts,
+            "force_closure": self.force_closure,
+            "epsilon": self.epsilon,
+            "score": self.score,
+            "scores": dict(self.scores),
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> GraspChoice:
+        return cls(
+            q_grasp=data["q_grasp"],
+            q_closed=data["q_closed"],
+            T_world_tcp=data["T_world_tcp"],
+            n_contacts=int(data["n_contacts"]),
+            force_closure=bool(data["force_closure"]),
+            epsilon=float(data["epsilon"]),
+            score=float(data["score"]),
+            scores=dict(data["scores"]),
+        )
+
+
+@dataclass(frozen=True)
+class PlanStats:
+    """Statistics of one planning query.
+
+    Attributes:
+        planning_time_s: wall-clock time spent in the planner, s.
+        tree_size: number of states in the search tree(s) at the end.
+        collision_checks: number of state validity checks made.
+        grasp_hypotheses: number of grasp hypotheses (approach targets) tried.
+        grasps_evaluated: number of times the hand was closed and the grasp scored.
+        iterations: planner iterations (exploration plus grasp steps).
+    """
+
+    planning_time_s: float = 0.0
+    tree_size: int = 0
+    collision_checks: int = 0
+    grasp_hypotheses: int = 0
+    grasps_evaluated: int = 0
+    iterations: int = 0
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "planning_time_s": self.planning_time_s,
+            "tree_size": self.tree_size,
+            "collision_checks": self.collision_checks,
+            "grasp_hypotheses": self.grasp_hypotheses,
+            "grasps_evaluated": self.grasps_evaluated,
+            "iterations": self.iterations,
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> PlanStats:
+        return cls(
+            planning_time_s=float(data["planning_time_s"]),
+            tree_size=int(data["tree_size"]),
+            collision_checks=int(data["collision_checks"]),
+            grasp_hypotheses=int(data["grasp_hypotheses"]),
+            grasps_evaluated=int(data["grasps_evaluated"]),
+            iterations=int(data["iterations"]),
+        )
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """The answer to a planning query.
+
+    Attributes:
+        status: the outcome; ``segments`` is non-empty exactly when it is ``SOLVED``.
+        planner: name of the planner that produced it.
+        joint_names: names of the columns of every segment's waypoints.
+        segments: the path, in the order of :data:`SEGMENT_NAMES` (a subset of them).
+        grasp: the chosen grasp, None for motion-only plans and unsolved queries.
+        stats: planning statistics.
+        seed: the seed the query ran with.
+        message: a human-readable reason for an unsolved status ('' when solved).
+    """
+
+    status: PlanStatus
+    planner: str
+    joint_names: tuple[str, ...]
+    segments: tuple[PathSegment, ...] = ()
+    grasp: GraspChoice | None = None
+    stats: PlanStats = field(default_factory=PlanStats)
+    seed: int | None = None
+    message: str = ""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "status", PlanStatus(self.status))
+        object.__setattr__(self, "joint_names", tuple(self.joint_names))
+        object.__setattr__(self, "segments", tuple(self.segments))
+        if (self.status is PlanStatus.SOLVED) != bool(self.segments):
+            raise ValueError(f"status {self.status.value} with {len(self.segments)} segments: "
+                             "a solved plan needs a path and an unsolved one must have none")
+        n = len(self.joint_names)
+        for segment in self.segments:
+            if segment.waypoints.shape[1] != n:
+                raise ValueError(f"segment {segment.name!r} has {segment.waypoints.shape[1]} columns, "
+                                 f"expected {n} (one per joint name)")
+
+    @property
+    def solved(self) -> bool:
+        return self.status is PlanStatus.SOLVED
+
+    @property
+    def path(self) -> np.ndarray:
+        """All waypoints in order, shared segment boundaries once, shape (m, n_joints)."""
+        if not self.segments:
+            return np.zeros((0, len(self.joint_names)))
+        parts = [self.segments[0].waypoints]
+        parts += [segment.waypoints[1:] for segment in self.segments[1:]]
+        return np.vstack(parts)
+
+    def segment(self, name: str) -> PathSegment:
+        """The segment called ``name``; KeyError naming the segments present if there is none."""
+        for segment in self.segments:
+            if segment.name == name:
+                return segment
+        present = ", ".join(s.name for s in self.segments) or "none"
+        raise KeyError(f"no segment {name!r}; segments present: {present}")
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "status": self.status.value,
+            "planner": self.planner,
+            "joint_names": list(self.joint_names),
+            "segments": [segment.to_dict() for segment in self.segments],
+            "grasp": None if self.grasp is None else self.grasp.to_dict(),
+            "stats": self.stats.to_dict(),
+            "seed": self.seed,
+            "message": self.message,
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> PlanResult:
+        return cls(
+            status=PlanStatus(data["status"]),
+            planner=data["planner"],
+            joint_names=tuple(data["joint_names"]),
+            segments=tuple(PathSegment.from_dict(s) for s in data["segments"]),
+            grasp=None if data["grasp"] is None else GraspChoice.from_dict(data["grasp"]),
+            stats=PlanStats.from_dict(data["stats"]),
+            seed=data["seed"],
+            message=data["message"],
+        )

@@ -1,0 +1,144 @@
+"""A planar toy problem for the planners: a 3-link arm with a 2-jaw hand, circle obstacles, a disc.
+
+The arm moves in the world xy plane (z = 0) from a base at the origin. Coordinates x = (q1, q2, q3,
+u): three revolute joints (rad) and the jaw opening u in [0, 1] (ignored by collision). Links are
+segments; the palm is a segment across the end of the last link; the tcp (grasp centre) sits
+``TCP_OFFSET`` ahead of the palm, its z axis along the last link. Collision = a link or the palm
+within ``MARGIN`` of an obstacle circle or of the target disc.
+
+Closing the toy hand: the jaws close along the tcp y axis on a line ``REACH`` ahead of the tcp;
+a grasp has two contacts where that line crosses the disc, in force closure when the line lies in
+both friction cones (angle to the inward normals at most atan(mu)).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from graspplan.planning.problem import GraspOutcome, GraspProblem
+
+LINKS = (0.5, 0.4, 0.3)
+TCP_OFFSET = 0.04
+PALM_HALF_WIDTH = 0.04
+REACH = 0.045
+MARGIN = 0.005
+
+
+def segment_point_distance(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> float:
+    ab = b - a
+    t = np.clip(np.dot(p - a, ab) / np.dot(ab, ab), 0.0, 1.0)
+    return float(np.linalg.norm(a + t * ab - p))
+
+
+class PlanarArm:
+    coordinate_names = ("q1", "q2", "q3", "u")
+    lower = np.array([-math.pi, -2.6, -2.6, 0.0])
+    upper = np.array([math.pi, 2.6, 2.6, 1.0])
+    n_arm = 3
+    joint_names = coordinate_names
+
+    def full_q(self, x):
+        return np.asarray(x, dtype=float).copy()
+
+    def joints(self, x) -> np.ndarray:
+        """Joint positions and the flange, shape (4, 3)."""
+        angles = np.cumsum(x[:3])
+        points = [np.zeros(3)]
+        for length, angle in zip(LINKS, angles):
+            points.append(points[-1] + length * np.array([math.cos(angle), math.sin(angle), 0.0]))
+        return np.array(points)
+
+    def tcp_pose(self, x):
+        theta = float(np.sum(x[:3]))
+        c, s = math.cos(theta), math.sin(theta)
+        T = np.eye(4)
+        T[:3, 0] = (0.0, 0.0, 1.0)
+        T[:3, 1] = (s, -c, 0.0)
+        T[:3, 2] = (c, s, 0.0)
+        T[:3, 3] = self.joints(x)[-1] + TCP_OFFSET * T[:3, 2]
+        return T
+
+    def tcp_jacobian(self, x):
+        p = self.tcp_pose(x)[:3, 3]
+        J = np.zeros((6, 3))
+        for i, joint in enumerate(self.joints(x)[:3]):
+            J[:3, i] = np.cross([0.0, 0.0, 1.0], p - joint)
+            J[5, i] = 1.0
+        return J
+
+    def segments(self, x) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Links and the palm as segments."""
+        points = self.joints(x)
+        T = self.tcp_pose(x)
+        palm = [points[-1] - PALM_HALF_WIDTH * T[:3, 1], points[-1] + PALM_HALF_WIDTH * T[:3, 1]]
+        return [(points[i], points[i + 1]) for i in range(3)] + [tuple(palm)]
+
+
+@dataclass(frozen=True)
+class Disc:
+    center: np.ndarray
+    radius: float
+
+    def closest_point(self, p_world):
+        d = p_world - self.center
+        return self.center + self.radius * d / np.linalg.norm(d)
+
+
+def make_validity(arm: PlanarArm, circles: list[tuple[np.ndarray, float]]):
+    def is_valid(x) -> bool:
+        for a, b in arm.segments(x):
+            for c, r in circles:
+                if segment_point_distance(a, b, c) < r + MARGIN:
+                    return False
+        return True
+
+    return is_valid
+
+
+@dataclass
+class JawEvaluator:
+    arm: PlanarArm
+    disc: Disc
+    mu: float = 0.5
+    required_contacts: int = 2
+
+    def close_and_score(self, x):
+        T = self.arm.tcp_pose(x)
+        y, z = T[:3, 1], T[:3, 2]
+        line_point = T[:3, 3] + REACH * z
+        offset = line_point - self.disc.center
+        along = float(np.dot(offset, y))
+        perp = offset - along * y
+        h2 = self.disc.radius**2 - float(np.dot(perp, perp))
+        x_closed = np.array(x, dtype=float)
+        if h2 <= 0:
+            x_closed[3] = 0.0
+            return GraspOutcome(x_closed=x_closed, n_contacts=0, force_closure=False, epsilon=0.0, score=0.0)
+        h = math.sqrt(h2)
+        contacts = [self.disc.center + perp + s * h * y for s in (-1.0, 1.0)]
+        normals = [(self.disc.center - c) / self.disc.radius for c in contacts]
+        # Jaw j pushes along +y (contact 0) or -y (contact 1): angle between push and inward normal.
+        angles = [math.acos(np.clip(np.dot(n, s * y), -1.0, 1.0)) for n, s in zip(normals, (1.0, -1.0))]
+        half_angle = math.atan(self.mu)
+        worst = max(angles)
+        closure = worst <= half_angle
+        epsilon = (half_angle - worst) / half_angle if closure else 0.0
+        x_closed[3] = 1.0 - min(1.0, 2 * h / 0.2)  # jaws stop at the chord
+        return GraspOutcome(x_closed=x_closed, n_contacts=2, force_closure=closure, epsilon=epsilon,
+                            score=epsilon, scores={"quality": epsilon})
+
+
+START = np.array([-1.2, 0.6, 0.4, 1.0])
+TARGET = Disc(center=np.array([0.55, 0.55, 0.0]), radius=0.06)
+OBSTACLES = [(np.array([0.35, 0.3, 0.0]), 0.07), (np.array([0.85, 0.45, 0.0]), 0.07)]
+
+
+def make_problem(start=START, obstacles=OBSTACLES, target: Disc = TARGET, *, lift: bool = True) -> GraspProblem:
+    arm = PlanarArm()
+    is_valid = make_validity(arm, list(obstacles) + [(target.center, target.radius)])
+    is_valid_attached = make_validity(arm, list(obstacles)) if lift else None
+    return GraspProblem(model=arm, is_valid=is_valid, target=target, evaluator=JawEvaluator(arm, target),
+                        x_start=np.asarray(start, dtype=float), is_valid_attached=is_valid_attached)
