@@ -26,9 +26,10 @@ import fcl
 import numpy as np
 
 from graspplan.scene.acm import AllowedCollisionMatrix, acm_for, shape_pairs
-from graspplan.scene.geometry import fcl_object_geometry, fcl_transform
+from graspplan.robot.geometry import fcl_transform
+from graspplan.scene.geometry import fcl_object_geometry
 from graspplan.scene.objects import SceneObject
-from graspplan.scene.shapes import SPHERE_PAD_M, RobotShapes
+from graspplan.scene.shapes import SPHERE_PAD_M, RobotShapes, set_pose
 
 log = logging.getLogger(__name__)
 
@@ -268,10 +269,7 @@ class CollisionWorld:
         return env, own, a, b
 
     def _place(self, row: int, T: np.ndarray) -> fcl.CollisionObject:
-        obj = self._moving.fcl_objects[row]
-        obj.setRotation(T[:3, :3])
-        obj.setTranslation(T[:3, 3])
-        return obj
+        return set_pose(self._moving.fcl_objects[row], T)
 
     def _narrow(self, T_shapes, rows, self_pairs, *, first_only: bool):
         """Run fcl on candidate pairs.

@@ -6,6 +6,7 @@ import fcl
 import numpy as np
 import trimesh
 
+from graspplan.robot.geometry import fcl_transform
 from graspplan.scene.objects import SceneObject
 
 _OVERLAP_SAMPLES = 2000
@@ -32,11 +33,6 @@ def bvh_from_mesh(mesh: trimesh.Trimesh) -> fcl.BVHModel:
     bvh.addSubModel(np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces, dtype=np.int32))
     bvh.endModel()
     return bvh
-
-
-def fcl_transform(T: np.ndarray) -> fcl.Transform:
-    """fcl transform of a (4, 4) homogeneous matrix."""
-    return fcl.Transform(np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]))
 
 
 def _surface_points(obj: SceneObject, rng: np.random.Generator) -> np.ndarray:

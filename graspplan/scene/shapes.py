@@ -16,6 +16,13 @@ import numpy as np
 SPHERE_PAD_M = 1e-6
 
 
+def set_pose(obj: fcl.CollisionObject, T: np.ndarray) -> fcl.CollisionObject:
+    """Move an fcl object to a (4, 4) pose (cheaper than building an fcl.Transform) and return it."""
+    obj.setRotation(T[:3, :3])
+    obj.setTranslation(T[:3, 3])
+    return obj
+
+
 def _enclosing_sphere(shape) -> tuple[np.ndarray, float]:
     """Centre (3,) in the shape frame and radius [m] of a sphere enclosing the shape."""
     kind, p = shape.kind, shape.params
@@ -83,7 +90,4 @@ class RobotShapes:
 
     def place(self, i: int, T_world_shape: np.ndarray) -> fcl.CollisionObject:
         """Move shape i's fcl object to a (4, 4) pose and return it."""
-        obj = self.objects[i]
-        obj.setRotation(T_world_shape[:3, :3])
-        obj.setTranslation(T_world_shape[:3, 3])
-        return obj
+        return set_pose(self.objects[i], T_world_shape)

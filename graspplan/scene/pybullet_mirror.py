@@ -1,0 +1,129 @@
+"""The same collision geometry in pybullet, as an independent reference for the fcl world.
+
+Every static object and every robot (or attached-object) shape of a :class:`CollisionWorld`
+becomes one pybullet body of the same geometry in an explicit DIRECT client: primitives as
+pybullet primitives, robot convex shapes as pybullet convex hulls of the same vertices, mesh
+objects as static triangle meshes. :meth:`PybulletMirror.in_collision` places the shapes where
+the world's forward kinematics puts them and asks pybullet's ``getClosestPoints`` about exactly
+the pairs the world checks. Used by the agreement tests and the collision benchmark.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+# pybullet reports a contact distance for pairs closer than this query threshold [m].
+_QUERY_DISTANCE_M = 0.0
+
+
+def _collision_shape(pybullet, client: int, kind: str, params, mesh, *, static: bool) -> int:
+    if kind == "box":
+        return pybullet.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[0.5 * e for e in params], physicsClientId=client)
+    if kind == "sphere":
+        return pybullet.createCollisionShape(pybullet.GEOM_SPHERE, radius=params[0], physicsClientId=client)
+    if kind == "cylinder":
+        return pybullet.createCollisionShape(
+            pybullet.GEOM_CYLINDER, radius=params[0], height=params[1], physicsClientId=client
+        )
+    if kind == "capsule":
+        return pybullet.createCollisionShape(
+            pybullet.GEOM_CAPSULE, radius=params[0], height=params[1], physicsClientId=client
+        )
+    vertices = np.asarray(mesh.vertices, dtype=float).tolist()
+    if static:
+        # a concave triangle mesh (pybullet allows it for static bodies only)
+        indices = np.asarray(mesh.faces, dtype=int).ravel().tolist()
+        return pybullet.createCollisionShape(
+            pybullet.GEOM_MESH, vertices=vertices, indices=indices, physicsClientId=client
+        )
+    return pybullet.createCollisionShape(pybullet.GEOM_MESH, vertices=vertices, physicsClientId=client)
+
+
+class PybulletMirror:
+    """pybullet bodies mirroring a collision world's geometry (its current state).
+
+    Args:
+        world: the :class:`CollisionWorld` to mirror; rebuild the mirror after attach/detach or
+            inside ``closing()`` to mirror those states.
+    """
+
+    def __init__(self, world):
+        import pybullet
+
+        self._p = pybullet
+        self._world = world
+        self.client = pybullet.connect(pybullet.DIRECT)
+        static = world._static
+        self._static_ids = []
+        for obj in static.objects:
+            kind, params = (obj.primitive.kind, obj.primitive.params) if obj.primitive else ("mesh", ())
+            shape = _collision_shape(pybullet, self.client, kind, params, obj.mesh, static=True)
+            position, orientation = _pose(obj.T_world_obj)
+            self._static_ids.append(
+                pybullet.createMultiBody(0.0, shape, -1, position, orientation, physicsClientId=self.client)
+            )
+        moving = world._moving
+        robot_shapes = world.robot.collision_shapes
+        self._moving_ids = []
+        for i in range(len(moving.names)):
+            if i < len(robot_shapes):
+                s = robot_shapes[i]
+                kind, params, mesh = s.kind, s.params, s.mesh
+            else:  # the attached target: a convex hull of it, as a moving body must be convex
+                target = world.target
+                kind, params = (target.primitive.kind, target.primitive.params) if target.primitive else ("convex", ())
+                mesh = target.mesh
+            shape = _collision_shape(pybullet, self.client, kind, params, mesh, static=False)
+            self._moving_ids.append(pybullet.createMultiBody(0.0, shape, -1, physicsClientId=self.client))
+        for body in self._static_ids + self._moving_ids:
+            # pybullet inflates convex hulls by a 1 mm collision margin; fcl's geometry has none
+            pybullet.changeDynamics(body, -1, collisionMargin=0.0, physicsClientId=self.client)
+        env_s, env_e = np.nonzero(moving.env_mask)
+        self._env_pairs = [(self._moving_ids[s], self._static_ids[e]) for s, e in zip(env_s, env_e)]
+        self._self_pairs = [(self._moving_ids[a], self._moving_ids[b]) for a, b in moving.self_pairs]
+
+    def close(self) -> None:
+        """Disconnect the pybullet client."""
+        if self.client is not None:
+            self._p.disconnect(physicsClientId=self.client)
+            self.client = None
+
+    def __enter__(self) -> PybulletMirror:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def _place(self, T_shapes: np.ndarray) -> None:
+        for body, T in zip(self._moving_ids, T_shapes):
+            position, orientation = _pose(T)
+            self._p.resetBasePositionAndOrientation(body, position, orientation, physicsClientId=self.client)
+
+    def _shape_poses(self, q: np.ndarray) -> np.ndarray:
+        world = self._world
+        return world._moving_poses(world.robot.link_transforms(np.asarray(q, dtype=float))[None])[0]
+
+    def in_collision(self, q: np.ndarray) -> bool:
+        """pybullet's verdict at configuration q (n_dof,): any checked pair at negative distance."""
+        self._place(self._shape_poses(q))
+        for a, b in self._env_pairs + self._self_pairs:
+            points = self._p.getClosestPoints(a, b, _QUERY_DISTANCE_M, physicsClientId=self.client)
+            if any(point[8] < 0.0 for point in points):
+                return True
+        return False
+
+    def min_distance(self, q: np.ndarray, max_distance: float, *, include_self: bool = True) -> float:
+        """Smallest signed distance [m] over the checked pairs at q (robot-scene, and robot-self
+        unless ``include_self`` is False), capped at ``max_distance``."""
+        self._place(self._shape_poses(q))
+        best = max_distance
+        for a, b in self._env_pairs + (self._self_pairs if include_self else []):
+            for point in self._p.getClosestPoints(a, b, max_distance, physicsClientId=self.client):
+                best = min(best, point[8])
+        return float(best)
+
+
+def _pose(T: np.ndarray) -> tuple[list[float], list[float]]:
+    """pybullet position and (x, y, z, w) quaternion of a (4, 4) transform."""
+    return T[:3, 3].tolist(), Rotation.from_matrix(T[:3, :3]).as_quat().tolist()

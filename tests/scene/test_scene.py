@@ -1,0 +1,146 @@
+import numpy as np
+import pytest
+import yaml
+
+import graspplan
+from graspplan.errors import ConfigError, RobotError, SceneError
+
+MINIMAL = {
+    "name": "mini",
+    "robot": "panda_gripper",
+    "target": {
+        "name": "cube",
+        "primitive": {"type": "box", "extents": [0.05, 0.05, 0.05]},
+        "pose": {"xyz": [0.5, 0.0, 0.026]},
+        "mass": 0.1,
+    },
+    "obstacles": [
+        {"name": "table", "primitive": {"type": "box", "extents": [0.6, 0.8, 0.04]}, "pose": {"xyz": [0.6, 0.0, -0.02]}}
+    ],
+}
+
+
+def _write(tmp_path, data, name="scene.yaml"):
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def _variant(**changes):
+    data = yaml.safe_load(yaml.safe_dump(MINIMAL))  # deep copy
+    for dotted, value in changes.items():
+        node = data
+        *parents, leaf = dotted.split(".")
+        for key in parents:
+            node = node[int(key)] if key.isdigit() else node[key]
+        node[leaf] = value
+    return data
+
+
+def test_shipped_scene_loads_with_a_graspable_target(shipped_scene, scene_name, robot_name):
+    scene = shipped_scene(scene_name, robot_name)
+    assert scene.name == scene_name and scene.path.name == f"{scene_name}.yaml"
+    assert scene.robot.name == robot_name
+    assert scene.hand is scene.robot.hand
+    size = np.sort(scene.target.mesh.extents)
+    assert 0.05 <= size[1] <= 0.08, "the target must be 5-8 cm across its second-largest extent"
+    assert scene.target.mass > 0
+    assert not scene.collision.in_collision(scene.q_start)
+    reach = np.linalg.norm(scene.target.T_world_obj[:3, 3] - scene.robot.T_world_base[:3, 3])
+    assert reach < 0.8  # the Panda reaches about 0.85 m
+
+
+def test_tabletop_has_four_or_more_objects_around_the_target(tabletop):
+    scene = tabletop
+    p_target = scene.target.T_world_obj[:3, 3]
+    near = [o for o in scene.obstacles if o.name != "table" and np.linalg.norm(o.T_world_obj[:3, 3] - p_target) < 0.25]
+    assert len(near) >= 4
+
+
+def test_shelf_target_is_inside_a_compartment(shipped_scene):
+    scene = shipped_scene("shelf", "panda_gripper")
+    lo, hi = scene.target.mesh_world.bounds
+    boards = {o.name: o.mesh_world.bounds for o in scene.obstacles if o.name.startswith("board")}
+    assert boards["board_low"][1][2] <= lo[2] and hi[2] <= boards["board_middle"][0][2]
+
+
+def test_robot_argument_overrides_the_file(tmp_path):
+    path = _write(tmp_path, _variant(robot="no_such_robot"))
+    scene = graspplan.load_scene(path, robot="panda_gripper")
+    assert scene.robot.name == "panda_gripper"
+
+
+def test_base_pose_places_the_robot(tmp_path):
+    path = _write(tmp_path, _variant(base={"xyz": [-0.1, 0.2, 0.0], "rpy": [0.0, 0.0, 0.5]}))
+    scene = graspplan.load_scene(path)
+    np.testing.assert_allclose(scene.robot.T_world_base[:3, 3], [-0.1, 0.2, 0.0])
+
+
+def test_unknown_robot_names_file_field_and_choices(tmp_path):
+    path = _write(tmp_path, _variant(robot="ur5_magic"))
+    with pytest.raises(RobotError, match=r"scene\.yaml: robot: unknown robot 'ur5_magic'; available robots: .*panda_gripper"):
+        graspplan.load_scene(path)
+
+
+def test_unknown_key_names_file_and_key_path(tmp_path):
+    data = _variant()
+    data["obstacles"][0]["colour"] = "red"
+    with pytest.raises(ConfigError, match=r"scene\.yaml: obstacles\[0\]\.colour: unknown key"):
+        graspplan.load_scene(_write(tmp_path, data))
+
+
+def test_wrong_type_names_key_path(tmp_path):
+    path = _write(tmp_path, _variant(**{"target.mass": "heavy"}))
+    with pytest.raises(ConfigError, match=r"scene\.yaml: target\.mass: Input should be a valid number"):
+        graspplan.load_scene(path)
+
+
+def test_target_without_geometry_is_rejected(tmp_path):
+    data = _variant()
+    del data["target"]["primitive"]
+    with pytest.raises(ConfigError, match=r"scene\.yaml: target: .*exactly one of 'mesh' or 'primitive'"):
+        graspplan.load_scene(_write(tmp_path, data))
+
+
+def test_missing_target_mesh_names_the_field(tmp_path):
+    data = _variant()
+    data["target"] = {"name": "ghost", "mesh": {"path": "ghost.obj"}, "mass": 0.1, "pose": {"xyz": [0.5, 0, 0.1]}}
+    with pytest.raises(SceneError, match=r"scene\.yaml: target\.mesh\.path: mesh file not found"):
+        graspplan.load_scene(_write(tmp_path, data))
+
+
+def test_object_inside_the_table_names_both(tmp_path):
+    path = _write(tmp_path, _variant(**{"target.pose": {"xyz": [0.5, 0.0, 0.0]}}))  # half sunk in
+    with pytest.raises(SceneError, match=r"scene\.yaml: target: object 'cube' starts inside 'table' \(obstacles\[0\]\) by 2[0-9]\.\d mm"):
+        graspplan.load_scene(path)
+
+
+def test_object_inside_another_obstacle_names_both(tmp_path):
+    data = _variant()
+    data["obstacles"].append(
+        {"name": "ball", "mesh": {"path": "pybullet_data:soccerball.obj", "scale": 0.06}, "pose": {"xyz": [0.52, 0.0, 0.05]}}
+    )
+    with pytest.raises(SceneError, match=r"target: object 'cube' starts inside 'ball' \(obstacles\[1\]\)"):
+        graspplan.load_scene(_write(tmp_path, data))
+
+
+def test_resting_contact_is_allowed(tmp_path):
+    path = _write(tmp_path, _variant(**{"target.pose": {"xyz": [0.5, 0.0, 0.025]}}))  # exactly on the top
+    assert graspplan.load_scene(path).target.name == "cube"
+
+
+def test_q_start_of_the_wrong_length_names_the_field(tmp_path):
+    path = _write(tmp_path, _variant(q_start=[0.0, 0.1]))
+    with pytest.raises(SceneError, match=r"scene\.yaml: q_start: expected 9 joint values"):
+        graspplan.load_scene(path)
+
+
+def test_duplicate_names_are_rejected(tmp_path):
+    data = _variant()
+    data["obstacles"][0]["name"] = "cube"
+    with pytest.raises(ConfigError, match=r"repeated: cube"):
+        graspplan.load_scene(_write(tmp_path, data))
+
+
+def test_shipped_files_are_the_ones_tested(scenes_dir):
+    assert sorted(p.stem for p in scenes_dir.glob("*.yaml")) == sorted(["narrow_bin", "shelf", "tabletop_clutter"])
