@@ -279,10 +279,9 @@ class Hand:
     def _close_group(self, T_world_palm, u0, direction, shapes, obj, max_steps, resolution):
         """Closing parameter t (u = u0 + t * direction) where the shapes first touch the object, and
         the shapes touching there ([] when the limit is reached without contact)."""
-        with np.errstate(divide="ignore"):
-            bounds = np.where(direction > 0, (self.u_upper - u0) / direction,
-                              np.where(direction < 0, (self.u_lower - u0) / direction, np.inf))
-        t_max = max(float(np.min(bounds)), 0.0)
+        moving = direction != 0
+        room = np.where(direction[moving] > 0, self.u_upper[moving] - u0[moving], self.u_lower[moving] - u0[moving])
+        t_max = max(float(np.min(room / direction[moving])), 0.0)
         hit = self._colliding(T_world_palm, u0, shapes, obj)
         if hit:  # already touching (or penetrating) at the pre-shape: the finger does not move
             return 0.0, hit
@@ -307,26 +306,40 @@ class Hand:
 
     def _contact(self, shapes, poses, obj, obj_mesh, T_world_obj, finger: str) -> HandContact:
         """Contact of one link: fcl's nearest object point (or contact point if penetrating), projected
-        onto the mesh; the inward normal is the flipped normal of the nearest face."""
+        onto the mesh; the inward normal is the flipped normal of the nearest face (at an edge or a
+        vertex, of the adjacent face that best faces the finger)."""
         best = None
         for s, o in zip(shapes, self._collision_objects(shapes, poses)):
             result = fcl.DistanceResult()
             d = fcl.distance(o, obj, fcl.DistanceRequest(enable_nearest_points=True), result)
-            point = np.asarray(result.nearest_points[1], dtype=float)
+            p_link, p_object = (np.asarray(p, dtype=float) for p in result.nearest_points)
+            approach = p_object - p_link  # finger -> object, the direction the finger pushes
             if d <= 0:  # penetration: fcl gives no nearest points, use a contact point instead
                 collision = fcl.CollisionResult()
                 fcl.collide(o, obj, fcl.CollisionRequest(enable_contact=True), collision)
                 d = -max(c.penetration_depth for c in collision.contacts)
-                point = np.asarray(collision.contacts[0].pos, dtype=float)
+                p_object, approach = np.asarray(collision.contacts[0].pos, dtype=float), np.zeros(3)
             if best is None or d < best[0]:
-                best = (d, point)
-        T_obj_world = np.linalg.inv(T_world_obj)
-        p_obj = T_obj_world[:3, :3] @ best[1] + T_obj_world[:3, 3]
+                best = (d, p_object, approach)
+        R_world_obj, p_world_obj = T_world_obj[:3, :3], T_world_obj[:3, 3]
+        p_obj = R_world_obj.T @ (best[1] - p_world_obj)
         closest, _, triangle = trimesh.proximity.closest_point(obj_mesh, p_obj[None, :])
-        n_obj = -obj_mesh.face_normals[triangle[0]]
-        position = T_world_obj[:3, :3] @ closest[0] + T_world_obj[:3, 3]
-        normal = T_world_obj[:3, :3] @ n_obj
-        return HandContact(position, normal / np.linalg.norm(normal), shapes[0].link, finger)
+        inward = -_adjacent_face_normals(obj_mesh, closest[0], int(triangle[0]))
+        n_obj = inward[np.argmax(inward @ (R_world_obj.T @ best[2]))]
+        position = R_world_obj @ closest[0] + p_world_obj
+        return HandContact(position, R_world_obj @ n_obj, shapes[0].link, finger)
+
+
+def _adjacent_face_normals(mesh: trimesh.Trimesh, point: np.ndarray, triangle: int, tol: float = 1e-7) -> np.ndarray:
+    """Outward normals (k, 3) of the faces within ``tol`` (m) of ``point``, a point on the surface;
+    ``triangle`` (the closest face) comes first."""
+    candidates = np.array([f for f in mesh.triangles_tree.intersection(np.r_[point - tol, point + tol])
+                           if f != triangle], dtype=int)
+    faces = [triangle]
+    if len(candidates):
+        on = trimesh.triangles.closest_point(mesh.triangles[candidates], np.repeat(point[None, :], len(candidates), 0))
+        faces += list(candidates[np.linalg.norm(on - point, axis=1) <= tol])
+    return mesh.face_normals[faces]
 
 
 def _fcl_mesh_object(mesh: trimesh.Trimesh, T_world_obj: np.ndarray) -> fcl.CollisionObject:

@@ -1,0 +1,173 @@
+"""Hand: couplings, pre-shapes, floating-hand kinematics, and closing on objects until contact."""
+
+import fcl
+import numpy as np
+import pytest
+import trimesh
+from scipy.spatial.transform import Rotation
+
+from graspplan.grasp import analyze
+from graspplan.robot.geometry import fcl_geometry, fcl_transform
+
+DISTAL_RATIO = 0.342857  # 48/140, the BH8 outer/inner link ranges
+
+
+def pose(xyz, rotvec=(0.0, 0.0, 0.0)):
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_rotvec(rotvec).as_matrix()
+    T[:3, 3] = xyz
+    return T
+
+
+def link_distance(robot_hand, link, u, T_world_palm, point):
+    """Distance (m) from ``point`` (world) to the collision geometry of a hand link."""
+    poses = robot_hand.link_transforms(u, T_world_palm)
+    index = robot_hand.link_names.index(link)
+    shapes = [s for s in robot_hand._shapes if s.link == link]
+    probe = fcl.CollisionObject(fcl.Sphere(1e-9), fcl.Transform(point))
+    return min(fcl.distance(fcl.CollisionObject(fcl_geometry(s), fcl_transform(poses[index] @ s.T_link_shape)), probe,
+                            fcl.DistanceRequest(), fcl.DistanceResult()) for s in shapes)
+
+
+def test_couplings(panda_gripper, panda_barrett):
+    hand = panda_barrett.hand
+    assert hand.actuated_names == ("spread", "f1_flex", "f2_flex", "f3_flex")
+    q = dict(zip(hand.joint_names, hand.expand([0.5, 1.0, 2.0, 0.3])))
+    assert q["bh_f1_spread_joint"] == q["bh_f2_spread_joint"] == 0.5
+    assert q["bh_f2_prox_joint"] == 2.0 and q["bh_f2_dist_joint"] == pytest.approx(2.0 * DISTAL_RATIO)
+    assert q["bh_f3_dist_joint"] == pytest.approx(0.3 * DISTAL_RATIO)
+    np.testing.assert_allclose(hand.contract(hand.expand([0.5, 1.0, 2.0, 0.3])), [0.5, 1.0, 2.0, 0.3])
+    # panda_finger_joint2 mimics joint1
+    np.testing.assert_array_equal(panda_gripper.hand.expand([0.03]), [0.03, 0.03])
+
+
+def test_preshapes(panda_gripper, panda_barrett):
+    for robot in (panda_gripper, panda_barrett):
+        hand = robot.hand
+        assert {"open", "wide", "pinch"} <= set(hand.preshapes)
+        for u in hand.preshapes.values():
+            assert np.all(u >= hand.u_lower) and np.all(u <= hand.u_upper)
+    assert "spherical" in panda_barrett.hand.preshapes
+    assert panda_gripper.hand.preshapes["wide"][0] == 0.04
+
+
+def test_floating_hand_matches_arm_kinematics(robot):
+    hand = robot.hand
+    rng = np.random.default_rng(21)
+    palm = robot.link_index(hand.palm_link)
+    rows = [robot.link_index(n) for n in hand.link_names]
+    for _ in range(5):
+        u = rng.uniform(hand.u_lower, hand.u_upper)
+        q = rng.uniform(robot.lower, robot.upper)
+        q[robot.hand_indices] = hand.expand(u)
+        Ts = robot.link_transforms(q)
+        np.testing.assert_allclose(hand.link_transforms(u, Ts[palm]), Ts[rows], atol=1e-12)
+        np.testing.assert_allclose(hand.link_transforms_batch(u[None], Ts[palm])[0], Ts[rows], atol=1e-12)
+
+
+def test_spherical_spread_puts_fingers_120_degrees_apart(panda_barrett):
+    hand = panda_barrett.hand
+    spread = hand.preshapes["spherical"][0]
+    tips = [hand.link_names.index(f"bh_f{k}_dist") for k in (1, 2, 3)]
+    straight = hand.link_transforms([spread, 0, 0, 0], np.eye(4))[tips, :2, 3]
+    bent = hand.link_transforms([spread, 1, 1, 1], np.eye(4))[tips, :2, 3]
+    directions = (bent - straight) / np.linalg.norm(bent - straight, axis=1, keepdims=True)
+    for a, b in ((0, 1), (1, 2), (0, 2)):
+        assert np.degrees(np.arccos(directions[a] @ directions[b])) == pytest.approx(120.0, abs=0.01)
+
+
+def check_contacts_on(hand, result, T_world_palm, on_surface, inward_normal, fingers):
+    assert result.finger_stopped_by_contact == (True,) * len(fingers)
+    assert sorted(c.finger for c in result.contacts) == sorted(fingers)
+    for c in result.contacts:
+        assert on_surface(c.position) < 1e-3  # on the object's surface
+        assert link_distance(hand, c.link, result.u, T_world_palm, c.position) < 1e-3  # and touching the finger
+        assert np.linalg.norm(c.normal) == pytest.approx(1.0)
+        assert c.normal @ inward_normal(c.position) > 0.99
+
+
+@pytest.mark.parametrize("T_world_palm", [np.eye(4), pose([0.3, -0.2, 0.5], [0.4, -1.0, 2.0])])
+def test_barrett_closes_on_a_cylinder_in_force_closure(panda_barrett, T_world_palm):
+    hand = panda_barrett.hand
+    radius, axis_len = 0.03, 0.2
+    cylinder = trimesh.creation.cylinder(radius=radius, height=axis_len, sections=64)
+    T_palm_obj = pose([0.0, 0.0, 0.175])  # upright, its side facing the three fingers
+    T_world_obj = T_world_palm @ T_palm_obj
+    result = hand.close_until_contact(T_world_palm, hand.preshapes["spherical"], cylinder, T_world_obj)
+
+    def local(p):
+        return np.linalg.inv(T_world_obj)[:3] @ np.r_[p, 1.0]
+
+    def on_surface(p):
+        x, y, z = local(p)
+        return abs(np.hypot(x, y) - radius) if abs(z) < axis_len / 2 - 1e-3 else np.inf
+
+    def inward(p):
+        x, y, _ = local(p)
+        return T_world_obj[:3, :3] @ (-np.array([x, y, 0.0]) / np.hypot(x, y))
+
+    check_contacts_on(hand, result, T_world_palm, on_surface, inward, ("f1", "f2", "f3"))
+    grasp = analyze([c.to_grasp_contact(friction=0.5) for c in result.contacts], center_of_mass=T_world_obj[:3, 3])
+    assert grasp.force_closure
+    np.testing.assert_allclose(result.q_hand, hand.expand(result.u))
+
+
+def test_barrett_closes_on_a_box_in_force_closure(panda_barrett):
+    hand = panda_barrett.hand
+    extents = np.array([0.05, 0.1, 0.2])
+    box = trimesh.creation.box(extents=extents)
+    T_world_obj = pose([0.0, 0.0, 0.175])
+    result = hand.close_until_contact(np.eye(4), hand.preshapes["open"], box, T_world_obj)
+
+    def on_surface(p):  # distance to the nearest x face, for points within the face
+        local = p - T_world_obj[:3, 3]
+        inside = np.all(np.abs(local[1:]) <= extents[1:] / 2)
+        return abs(abs(local[0]) - extents[0] / 2) if inside else np.inf
+
+    def inward(p):  # fingers 1 and 2 push on the +x face, finger 3 on the -x face
+        return np.array([-np.sign(p[0] - T_world_obj[0, 3]), 0.0, 0.0])
+
+    check_contacts_on(hand, result, np.eye(4), on_surface, inward, ("f1", "f2", "f3"))
+    assert analyze([c.to_grasp_contact(friction=0.5) for c in result.contacts]).force_closure
+    # without friction three contacts cannot hold a box
+    assert not analyze([c.to_grasp_contact(model="frictionless") for c in result.contacts]).force_closure
+
+
+def test_panda_gripper_closes_on_a_box(panda_gripper):
+    hand = panda_gripper.hand
+    width = 0.04
+    box = trimesh.creation.box(extents=[width, width, width])
+    T_world_palm = pose([0.1, 0.2, 0.3], [0.0, 0.5, 0.0])
+    T_world_obj = T_world_palm @ hand.T_palm_tcp @ pose([0.0, 0.0, -0.005])
+    result = hand.close_until_contact(T_world_palm, hand.preshapes["open"], box, T_world_obj)
+    assert result.finger_stopped_by_contact == (True, True)
+    assert len(result.contacts) == 2
+    a, b = result.contacts
+    assert a.normal @ b.normal == pytest.approx(-1.0, abs=1e-9)
+    # the jaws close along the hand's y axis and stop at the box faces, half a width from the centre
+    assert abs(a.normal @ T_world_palm[:3, 1]) == pytest.approx(1.0)
+    assert result.u[0] == pytest.approx(width / 2, abs=3e-4)
+    for c in result.contacts:
+        assert link_distance(hand, c.link, result.u, T_world_palm, c.position) < 1e-3
+
+
+def test_fingers_without_an_object_close_to_their_limit(panda_barrett):
+    hand = panda_barrett.hand
+    far = pose([1.0, 1.0, 1.0])
+    result = hand.close_until_contact(np.eye(4), hand.preshapes["open"], trimesh.creation.icosphere(radius=0.05), far)
+    assert result.contacts == () and result.finger_stopped_by_contact == (False, False, False)
+    np.testing.assert_allclose(result.u[1:], hand.u_upper[1:])
+    assert result.u[0] == hand.preshapes["open"][0]
+
+
+def test_finger_touching_at_the_preshape_does_not_move(panda_barrett):
+    hand = panda_barrett.hand
+    # a small ball overlapping finger 3's proximal link at the open pre-shape, away from fingers 1, 2
+    T_world_obj = pose([-0.045, 0.0, 0.12])
+    result = hand.close_until_contact(np.eye(4), hand.preshapes["open"], trimesh.creation.icosphere(radius=0.012),
+                                      T_world_obj)
+    assert result.finger_stopped_by_contact == (False, False, True)
+    assert result.u[3] == 0.0 and result.u[1] == pytest.approx(hand.u_upper[1])
+    (contact,) = result.contacts
+    assert contact.link == "bh_f3_prox"
+    assert np.linalg.norm(contact.position - T_world_obj[:3, 3]) == pytest.approx(0.012, abs=1e-3)
