@@ -18,7 +18,6 @@ import ruckig
 from numpy.typing import ArrayLike
 
 from graspplan.errors import InputError, SolverError
-from graspplan.timing.blended_path import polyline_distance
 from graspplan.timing.limits import limit_ratios
 from graspplan.timing.trajectory import Segment, Trajectory
 from graspplan.timing.validation import check_configuration, check_joint_vector, check_limit_vector, check_positive
@@ -45,10 +44,10 @@ def jerk_limited(q_start: ArrayLike, q_goal: ArrayLike, velocity_limits: ArrayLi
         label: the label of the single segment of the result.
 
     Returns:
-        A trajectory from ``q_start`` to ``q_goal`` (exactly, at rest). Its ``max_deviation`` is the
-        largest distance of a sample from the segment q_start..q_goal: 0 unless a start velocity
-        away from the goal, or too fast to stop in time, carries the motion along the line beyond
-        an end of the segment.
+        A trajectory from ``q_start`` to ``q_goal`` (exactly, at rest), every sample on the line
+        between them (within ``TOL.joint_equal``). Its ``max_deviation`` bounds how far the motion
+        runs along the line past an end of the segment q_start..q_goal: 0 unless a start velocity
+        away from the goal, or too fast to stop in time, makes it turn.
 
     Raises:
         InputError: a malformed argument, or a start state off the line (named in the message).
@@ -98,7 +97,7 @@ def jerk_limited(q_start: ArrayLike, q_goal: ArrayLike, velocity_limits: ArrayLi
     if off_line > TOL.joint_equal * max(1.0, float(np.linalg.norm(direction))):
         raise SolverError(f"ruckig left the straight line by {off_line:.3g} (phase synchronisation failed)")
     trajectory = Trajectory(t=t, q=q, qd=qd, qdd=qdd, segments=(Segment(label, 0, periods),),
-                            max_deviation=float(np.max(polyline_distance(q, np.array([start, goal])))))
+                            max_deviation=_overshoot(q, qd, qdd, start, direction, period))
     ratios = limit_ratios(trajectory, vel, acc, jerk)
     if ratios.worst > 1.0 + TOL.limit_ratio:
         raise SolverError(f"ruckig's samples exceed the limits (worst ratio {ratios.worst:.9g})")
@@ -110,7 +109,7 @@ def _check_start_state(state: np.ndarray, direction: np.ndarray, limit: np.ndarr
     """A start velocity/acceleration must lie on the motion's line (or the motion cannot) and within limits."""
     over = np.flatnonzero(np.abs(state) > limit)
     if over.size:
-        raise InputError(f"entry {over[0]} is {state[over[0]]!r}, beyond its limit {limit[over[0]]!r}",
+        raise InputError(f"entry {over[0]} is {float(state[over[0]])!r}, beyond its limit {float(limit[over[0]])!r}",
                          source=source, field=name)
     if not np.any(state):
         return
@@ -122,6 +121,22 @@ def _check_start_state(state: np.ndarray, direction: np.ndarray, limit: np.ndarr
             1.0, float(np.linalg.norm(state))):
         raise InputError("must be parallel to q_goal - q_start so the motion can stay on the straight line",
                          source=source, field=name)
+
+
+def _overshoot(q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, start: np.ndarray, direction: np.ndarray,
+               period: float) -> float:
+    """How far (joint-space distance) a motion on the line runs past either end of the segment.
+
+    A motion that never moves backward along the line goes monotonically from start to goal and
+    stays on the segment. Otherwise it turns somewhere: the farthest sample, plus what the turn
+    can add between samples, at most |acceleration| * period^2 / 8 (zero speed at the turn).
+    """
+    if np.all(qd @ direction >= -TOL.zero):
+        return 0.0
+    length = float(np.linalg.norm(direction))
+    r = (q - start) @ direction / length**2  # line parameter: 0 at the start, 1 at the goal
+    beyond = length * max(0.0, -float(np.min(r)), float(np.max(r)) - 1.0)
+    return beyond + 0.125 * period**2 * float(np.max(np.linalg.norm(qdd, axis=1)))
 
 
 def _distance_from_line(points: np.ndarray, origin: np.ndarray, direction: np.ndarray) -> float:

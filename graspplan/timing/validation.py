@@ -52,7 +52,7 @@ def check_limit_vector(value: ArrayLike, n: int, name: str, source: str) -> np.n
     bad = np.flatnonzero(array <= 0.0)
     if bad.size:
         raise InputError(
-            f"entry {bad[0]} is {array[bad[0]]!r}, expected every limit > 0", source=source, field=name
+            f"entry {bad[0]} is {float(array[bad[0]])!r}, expected every limit > 0", source=source, field=name
         )
     return array
 
@@ -80,4 +80,4 @@ def _check_finite(array: np.ndarray, name: str, source: str) -> None:
     if bad.size:
         index = tuple(int(i) for i in bad[0])
         where = index[0] if len(index) == 1 else index
-        raise InputError(f"entry {where} is {array[index]!r}, expected finite values", source=source, field=name)
+        raise InputError(f"entry {where} is {float(array[index])!r}, expected finite values", source=source, field=name)

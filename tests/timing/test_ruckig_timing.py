@@ -1,0 +1,95 @@
+import re
+
+import numpy as np
+import pytest
+
+from graspplan.errors import InputError
+from graspplan.timing import check_limits, jerk_limited, limit_ratios, polyline_distance
+
+from .conftest import PANDA_ACC, PANDA_JERK, PANDA_VEL, SLACK
+
+
+def distance_from_line(q, start, goal):
+    unit = (goal - start) / np.linalg.norm(goal - start)
+    relative = q - start
+    return np.linalg.norm(relative - np.outer(relative @ unit, unit), axis=1)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_random_segments_stay_on_the_line_and_within_limits(seed):
+    rng = np.random.default_rng(seed)
+    start = rng.uniform(-2.0, 2.0, 7)
+    goal = start + rng.normal(scale=[0.02, 0.1, 0.5][seed % 3], size=7)
+    # Every other case starts moving toward the goal at half the allowed speed.
+    direction = (goal - start) / np.abs(goal - start).max()
+    qd_start = 0.5 * direction * PANDA_VEL.min() if seed % 2 else None
+    trajectory = jerk_limited(start, goal, PANDA_VEL, PANDA_ACC, PANDA_JERK, control_rate_hz=1000.0,
+                              qd_start=qd_start, label="approach")
+    assert distance_from_line(trajectory.q, start, goal).max() <= 1e-9
+    assert check_limits(trajectory, PANDA_VEL, PANDA_ACC, PANDA_JERK) <= 1.0 + SLACK
+    np.testing.assert_array_equal(trajectory.q[[0, -1]], [start, goal])
+    np.testing.assert_array_equal(trajectory.qd[-1], 0.0)
+    np.testing.assert_allclose(trajectory.qd[0], 0.0 if qd_start is None else qd_start, atol=1e-12)
+    np.testing.assert_allclose(np.diff(trajectory.t), 1e-3, rtol=1e-9)
+    # A fast start may overshoot the goal along the line; the overshoot is what is reported.
+    sampled = polyline_distance(trajectory.q, np.array([start, goal])).max()
+    assert sampled <= trajectory.max_deviation + 1e-12
+    assert trajectory.max_deviation <= sampled + 1e-5  # the turning point lies between samples
+    if qd_start is None:
+        assert trajectory.max_deviation <= 1e-9
+    assert trajectory.segments[0].label == "approach"
+
+
+def test_long_one_joint_move_reaches_every_limit():
+    trajectory = jerk_limited([0.0], [3.0], [1.0], [2.0], [10.0], control_rate_hz=1000.0)
+    ratios = limit_ratios(trajectory, [1.0], [2.0], [10.0])
+    assert min(ratios.velocity, ratios.acceleration, ratios.jerk) >= 0.99
+    # Jerk phases of a/j = 0.2 s, so T = L/v + v/a + a/j = 3 + 0.5 + 0.2 s, rounded up to a period.
+    assert trajectory.duration == pytest.approx(3.7, abs=1e-3)
+
+
+def test_derivatives_agree_with_finite_differences():
+    trajectory = jerk_limited(np.zeros(3), [0.3, -0.2, 0.1], PANDA_VEL[:3], PANDA_ACC[:3], PANDA_JERK[:3],
+                              control_rate_hz=1000.0)
+    h = 1e-3
+    # The jerk is piecewise constant, so central differences err by at most ~ h * jerk step.
+    central_qd = (trajectory.q[2:] - trajectory.q[:-2]) / (2 * h)
+    central_qdd = (trajectory.qd[2:] - trajectory.qd[:-2]) / (2 * h)
+    np.testing.assert_allclose(central_qd, trajectory.qd[1:-1], atol=h**2 * PANDA_JERK.max())
+    np.testing.assert_allclose(central_qdd, trajectory.qdd[1:-1], atol=h * PANDA_JERK.max())
+
+
+def test_start_velocity_away_from_the_goal_overshoots_on_the_line_and_reports_it():
+    start, goal = np.zeros(2), np.array([0.1, 0.1])
+    trajectory = jerk_limited(start, goal, [1.0, 1.0], [5.0, 5.0], [50.0, 50.0], qd_start=[-0.5, -0.5])
+    assert distance_from_line(trajectory.q, start, goal).max() <= 1e-9
+    behind = -np.min(trajectory.q[:, 0]) * np.sqrt(2)  # how far it went past the start
+    assert behind > 0.01
+    assert behind <= trajectory.max_deviation <= behind + 1e-5
+
+
+def test_same_start_and_goal_at_rest_is_one_sample():
+    trajectory = jerk_limited([0.1, 0.2], [0.1, 0.2], [1.0, 1.0], [1.0, 1.0], [1.0, 1.0], label="close")
+    assert trajectory.t.tolist() == [0.0] and trajectory.segments[0].label == "close"
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field", "message"),
+    [
+        ({"qd_start": [0.1, 0.0]}, "qd_start", "parallel to q_goal - q_start"),
+        ({"qdd_start": [0.0, 0.3]}, "qdd_start", "parallel"),
+        ({"qd_start": [3.0, 3.0]}, "qd_start", "beyond its limit"),
+        ({"q_goal": [0.0, 0.0], "qd_start": [0.1, 0.1]}, "qd_start", "cannot stop on the spot"),
+        ({"q_goal": [1.0, 1.0, 1.0]}, "q_goal", "expected shape (2,)"),
+        ({"q_start": [[0.0, 0.0]]}, "q_start", "expected shape (n,)"),
+        ({"jerk_limits": [1.0, 0.0]}, "jerk_limits", "expected every limit > 0"),
+        ({"control_rate_hz": -5.0}, "control_rate_hz", "expected a finite number > 0"),
+    ],
+)
+def test_bad_input_names_the_argument(kwargs, field, message):
+    arguments = {"q_start": [0.0, 0.0], "q_goal": [1.0, 1.0], "velocity_limits": [1.0, 1.0],
+                 "acceleration_limits": [1.0, 1.0], "jerk_limits": [10.0, 10.0]}
+    arguments.update(kwargs)
+    with pytest.raises(InputError, match=re.escape(message)) as info:
+        jerk_limited(**arguments)
+    assert info.value.field == field

@@ -1,0 +1,120 @@
+import numpy as np
+import pytest
+from toppra import ParametrizeConstAccel
+
+from graspplan.errors import InputError
+from graspplan.timing import BlendedPath, check_limits, limit_ratios, polyline_distance, time_optimal
+from graspplan.timing.toppra_timing import _optimal_profile, _sample
+
+from .conftest import PANDA_ACC, PANDA_VEL, SLACK, random_path
+
+
+def test_one_joint_trapezoid_worked_example():
+    # 2 rad at v = 1 rad/s, a = 2 rad/s^2: accelerate 0.5 s, cruise 1.5 s, brake 0.5 s -> 2.5 s.
+    trajectory = time_optimal([[0.0], [2.0]], [1.0], [2.0], control_rate_hz=1000.0)
+    assert 2.5 <= trajectory.duration <= 2.5 * 1.005 + 1e-3
+    # Cruising at the limit, less the slow-down that rounds 2.5 s up to whole periods (<= 1 ms).
+    assert trajectory.qd[trajectory.t.size // 2, 0] == pytest.approx(1.0 / (1.0 + 1e-3 / 2.5), rel=1e-4)
+
+
+def test_straight_diagonal_is_limited_by_the_most_constrained_joint():
+    # Direction (0.6, 0.8), length 5: path speed <= min(1/0.6, 1/0.8) = 1.25, path acceleration
+    # <= min(1/0.6, 2/0.8) = 5/3 -> 5/1.25 + 1.25/(5/3) = 4.75 s; joint 2 reaches its limit.
+    trajectory = time_optimal([[0.0, 0.0], [3.0, 4.0]], [1.0, 1.0], [1.0, 2.0])
+    assert 4.75 <= trajectory.duration <= 4.75 * 1.005 + 1e-3
+    cruise = trajectory.qd[trajectory.t.size // 2]
+    np.testing.assert_allclose(cruise, [0.75, 1.0], rtol=1e-3 / 4.75)
+    assert polyline_distance(trajectory.q, np.array([[0.0, 0.0], [3.0, 4.0]])).max() < 1e-12
+
+
+@pytest.mark.parametrize(("seed", "count", "max_deviation"), [(0, 2, 0.01), (1, 5, 0.01), (2, 12, 0.05),
+                                                              (3, 25, 0.002), (4, 30, 0.02)])
+def test_random_paths_respect_limits_endpoints_and_deviation(seed, count, max_deviation):
+    waypoints = random_path(np.random.default_rng(seed), count)
+    trajectory = time_optimal(waypoints, PANDA_VEL, PANDA_ACC, control_rate_hz=500.0,
+                              max_deviation=max_deviation, label="transit")
+    assert check_limits(trajectory, PANDA_VEL, PANDA_ACC) <= 1.0 + SLACK
+    np.testing.assert_array_equal(trajectory.q[[0, -1]], waypoints[[0, -1]])
+    np.testing.assert_array_equal(trajectory.qd[[0, -1]], 0.0)
+    np.testing.assert_allclose(np.diff(trajectory.t), 1.0 / 500.0, rtol=1e-9)
+    assert trajectory.max_deviation <= max_deviation * (1 + 1e-12)
+    assert polyline_distance(trajectory.q, waypoints).max() <= trajectory.max_deviation + 1e-12
+    assert trajectory.segments[0].label == "transit"
+
+
+def test_long_path_saturates_a_limit():
+    waypoints = random_path(np.random.default_rng(7), 25)
+    ratios = limit_ratios(time_optimal(waypoints, PANDA_VEL, PANDA_ACC), PANDA_VEL, PANDA_ACC)
+    assert max(ratios.velocity, ratios.acceleration) >= 0.99
+    assert ratios.acceleration >= 0.95  # every rest-to-rest start accelerates at a limit
+
+
+def test_samples_agree_with_toppra_constant_acceleration_parametrizer():
+    waypoints = random_path(np.random.default_rng(8), 8)
+    path = BlendedPath(waypoints, 0.01)
+    profile = _optimal_profile(path, PANDA_VEL, PANDA_ACC, 100)
+    times = np.linspace(0.0, profile.duration, 777)
+    ours = _sample(path, profile, times, 1.0, "motion")
+    reference = ParametrizeConstAccel(path, profile.s, profile.sd)
+    assert reference.duration == pytest.approx(profile.duration, rel=1e-12)
+    inner = slice(1, -1)  # the end samples are pinned to the exact waypoints / rest
+    np.testing.assert_allclose(ours.q[inner], reference(times[inner], 0), atol=1e-9)
+    np.testing.assert_allclose(ours.qd[inner], reference(times[inner], 1), atol=1e-9)
+    np.testing.assert_allclose(ours.qdd[inner], reference(times[inner], 2), atol=1e-7)
+
+
+def test_velocities_and_accelerations_are_derivatives_of_the_samples():
+    waypoints = random_path(np.random.default_rng(9), 10)
+    trajectory = time_optimal(waypoints, PANDA_VEL, PANDA_ACC, control_rate_hz=2000.0)
+    h = np.diff(trajectory.t)[:, None]
+    # Trapezoid rule on each step: exact to O(h^3) where the motion is smooth. The path
+    # acceleration switches at toppra's gridpoints, so a few percent of steps straddle a jump.
+    velocity_error = np.abs(np.diff(trajectory.q, axis=0) / h - 0.5 * (trajectory.qd[1:] + trajectory.qd[:-1]))
+    acceleration_error = np.abs(np.diff(trajectory.qd, axis=0) / h - 0.5 * (trajectory.qdd[1:] + trajectory.qdd[:-1]))
+    assert np.mean(velocity_error.max(axis=1) < 1e-9) > 0.97
+    assert np.mean(acceleration_error.max(axis=1) < 1e-8) > 0.97
+    assert velocity_error.max() < 0.5 * h[0, 0] * 2 * PANDA_ACC.max()
+    assert acceleration_error.max() < 2 * PANDA_ACC.max()
+
+
+def test_zero_length_paths_give_one_sample_at_rest():
+    for waypoints in ([[0.1, 0.2]], [[0.1, 0.2], [0.1, 0.2]], [[0.1, 0.2]] * 3):
+        trajectory = time_optimal(waypoints, [1.0, 1.0], [1.0, 1.0], label="close")
+        assert trajectory.t.tolist() == [0.0]
+        np.testing.assert_array_equal(trajectory.q, [[0.1, 0.2]])
+        assert trajectory.segments[0].label == "close"
+
+
+def test_consecutive_duplicates_do_not_change_the_motion():
+    waypoints = random_path(np.random.default_rng(10), 4)
+    plain = time_optimal(waypoints, PANDA_VEL, PANDA_ACC)
+    doubled = time_optimal(np.repeat(waypoints, 2, axis=0), PANDA_VEL, PANDA_ACC)
+    np.testing.assert_array_equal(doubled.t, plain.t)
+    np.testing.assert_allclose(doubled.q, plain.q, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"waypoints": [[0.0, np.nan], [1.0, 1.0]]}, "waypoints"),
+        ({"waypoints": [0.0, 1.0]}, "waypoints"),
+        ({"waypoints": np.zeros((0, 2))}, "waypoints"),
+        ({"velocity_limits": [1.0, 0.0]}, "velocity_limits"),
+        ({"velocity_limits": [1.0, 1.0, 1.0]}, "velocity_limits"),
+        ({"acceleration_limits": [1.0, -2.0]}, "acceleration_limits"),
+        ({"acceleration_limits": [1.0, np.inf]}, "acceleration_limits"),
+        ({"control_rate_hz": 0.0}, "control_rate_hz"),
+        ({"control_rate_hz": "fast"}, "control_rate_hz"),
+        ({"max_deviation": -0.1}, "max_deviation"),
+        ({"grid_intervals": 0}, "grid_intervals"),
+    ],
+)
+def test_bad_input_names_the_argument(kwargs, field):
+    arguments = {"waypoints": [[0.0, 0.0], [1.0, 1.0]], "velocity_limits": [1.0, 1.0],
+                 "acceleration_limits": [1.0, 1.0]}
+    options = {k: kwargs.pop(k) for k in list(kwargs) if k not in arguments}
+    arguments.update(kwargs)
+    with pytest.raises(InputError) as info:
+        time_optimal(**arguments, **options)
+    assert info.value.field == field
+    assert str(info.value).startswith(f"time_optimal: {field}: ")
