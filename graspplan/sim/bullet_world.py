@@ -1,0 +1,280 @@
+"""A pybullet world holding the robot, the target object and the static obstacles.
+
+Every pybullet call names the world's own client id (``physicsClientId``), so several worlds, and
+other pybullet users in the same process, never see each other. The world is a context manager: the
+client is disconnected on exit, also when an exception escapes, so nothing leaks across a sweep.
+
+Two pybullet conventions are hidden here. ``getBasePositionAndOrientation`` and ``getLinkState``'s
+first pose report the centre-of-mass (inertial) frame, not the link frame; :meth:`BulletWorld.object_pose`
+and :meth:`BulletWorld.link_pose` return link frames (``T_world_obj``, ``T_world_link``). And Bullet
+combines the friction of two touching bodies by multiplying them, so the hand links get friction 1:
+a hand-object contact then has exactly the object's friction (lateral and spinning).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+import pybullet as pb
+from scipy.spatial.transform import Rotation
+
+from graspplan.errors import RobotError, SceneError
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class WorldParams:
+    """Physics settings of a :class:`BulletWorld`.
+
+    Attributes:
+        time_step_s: simulation step [s] (240 Hz is pybullet's tuned default).
+        gravity_mps2: magnitude of gravity along -z [m/s^2].
+        solver_iterations: constraint solver iterations per step.
+    """
+
+    time_step_s: float = 1.0 / 240.0
+    gravity_mps2: float = 9.81
+    solver_iterations: int = 50
+
+    def __post_init__(self):
+        if not self.time_step_s > 0.0:
+            raise ValueError(f"time_step_s must be > 0, got {self.time_step_s}")
+        if self.solver_iterations < 1:
+            raise ValueError(f"solver_iterations must be >= 1, got {self.solver_iterations}")
+
+
+def pose_from_transform(T: np.ndarray) -> tuple[list[float], list[float]]:
+    """(position (3,), quaternion [x, y, z, w]) of a (4, 4) transform, as pybullet wants them."""
+    return T[:3, 3].tolist(), Rotation.from_matrix(T[:3, :3]).as_quat().tolist()
+
+
+def transform_from_pose(position: Sequence[float], quaternion_xyzw: Sequence[float]) -> np.ndarray:
+    """(4, 4) transform from a position [m] and a pybullet quaternion [x, y, z, w]."""
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_quat(quaternion_xyzw).as_matrix()
+    T[:3, 3] = position
+    return T
+
+
+class BulletWorld:
+    """The robot (fixed base), the target (dynamic) and the obstacles (static) in a DIRECT client.
+
+    Args:
+        robot: a :class:`graspplan.robot.RobotModel` (uses ``urdf_path``, ``T_world_base``,
+            ``joint_names``, ``hand.link_names``, ``hand.palm_link``).
+        target: a :class:`graspplan.scene.SceneObject` with positive mass (``mesh`` in the object
+            frame, ``T_world_obj``, ``mass``, ``friction``, ``torsional_friction``,
+            ``center_of_mass``, ``primitive``).
+        obstacles: scene objects held fixed in the world.
+        params: physics settings.
+
+    Raises:
+        RobotError: the URDF cannot be loaded or lacks a joint or link the robot model names.
+        SceneError: the target has no positive mass.
+
+    Attributes:
+        client: the pybullet client id.
+        robot_id, object_id: pybullet body ids.
+        joint_ids: (n_dof,) pybullet joint index of each entry of ``robot.joint_names``.
+        palm_link_id: pybullet link index of the palm (-1 if it is the URDF root).
+        hand_link_ids: pybullet link indices of the hand links.
+    """
+
+    def __init__(self, robot, target, obstacles=(), *, params: WorldParams = WorldParams()):
+        if not target.mass > 0.0:
+            raise SceneError(f"the target needs a positive mass to be simulated, got {target.mass}", field=target.name)
+        self.params = params
+        self.client = pb.connect(pb.DIRECT)
+        try:
+            self._configure()
+            self.robot_id = self._load_robot(robot)
+            self.joint_ids, link_ids = self._index_robot(robot)
+            self.palm_link_id = link_ids[robot.hand.palm_link]
+            self.hand_link_ids = tuple(link_ids[name] for name in robot.hand.link_names)
+            for link in self.hand_link_ids:
+                # Bullet multiplies the two bodies' coefficients: 1 here leaves the object's own.
+                pb.changeDynamics(
+                    self.robot_id, link, lateralFriction=1.0, spinningFriction=1.0, rollingFriction=0.0,
+                    physicsClientId=self.client,
+                )
+            self.object_id = self._add_object(target, dynamic=True)
+            self.obstacle_ids = tuple(self._add_object(obstacle, dynamic=False) for obstacle in obstacles)
+        except BaseException:
+            self.close()
+            raise
+
+    # -- lifetime ---------------------------------------------------------------------------------
+    def close(self) -> None:
+        """Disconnect the client (idempotent)."""
+        if self.client is not None and pb.isConnected(physicsClientId=self.client):
+            pb.disconnect(physicsClientId=self.client)
+        self.client = None
+
+    def __enter__(self) -> BulletWorld:
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        self.close()
+
+    # -- building ---------------------------------------------------------------------------------
+    def _configure(self) -> None:
+        c = self.client
+        pb.resetSimulation(physicsClientId=c)
+        pb.setGravity(0.0, 0.0, -self.params.gravity_mps2, physicsClientId=c)
+        pb.setPhysicsEngineParameter(
+            fixedTimeStep=self.params.time_step_s,
+            numSolverIterations=self.params.solver_iterations,
+            numSubSteps=0,
+            deterministicOverlappingPairs=1,  # same inputs, same contact order, same numbers
+            physicsClientId=c,
+        )
+
+    def _load_robot(self, robot) -> int:
+        position, quaternion = pose_from_transform(np.asarray(robot.T_world_base, dtype=float))
+        try:
+            return pb.loadURDF(
+                str(robot.urdf_path), position, quaternion, useFixedBase=True, physicsClientId=self.client
+            )
+        except pb.error as exc:
+            raise RobotError(f"pybullet cannot load the URDF: {exc}", source=robot.urdf_path) from None
+
+    def _index_robot(self, robot) -> tuple[np.ndarray, dict[str, int]]:
+        """Map the model's joint names to pybullet joint indices and link names to link indices."""
+        c = self.client
+        joints: dict[str, int] = {}
+        links: dict[str, int] = {pb.getBodyInfo(self.robot_id, physicsClientId=c)[0].decode(): -1}
+        for index in range(pb.getNumJoints(self.robot_id, physicsClientId=c)):
+            info = pb.getJointInfo(self.robot_id, index, physicsClientId=c)
+            joints[info[1].decode()] = index
+            links[info[12].decode()] = index
+        missing = [name for name in robot.joint_names if name not in joints]
+        if missing:
+            raise RobotError(
+                f"joints {missing} not in the URDF; it has {sorted(joints)}", source=robot.urdf_path
+            )
+        missing = [name for name in (robot.hand.palm_link, *robot.hand.link_names) if name not in links]
+        if missing:
+            raise RobotError(f"links {missing} not in the URDF; it has {sorted(links)}", source=robot.urdf_path)
+        return np.array([joints[name] for name in robot.joint_names], dtype=int), links
+
+    def _collision_shape(self, obj, *, dynamic: bool) -> int:
+        """A pybullet collision shape in the object frame: the exact primitive, else a mesh.
+
+        A dynamic body gets the convex hull of its mesh (Bullet simulates only convex shapes
+        robustly in motion); a static obstacle keeps its exact triangles when it is not convex.
+        """
+        c = self.client
+        primitive = obj.primitive
+        if primitive is not None:
+            kind, p = primitive.kind, primitive.params
+            if kind == "box":
+                return pb.createCollisionShape(pb.GEOM_BOX, halfExtents=[0.5 * e for e in p], physicsClientId=c)
+            if kind == "sphere":
+                return pb.createCollisionShape(pb.GEOM_SPHERE, radius=p[0], physicsClientId=c)
+            if kind in ("cylinder", "capsule"):
+                geometry = pb.GEOM_CYLINDER if kind == "cylinder" else pb.GEOM_CAPSULE
+                return pb.createCollisionShape(geometry, radius=p[0], height=p[1], physicsClientId=c)
+        mesh = obj.mesh
+        if dynamic or mesh.is_convex:
+            return pb.createCollisionShape(
+                pb.GEOM_MESH, vertices=mesh.convex_hull.vertices.tolist(), physicsClientId=c
+            )
+        return pb.createCollisionShape(
+            pb.GEOM_MESH,
+            vertices=mesh.vertices.tolist(),
+            indices=mesh.faces.reshape(-1).tolist(),
+            flags=pb.GEOM_FORCE_CONCAVE_TRIMESH,
+            physicsClientId=c,
+        )
+
+    def _add_object(self, obj, *, dynamic: bool) -> int:
+        c = self.client
+        shape = self._collision_shape(obj, dynamic=dynamic)
+        position, quaternion = pose_from_transform(np.asarray(obj.T_world_obj, dtype=float))
+        if not dynamic:
+            body = pb.createMultiBody(0.0, shape, -1, position, quaternion, physicsClientId=c)
+            pb.changeDynamics(body, -1, lateralFriction=obj.friction, physicsClientId=c)
+            return body
+        # Inertia from the mesh (uniform density) in its principal frame at the centre of mass;
+        # Bullet would otherwise use the inertia of the shape's bounding box.
+        inertia_obj = np.asarray(obj.mesh.moment_inertia, dtype=float) * (obj.mass / obj.mesh.mass)
+        principal, axes = np.linalg.eigh(inertia_obj)
+        if np.linalg.det(axes) < 0.0:
+            axes[:, 2] *= -1.0
+        body = pb.createMultiBody(
+            obj.mass, shape, -1, position, quaternion,
+            baseInertialFramePosition=np.asarray(obj.center_of_mass, dtype=float).tolist(),
+            baseInertialFrameOrientation=Rotation.from_matrix(axes).as_quat().tolist(),
+            physicsClientId=c,
+        )
+        pb.changeDynamics(
+            body, -1,
+            localInertiaDiagonal=np.maximum(principal, 1e-9).tolist(),
+            lateralFriction=obj.friction,
+            spinningFriction=obj.torsional_friction,
+            rollingFriction=0.0,
+            frictionAnchor=True,  # static friction holds without slow drift under a steady load
+            physicsClientId=c,
+        )
+        return body
+
+    # -- state ------------------------------------------------------------------------------------
+    def reset_joints(self, q: np.ndarray) -> None:
+        """Teleport the robot to joint values q (n_dof,) [rad or m] at rest."""
+        for joint, value in zip(self.joint_ids, np.asarray(q, dtype=float)):
+            pb.resetJointState(self.robot_id, int(joint), float(value), 0.0, physicsClientId=self.client)
+
+    def joint_positions(self) -> np.ndarray:
+        """Current joint values (n_dof,) in ``robot.joint_names`` order."""
+        states = pb.getJointStates(self.robot_id, self.joint_ids.tolist(), physicsClientId=self.client)
+        return np.array([state[0] for state in states])
+
+    def command(self, q_target: np.ndarray, qd_target: np.ndarray, max_effort: np.ndarray) -> None:
+        """Position control towards q_target (n_dof,) with velocity feed-forward qd_target (n_dof,),
+        each joint's torque [N m] (or force [N]) bounded by max_effort (n_dof,)."""
+        pb.setJointMotorControlArray(
+            self.robot_id,
+            self.joint_ids.tolist(),
+            pb.POSITION_CONTROL,
+            targetPositions=np.asarray(q_target, dtype=float).tolist(),
+            targetVelocities=np.asarray(qd_target, dtype=float).tolist(),
+            forces=np.asarray(max_effort, dtype=float).tolist(),
+            physicsClientId=self.client,
+        )
+
+    def step(self) -> None:
+        """Advance the simulation by one time step."""
+        pb.stepSimulation(physicsClientId=self.client)
+
+    def object_pose(self) -> np.ndarray:
+        """T_world_obj (4, 4) of the target's object frame."""
+        c = self.client
+        position, quaternion = pb.getBasePositionAndOrientation(self.object_id, physicsClientId=c)
+        T_world_com = transform_from_pose(position, quaternion)
+        info = pb.getDynamicsInfo(self.object_id, -1, physicsClientId=c)
+        return T_world_com @ np.linalg.inv(transform_from_pose(info[3], info[4]))
+
+    def link_pose(self, link_id: int) -> np.ndarray:
+        """T_world_link (4, 4) of a robot link's URDF frame (-1: the root link)."""
+        c = self.client
+        if link_id == -1:
+            position, quaternion = pb.getBasePositionAndOrientation(self.robot_id, physicsClientId=c)
+            info = pb.getDynamicsInfo(self.robot_id, -1, physicsClientId=c)
+            return transform_from_pose(position, quaternion) @ np.linalg.inv(transform_from_pose(info[3], info[4]))
+        state = pb.getLinkState(self.robot_id, link_id, computeForwardKinematics=True, physicsClientId=c)
+        return transform_from_pose(state[4], state[5])  # entries 4, 5: the URDF link frame
+
+    def palm_pose(self) -> np.ndarray:
+        """T_world_palm (4, 4)."""
+        return self.link_pose(self.palm_link_id)
+
+    def hand_object_contacts(self) -> tuple[int, frozenset[int]]:
+        """(number of contact points between hand links and the target, the hand links touching it)."""
+        points = pb.getContactPoints(bodyA=self.robot_id, bodyB=self.object_id, physicsClientId=self.client)
+        hand = set(self.hand_link_ids)
+        touching = [point[3] for point in points if point[3] in hand]
+        return len(touching), frozenset(touching)
