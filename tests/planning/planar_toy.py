@@ -27,12 +27,6 @@ REACH = 0.045
 MARGIN = 0.005
 
 
-def segment_point_distance(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> float:
-    ab = b - a
-    t = np.clip(np.dot(p - a, ab) / np.dot(ab, ab), 0.0, 1.0)
-    return float(np.linalg.norm(a + t * ab - p))
-
-
 class PlanarArm:
     coordinate_names = ("q1", "q2", "q3", "u")
     lower = np.array([-math.pi, -2.6, -2.6, 0.0])
@@ -69,12 +63,17 @@ class PlanarArm:
             J[5, i] = 1.0
         return J
 
-    def segments(self, x) -> list[tuple[np.ndarray, np.ndarray]]:
-        """Links and the palm as segments."""
-        points = self.joints(x)
-        T = self.tcp_pose(x)
-        palm = [points[-1] - PALM_HALF_WIDTH * T[:3, 1], points[-1] + PALM_HALF_WIDTH * T[:3, 1]]
-        return [(points[i], points[i + 1]) for i in range(3)] + [tuple(palm)]
+    def segments(self, x) -> tuple[list[tuple[float, float]], list[tuple[float, float]]]:
+        """Links and the palm as segments in the plane: start and end points, 4 each."""
+        points, angle = [(0.0, 0.0)], 0.0
+        for length, q in zip(LINKS, x[:3]):
+            angle += q
+            px, py = points[-1]
+            points.append((px + length * math.cos(angle), py + length * math.sin(angle)))
+        (fx, fy), yx, yy = points[-1], math.sin(angle), -math.cos(angle)  # (yx, yy): tcp y axis
+        starts = points[:3] + [(fx - PALM_HALF_WIDTH * yx, fy - PALM_HALF_WIDTH * yy)]
+        ends = points[1:] + [(fx + PALM_HALF_WIDTH * yx, fy + PALM_HALF_WIDTH * yy)]
+        return starts, ends
 
 
 @dataclass(frozen=True)
@@ -88,10 +87,18 @@ class Disc:
 
 
 def make_validity(arm: PlanarArm, circles: list[tuple[np.ndarray, float]]):
+    """Collision test of the links and palm against circles; plain floats, as it runs very often."""
+    discs = [(float(c[0]), float(c[1]), float(r) + MARGIN) for c, r in circles]
+
     def is_valid(x) -> bool:
-        for a, b in arm.segments(x):
-            for c, r in circles:
-                if segment_point_distance(a, b, c) < r + MARGIN:
+        starts, ends = arm.segments(x)
+        for (ax, ay), (bx, by) in zip(starts, ends):
+            dx, dy = bx - ax, by - ay
+            length2 = dx * dx + dy * dy
+            for cx, cy, limit in discs:
+                t = min(1.0, max(0.0, ((cx - ax) * dx + (cy - ay) * dy) / length2))
+                ex, ey = ax + t * dx - cx, ay + t * dy - cy
+                if ex * ex + ey * ey < limit * limit:
                     return False
         return True
 
