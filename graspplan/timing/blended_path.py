@@ -126,7 +126,7 @@ class BlendedPath(AbstractGeometricPath):
         """Path position (order 0), tangent (1) or curvature vector (2) at ``s``: shape (m, n) or (n,)."""
         return self._derivatives[order](path_positions)
 
-    def gridpoints(self, intervals: int, min_blend_intervals: int = 3) -> np.ndarray:
+    def gridpoints(self, intervals: int, min_blend_intervals: int = 2) -> np.ndarray:
         """A toppra discretisation of about ``intervals`` equal steps that respects the pieces.
 
         Every piece gets at least one step (blends ``min_blend_intervals``), and each boundary
