@@ -16,7 +16,7 @@ from collections.abc import Sequence
 
 from graspplan.errors import GraspPlanError
 
-COMMANDS = ("analyze",)
+COMMANDS = ("analyze", "grasps")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -87,6 +87,8 @@ class GraspSet:
         contact_model, friction, torsional_friction: how contacts were analysed (friction unit-free,
             torsional friction [m]).
         center_of_mass: (3,) object frame [m], the torque reference of the quality measures.
+        torque_scale: [m] torques are divided by (one value for the whole set, so quality measures
+            of different grasps compare: the object's largest vertex distance from the centre of mass).
         key: content hash of (mesh, hand, parameters) the set was built from ("" if uncached).
         params: the synthesis parameters as JSON-ready data.
         n_hypotheses: how many hypotheses were evaluated.
@@ -108,6 +110,7 @@ class GraspSet:
     friction: float
     torsional_friction: float
     center_of_mass: np.ndarray
+    torque_scale: float
     key: str
     params: dict
     n_hypotheses: int
@@ -189,6 +192,7 @@ class GraspSet:
             "friction": self.friction,
             "torsional_friction": self.torsional_friction,
             "center_of_mass": self.center_of_mass.tolist(),
+            "torque_scale": self.torque_scale,
             "key": self.key,
             "params": self.params,
             "n_hypotheses": self.n_hypotheses,
@@ -232,6 +236,7 @@ class GraspSet:
             friction=float(meta["friction"]),
             torsional_friction=float(meta["torsional_friction"]),
             center_of_mass=np.asarray(meta["center_of_mass"], float),
+            torque_scale=float(meta["torque_scale"]),
             key=meta["key"],
             params=meta["params"],
             n_hypotheses=int(meta["n_hypotheses"]),

@@ -38,6 +38,7 @@ class HandObjectChecker:
         self._object = fcl.CollisionObject(bvh_from_mesh(mesh), fcl.Transform())
         finger_links = {name for f in self.hand.fingers for name in f.link_names}
         self.is_finger_shape = np.array([s.link in finger_links for s in shapes])
+        self.finger_shapes = {f.name: np.array([s.link in f.link_names for s in shapes]) for f in self.hand.fingers}
         self._self_pairs = self._self_check_pairs(robot, shapes)
 
     def _self_check_pairs(self, robot, shapes) -> list[tuple[int, int]]:
@@ -61,11 +62,14 @@ class HandObjectChecker:
         for obj, T in zip(self._shapes, T_obj_shape):
             obj.setTransform(fcl_transform(T))
 
-    def distance(self) -> float:
-        """Smallest distance [m] between the placed hand and the object; <= 0 when they touch."""
+    def distance(self, which: np.ndarray | None = None) -> float:
+        """Smallest distance [m] between the placed hand (or the shapes selected by the bool mask
+        ``which``) and the object; 0 when they touch."""
         request = fcl.DistanceRequest()
         best = np.inf
-        for obj in self._shapes:
+        for k, obj in enumerate(self._shapes):
+            if which is not None and not which[k]:
+                continue
             d = fcl.distance(obj, self._object, request, fcl.DistanceResult())
             if d <= 0:
                 return 0.0

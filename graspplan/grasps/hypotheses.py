@@ -10,7 +10,7 @@ OpenRAVE's grasp database:
   inward; the first hit on the mesh gives the point, and the approach runs against the outward
   normal there (OpenRAVE's ``computeBoxApproachRays``).
 
-Everything is in the object frame. All randomness comes from the Generator passed in.
+Everything is in the object frame. The only randomness, the surface samples, comes from the Generator passed in.
 """
 
 from __future__ import annotations
@@ -139,20 +139,19 @@ def expand(
     n_rolls: int,
     standoffs: tuple[float, ...] | list[float],
     preshape_names: tuple[str, ...] | list[str],
-    rng: np.random.Generator,
 ) -> Hypotheses:
     """Every ray x ``n_rolls`` roll angles x standoff x pre-shape, ray-major order.
 
-    The rolls of a ray are evenly spaced over a full turn from a random offset per ray, so the set
-    as a whole covers roll angles densely even with few rolls per ray.
+    Rolls are evenly spaced over a full turn from 0 (as OpenRAVE's grasp database does): with the
+    fixed unrolled frame of :func:`frames_from_approach`, an axis-aligned approach then has rolls
+    aligned with the object's axes, which is what box-like objects need.
     """
     if n_rolls < 1:
         raise InputError(f"must be >= 1 (got {n_rolls})", field="n_rolls")
     if not standoffs or not preshape_names:
         raise InputError("need at least one standoff and one pre-shape", field="standoffs/preshapes")
     n_rays = len(rays)
-    offset = rng.random(n_rays) * (2 * np.pi / n_rolls)
-    roll = offset[:, None] + np.arange(n_rolls)[None, :] * (2 * np.pi / n_rolls)  # (n_rays, n_rolls)
+    roll = np.broadcast_to(np.arange(n_rolls) * (2 * np.pi / n_rolls), (n_rays, n_rolls))
     shape = (n_rays, n_rolls, len(standoffs), len(preshape_names))
 
     ray_index = np.broadcast_to(np.arange(n_rays)[:, None, None, None], shape).ravel()

@@ -30,6 +30,9 @@ class SynthesisParams(StrictModel):
         torsional_friction: soft-finger torsional coefficient [m]; None takes the object's or 0.005.
         cone_edges: friction cone discretisation for the quality measures.
         approach_tol: the approach stops this close to the object [m].
+        closing_steps: coarse steps over a finger's range when closing (bisection refines the
+            contact); an object part thinner than one step can be missed.
+        centring_steps: palm shifts that centre a coupled (parallel-jaw) hand on the object.
         relax: finger opening, as a fraction of each actuated coordinate's range, that must clear
             the object after closing; a hand that still touches then is penetrating, not touching.
         require_force_closure: keep only grasps in force closure.
@@ -48,6 +51,8 @@ class SynthesisParams(StrictModel):
     torsional_friction: float | None = Field(default=None, ge=0)
     cone_edges: int = Field(default=8, ge=3)
     approach_tol: float = Field(default=5e-4, gt=0)
+    closing_steps: int = Field(default=25, ge=1)
+    centring_steps: int = Field(default=3, ge=0)
     relax: float = Field(default=0.02, gt=0, lt=1)
     require_force_closure: bool = True
     chunk_size: int = Field(default=32, ge=1, exclude=True)
@@ -105,3 +110,21 @@ class RankingParams(StrictModel):
     surface_cone_deg: float = Field(default=60.0, gt=0, le=180)
     ik_restarts: int = Field(default=2, ge=0)
     reach_margin: float = Field(default=0.02, ge=0)
+
+
+class GraspsConfig(StrictModel):
+    """A ``graspplan grasps`` config file (configs/grasps/*.yaml).
+
+    Attributes:
+        scene: the scene file, relative to the config file.
+        robot: a registered robot overriding the scene's (None: the scene's).
+        synthesis: grasp-set parameters.
+        ranking: ranking parameters (weights: quality, clearance, reachability).
+        workers: processes for building the set (at most 2 are used).
+    """
+
+    scene: str
+    robot: str | None = None
+    synthesis: SynthesisParams = Field(default_factory=SynthesisParams)
+    ranking: RankingParams = Field(default_factory=RankingParams)
+    workers: int = Field(default=2, ge=1)

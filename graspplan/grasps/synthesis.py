@@ -33,6 +33,7 @@ from graspplan.grasps.cache import CachedGraspSet, content_key, hand_fingerprint
 from graspplan.grasps.grasp_set import GraspSet
 from graspplan.grasps.hand_object import HandObjectChecker
 from graspplan.grasps.hypotheses import Hypotheses, expand, frames_from_approach, sample_rays
+from graspplan.grasps.pads import PadPatches
 from graspplan.grasps.params import SynthesisParams
 from graspplan.tolerances import TOL
 
@@ -49,12 +50,21 @@ ProgressCallback = Callable[[int, int], None]
 
 @dataclass(frozen=True)
 class ObjectModel:
-    """What synthesis needs of an object: mesh (object frame [m]), friction, centre of mass."""
+    """What synthesis needs of an object: mesh (object frame [m]), friction (unit-free), torsional
+    friction [m], centre of mass (3,) object frame [m]."""
 
     mesh: trimesh.Trimesh
-    friction: float = DEFAULT_FRICTION
-    torsional_friction: float = DEFAULT_TORSIONAL_FRICTION
-    center_of_mass: np.ndarray | None = None
+    friction: float
+    torsional_friction: float
+    center_of_mass: np.ndarray
+
+    @classmethod
+    def from_mesh(
+        cls, mesh: trimesh.Trimesh, friction: float = DEFAULT_FRICTION,
+        torsional_friction: float = DEFAULT_TORSIONAL_FRICTION,
+    ) -> ObjectModel:
+        """A mesh of uniform density (centre of mass from the mesh) with the given friction."""
+        return cls(check_mesh(mesh), friction, torsional_friction, np.asarray(mesh.center_mass, float))
 
     @classmethod
     def from_scene_object(cls, obj) -> ObjectModel:
@@ -77,12 +87,17 @@ def check_mesh(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
     return mesh
 
 
+def torque_scale_of(obj: ObjectModel) -> float:
+    """The set's torque scale [m]: largest distance of a mesh vertex from the centre of mass."""
+    return float(np.max(np.linalg.norm(obj.mesh.vertices - obj.center_of_mass, axis=1)))
+
+
 def make_hypotheses(mesh: trimesh.Trimesh, hand, params: SynthesisParams) -> Hypotheses:
     """The hypotheses ``params`` describes for ``mesh`` and ``hand``, drawn from ``params.seed``."""
     names = _preshape_names(hand, params)
     rng = np.random.default_rng(params.seed)
     rays = sample_rays(mesh, params.n_normal, params.box_step, rng)
-    hyps = expand(rays, params.n_rolls, params.standoffs, names, rng)
+    hyps = expand(rays, params.n_rolls, params.standoffs, names)
     if params.max_hypotheses is not None and len(hyps) > params.max_hypotheses:
         keep = np.sort(rng.choice(len(hyps), size=params.max_hypotheses, replace=False))
         hyps = hyps.take(keep)
@@ -133,11 +148,13 @@ class HypothesisEvaluator:
         self.params = params
         self.checker = HandObjectChecker(robot, obj.mesh)
         self.model = contact_model_for(self.hand, params)
+        self.pads = PadPatches(robot, obj.mesh) if self.model == "soft_finger" else None
         self.T_tcp_palm = np.linalg.inv(np.asarray(self.hand.T_palm_tcp, float))
         self.link_index = {name: i for i, name in enumerate(self.hand.link_names)}
-        self.center_of_mass = (
-            np.asarray(obj.mesh.center_mass, float) if obj.center_of_mass is None else obj.center_of_mass
-        )
+        self.center_of_mass = np.asarray(obj.center_of_mass, float)
+        self.torque_scale = torque_scale_of(obj)
+        directions = [tuple(np.asarray(f.closing_direction, float)) for f in self.hand.fingers]
+        self.coupled = len(set(directions)) < len(directions)
         # Start far enough back that the hand (any pre-shape) cannot overlap the object.
         self.start_back = 2.0 * float(np.max(obj.mesh.extents)) + self._hand_reach()
         # Opening step per actuated coordinate: against the fingers' closing directions, a fixed
@@ -169,7 +186,12 @@ class HypothesisEvaluator:
             return _Outcome("approach_missed")
         T_obj_tcp[:3, 3] += (travel - hyps.standoff[i]) * approach
         T_obj_palm = T_obj_tcp @ self.T_tcp_palm
-        closing = self.hand.close_until_contact(T_obj_palm, u0, self.obj.mesh, np.eye(4))
+        try:
+            closing = self._close(T_obj_palm, u0)
+        except ValueError:
+            # Hand.close_until_contact can fail to find a contact point on a link fcl reported as
+            # touching (an empty max()); count it rather than lose the whole set.
+            return _Outcome("closing_error")
         if len(closing.contacts) == 0:
             return _Outcome("no_contact")
         u = np.asarray(closing.u, float)
@@ -181,8 +203,42 @@ class HypothesisEvaluator:
         relaxed = np.clip(u + self.opening, self.hand.u_lower, self.hand.u_upper)
         self.checker.place(relaxed, T_obj_palm)
         if self.checker.touching():
-            return _Outcome("finger_penetration")
+            return _Outcome("finger_not_released")
         return self._analyse(closing, T_obj_palm, u)
+
+    def _close(self, T_obj_palm: np.ndarray, u0: np.ndarray):
+        """Close from ``u0``; a coupled (parallel-jaw) hand is first centred on the object.
+
+        Coupled fingers stop together when the first one touches, so an off-centre jaw would
+        never get two contacts. Like a compliant wrist, the palm is shifted (in place, in
+        ``T_obj_palm``) by half the gap of a finger left in the air, towards the object, and the
+        hand closes again, up to ``centring_steps`` times.
+        """
+        closing = self.hand.close_until_contact(
+            T_obj_palm, u0, self.obj.mesh, np.eye(4), max_steps=self.params.closing_steps
+        )
+        if not self.coupled:
+            return closing
+        for _ in range(self.params.centring_steps):
+            stopped = closing.finger_stopped_by_contact
+            if all(stopped) or not any(stopped):
+                break
+            finger = self.hand.fingers[stopped.index(False)]
+            self.checker.place(closing.u, T_obj_palm)
+            gap = self.checker.distance(self.checker.finger_shapes[finger.name])
+            T_obj_palm[:3, 3] += 0.5 * gap * self._finger_motion(finger, closing.u, T_obj_palm)
+            closing = self.hand.close_until_contact(
+                T_obj_palm, u0, self.obj.mesh, np.eye(4), max_steps=self.params.closing_steps
+            )
+        return closing
+
+    def _finger_motion(self, finger, u: np.ndarray, T_obj_palm: np.ndarray) -> np.ndarray:
+        """Unit direction (object frame) the finger's first link moves in as the hand closes."""
+        row = self.link_index[finger.link_names[0]]
+        step = 1e-3 * np.asarray(finger.closing_direction, float)
+        a = self.hand.link_transforms(u, T_obj_palm)[row, :3, 3]
+        b = self.hand.link_transforms(u + step, T_obj_palm)[row, :3, 3]
+        return (b - a) / max(np.linalg.norm(b - a), TOL.zero)
 
     def _advance(self, u0: np.ndarray, T_obj_tcp: np.ndarray, approach: np.ndarray) -> float | None:
         """Distance the hand can move along ``approach`` before touching, None if it never does."""
@@ -203,21 +259,35 @@ class HypothesisEvaluator:
     def _analyse(self, closing, T_obj_palm: np.ndarray, u: np.ndarray) -> _Outcome:
         from graspplan.grasp import analyze
 
+        from graspplan.grasp import Contact
+
+        p_obj = np.array([c.position for c in closing.contacts], float).reshape(-1, 3)
+        n_obj = np.array([c.normal for c in closing.contacts], float).reshape(-1, 3)
+        torsion = 0.0
+        if self.model == "soft_finger":
+            # pads push at the centre of their contact patch (see graspplan.grasps.pads)
+            torsion = self.obj.torsional_friction
+            for k, c in enumerate(closing.contacts):
+                pad = self.pads.centre(c.link, self.pads.link_pose(u, T_obj_palm, c.link), p_obj[k], n_obj[k])
+                p_obj[k], n_obj[k] = pad.position, pad.normal
         contacts = [
-            c.to_grasp_contact(
-                model=self.model, friction=self.obj.friction, torsional_friction=self.obj.torsional_friction
-            )
-            for c in closing.contacts
+            Contact(position=p, normal=n, model=self.model, friction=self.obj.friction, torsional_friction=torsion)
+            for p, n in zip(p_obj, n_obj)
         ]
-        result = analyze(contacts, center_of_mass=self.center_of_mass, cone_edges=self.params.cone_edges)
+        result = analyze(
+            contacts,
+            center_of_mass=self.center_of_mass,
+            torque_scale=self.torque_scale,
+            cone_edges=self.params.cone_edges,
+        )
         if self.params.require_force_closure and not result.force_closure:
             return _Outcome("no_force_closure")
         return _Outcome(
             reason="",
             T_obj_palm=T_obj_palm,
             u=u,
-            p_obj=np.array([c.position for c in closing.contacts], float).reshape(-1, 3),
-            n_obj=np.array([c.normal for c in closing.contacts], float).reshape(-1, 3),
+            p_obj=p_obj,
+            n_obj=n_obj,
             link=np.array([self.link_index[c.link] for c in closing.contacts], dtype=np.int64),
             force_closure=bool(result.force_closure),
             quality=(
@@ -305,7 +375,7 @@ def build_grasp_set(
         InputError: a mesh without inside or volume, an unknown pre-shape.
     """
     params = SynthesisParams() if params is None else params
-    obj = obj if isinstance(obj, ObjectModel) else ObjectModel(obj)
+    obj = obj if isinstance(obj, ObjectModel) else ObjectModel.from_mesh(obj)
     check_mesh(obj.mesh)
     obj = _with_param_friction(obj, params)
     hand = robot.hand
@@ -320,7 +390,7 @@ def _with_param_friction(obj: ObjectModel, params: SynthesisParams) -> ObjectMod
         obj.mesh,
         obj.friction if params.friction is None else params.friction,
         obj.torsional_friction if params.torsional_friction is None else params.torsional_friction,
-        np.asarray(obj.mesh.center_mass, float) if obj.center_of_mass is None else obj.center_of_mass,
+        obj.center_of_mass,
     )
 
 
@@ -345,6 +415,7 @@ def _assemble(robot, obj: ObjectModel, params, hyps: Hypotheses, outcomes: list[
         friction=float(obj.friction),
         torsional_friction=float(obj.torsional_friction),
         center_of_mass=np.asarray(obj.center_of_mass, float),
+        torque_scale=torque_scale_of(obj),
         key=key,
         params=params.cache_dict(),
         n_hypotheses=len(hyps),
@@ -394,7 +465,7 @@ def get_grasp_set(
     built for one friction is never served for another.
     """
     params = SynthesisParams() if params is None else params
-    obj = obj if isinstance(obj, ObjectModel) else ObjectModel(obj)
+    obj = obj if isinstance(obj, ObjectModel) else ObjectModel.from_mesh(obj)
     check_mesh(obj.mesh)
     resolved = _with_param_friction(obj, params)
     key_params = {

@@ -17,7 +17,7 @@ def synthetic_grasp_set(n: int = 3, key: str = "k", seed: int = 0) -> GraspSet:
         hand_name="hand", robot_name="robot", T_palm_tcp=T_palm_tcp,
         preshape_names=("wide", "pinch"), link_names=("palm", "f1", "f2"),
         contact_model="point_friction", friction=0.5, torsional_friction=0.005,
-        center_of_mass=np.array([0.0, 0.0, 0.01]), key=key, params={"seed": seed},
+        center_of_mass=np.array([0.0, 0.0, 0.01]), torque_scale=0.05, key=key, params={"seed": seed},
         n_hypotheses=10 * n, rejections=(("no_contact", 5),), reason="" if n else "nothing",
         T_obj_palm=T, u=rng.random((n, 4)), preshape=np.arange(n, dtype=np.int64) % 2,
         approach_obj=np.tile([0.0, 0.0, -1.0], (n, 1)), roll=rng.random(n), standoff=np.zeros(n),

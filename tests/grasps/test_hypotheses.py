@@ -61,12 +61,11 @@ def test_sample_rays_are_deterministic_under_a_seed(box):
 
 def test_expand_is_the_full_product_in_ray_major_order(box):
     rays = normal_rays(box, 5, np.random.default_rng(0))
-    hyps = expand(rays, 3, [0.0, 0.01], ("wide", "pinch"), np.random.default_rng(0))
+    hyps = expand(rays, 3, [0.0, 0.01], ("wide", "pinch"))
     assert len(hyps) == 5 * 3 * 2 * 2
     assert np.array_equal(hyps.p_obj[:12], np.repeat(rays.p_obj[:1], 12, axis=0))
     # the three rolls of one ray are a third of a turn apart
-    rolls = hyps.roll[:12:4]
-    assert np.allclose(np.diff(rolls), 2 * np.pi / 3)
+    assert np.allclose(hyps.roll[:12:4], [0.0, 2 * np.pi / 3, 4 * np.pi / 3])
     assert set(hyps.standoff) == {0.0, 0.01} and set(hyps.preshape) == {0, 1}
     assert hyps.preshape_names == ("wide", "pinch")
 
@@ -74,9 +73,9 @@ def test_expand_is_the_full_product_in_ray_major_order(box):
 def test_expand_rejects_empty_choices(box):
     rays = normal_rays(box, 2, np.random.default_rng(0))
     with pytest.raises(InputError, match="n_rolls"):
-        expand(rays, 0, [0.0], ("wide",), np.random.default_rng(0))
+        expand(rays, 0, [0.0], ("wide",))
     with pytest.raises(InputError, match="standoff"):
-        expand(rays, 1, [], ("wide",), np.random.default_rng(0))
+        expand(rays, 1, [], ("wide",))
 
 
 def test_frames_are_rotations_with_z_along_the_approach():

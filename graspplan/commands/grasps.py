@@ -1,0 +1,77 @@
+"""``graspplan grasps SCENE_OR_CONFIG.yaml --out DIR``: build (or load) a grasp set and rank it."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+_TABLE_ROWS = 10
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "grasps",
+        help="build or load the target's grasp set and rank it in the scene",
+        description="Synthesise the grasp set of the scene's target (cached on disk under a content hash), "
+        "rank it by quality, environment clearance and reachability, write DIR/grasps.json and "
+        "DIR/grasps.csv and print the best grasps. FILE is a scene (envs/scenes/*.yaml, default "
+        "parameters) or a grasps config (configs/grasps/*.yaml).",
+    )
+    parser.add_argument("file", metavar="SCENE_OR_CONFIG.yaml", help="scene file or grasps config")
+    parser.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    parser.add_argument("--robot", help="registered robot overriding the scene's (e.g. panda_gripper)")
+    parser.add_argument("--workers", type=int, help="processes for building the set (at most 2)")
+    parser.add_argument(
+        "--cache-dir", metavar="DIR", help="grasp-set cache (default $GRASPPLAN_CACHE or ~/.cache/graspplan)"
+    )
+    parser.add_argument(
+        "--progress", action=argparse.BooleanOptionalAction, default=None,
+        help="show a progress bar while building (default: when stderr is a terminal)",
+    )
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from rich.console import Console
+    from rich.progress import Progress
+    from rich.table import Table
+
+    from graspplan.errors import InputError
+    from graspplan.grasps.pipeline import load_job, run_grasps_job, write_outputs
+
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"must be >= 1 (got {args.workers})", field="--workers")
+    job = load_job(args.file, robot=args.robot, workers=args.workers)
+    show_progress = sys.stderr.isatty() if args.progress is None else args.progress
+    if show_progress:
+        # auto_refresh off: no refresh thread while worker processes are forked
+        with Progress(console=Console(stderr=True), auto_refresh=False, transient=True) as bar:
+            task = bar.add_task("grasp hypotheses", total=None)
+
+            def progress(done: int, total: int) -> None:
+                bar.update(task, completed=done, total=total, refresh=True)
+
+            outcome = run_grasps_job(job, cache_dir=args.cache_dir, progress=progress)
+    else:
+        outcome = run_grasps_job(job, cache_dir=args.cache_dir)
+    json_path, csv_path = write_outputs(outcome, args.out)
+
+    grasp_set, ranking = outcome.cached.grasp_set, outcome.ranking
+    console = Console()
+    origin = "loaded from cache" if outcome.cached.hit else "built"
+    console.print(
+        f"{outcome.scene.target.name} / {grasp_set.hand_name}: {len(grasp_set)} grasps from "
+        f"{grasp_set.n_hypotheses} hypotheses ({origin}), {len(ranking.valid)} collision-free and reachable"
+    )
+    if ranking.reason:
+        console.print(f"no ranking: {ranking.reason}")
+    else:
+        table = Table("rank", "grasp", "status", "combined", "quality", "clearance", "reach", "pre-shape")
+        for r in ranking.grasps[:_TABLE_ROWS]:
+            table.add_row(
+                str(r.rank), str(r.index), r.status, f"{r.combined:.3f}", f"{r.quality:.3f}",
+                f"{r.clearance:.3f}", f"{r.reachability:.3f}", grasp_set.preshape_names[grasp_set.preshape[r.index]],
+            )
+        console.print(table)
+    console.print(f"wrote {json_path} and {csv_path}")
+    return 0
