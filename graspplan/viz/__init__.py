@@ -8,20 +8,26 @@ from graspplan.viz.replay import (
     ReplayVisual,
     contact_visuals,
     default_camera,
+    frame_times,
     friction_cone_mesh,
     replay_html,
     write_replay_html,
 )
+from graspplan.viz.robot_replay import GraspReplay, grasp_time, robot_replay_scene
 
 __all__ = [
     "Camera",
+    "GraspReplay",
     "PoseTrack",
     "ReplayBody",
     "ReplayScene",
     "ReplayVisual",
     "contact_visuals",
     "default_camera",
+    "frame_times",
     "friction_cone_mesh",
+    "grasp_time",
     "replay_html",
+    "robot_replay_scene",
     "write_replay_html",
 ]

@@ -91,7 +91,10 @@ class ReplayVisual:
         if not np.all(scale > 0.0):
             raise InputError(f"scale must be positive, got {scale.tolist()}", source="replay", field="scale")
         T = np.eye(4) if T_body_mesh is None else check_transforms(T_body_mesh, "T_body_mesh")
-        placed = mesh.copy()
+        # Geometry only: the visual is coloured by rgba, and trimesh would copy a textured material
+        # (its image) once per piece when shading. Processing merges the vertices a file split at
+        # texture seams, so the shading is continuous across them.
+        placed = trimesh.Trimesh(vertices=mesh.vertices, faces=mesh.faces)
         placed.apply_transform(T @ np.diag([*scale, 1.0]))
         return cls(placed, rgba)
 
@@ -227,10 +230,8 @@ class ReplayScene:
         return max(max(b.track.t[-1], b.visible_from) for b in self.bodies)
 
     def frame_times(self) -> np.ndarray:
-        """(m,) animation sample times [s]: 0, 1/fps, ..., and ``duration`` itself as the last."""
-        n = int(np.floor(self.duration * self.fps + 1e-9))
-        t = np.arange(n + 1) / self.fps
-        return t if t[-1] >= self.duration - TOL.zero else np.append(t, self.duration)
+        """(m,) animation sample times [s], see :func:`frame_times`."""
+        return frame_times(self.duration, self.fps)
 
     @property
     def is_animated(self) -> bool:
@@ -248,6 +249,12 @@ class ReplayScene:
                                + np.repeat(T[:, :3, 3], len(box), axis=0))
         points = np.concatenate(corners)
         return np.stack([points.min(axis=0), points.max(axis=0)])
+
+
+def frame_times(duration: float, fps: float) -> np.ndarray:
+    """(m,) times 0, 1/fps, 2/fps, ... [s] up to ``duration``, which is always the last one."""
+    t = np.arange(int(np.floor(duration * fps + 1e-9)) + 1) / fps
+    return t if t[-1] >= duration - TOL.zero else np.append(t, duration)
 
 
 def default_camera(scene: ReplayScene) -> Camera:

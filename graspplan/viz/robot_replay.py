@@ -1,0 +1,149 @@
+"""Build a replay of a plan: the robot's links along the timed trajectory, the scene's objects, and
+the grasped object following the palm from the grasp on, with its contacts and friction cones.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from graspplan.errors import InputError
+from graspplan.viz.replay import (
+    Camera,
+    PoseTrack,
+    ReplayBody,
+    ReplayScene,
+    ReplayVisual,
+    check_rgba,
+    check_transforms,
+    contact_visuals,
+    frame_times,
+)
+
+TARGET_RGBA = (0.95, 0.6, 0.1, 1.0)
+OBSTACLE_RGBA = (0.55, 0.55, 0.6, 1.0)
+CONTACTS_BODY = "contacts"
+_NAME_CHARS = set("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-.")
+
+
+@dataclass(frozen=True, eq=False)
+class GraspReplay:
+    """The grasp to show.
+
+    Attributes:
+        object_name: name of the grasped scene object.
+        t_grasp: time [s] from which the object moves rigidly with the palm and the contacts show.
+        p_world: (m, 3) contact points at the grasp, world frame [m].
+        n_world: (m, 3) contact normals at the grasp, world frame, unit, pointing into the object.
+        mu: Coulomb friction coefficient; the cones have half-angle ``atan(mu)``.
+    """
+
+    object_name: str
+    t_grasp: float
+    p_world: np.ndarray
+    n_world: np.ndarray
+    mu: float
+
+    def __post_init__(self):
+        p = np.asarray(self.p_world, dtype=float).reshape(-1, 3)
+        n = np.asarray(self.n_world, dtype=float).reshape(-1, 3)
+        if p.shape != n.shape or not (np.all(np.isfinite(p)) and np.all(np.isfinite(n))):
+            raise InputError(f"need finite points and normals of equal count, got {p.shape} and {n.shape}",
+                             source="replay", field="grasp.contacts")
+        if not np.isfinite(self.t_grasp) or self.t_grasp < 0.0:
+            raise InputError(f"t_grasp must be >= 0 s, got {self.t_grasp}", source="replay", field="grasp.t_grasp")
+        object.__setattr__(self, "p_world", p)
+        object.__setattr__(self, "n_world", n)
+
+    @classmethod
+    def from_hand_contacts(cls, object_name: str, t_grasp: float, contacts: Sequence, mu: float) -> GraspReplay:
+        """From :class:`graspplan.robot.HandContact` s (``position``, ``normal`` in world, inward)."""
+        return cls(object_name, t_grasp, [c.position for c in contacts], [c.normal for c in contacts], mu)
+
+
+def grasp_time(trajectory, label: str = "close") -> float:
+    """Time [s] at the end of the trajectory's segment ``label``: the fingers have closed there."""
+    return float(trajectory.t[trajectory.segment(label).end])
+
+
+def robot_replay_scene(robot, trajectory, objects: Sequence = (), grasp: GraspReplay | None = None, *,
+                       fps: float = 30.0, camera: Camera | None = None, target_rgba=TARGET_RGBA,
+                       obstacle_rgba=OBSTACLE_RGBA) -> ReplayScene:
+    """The replay of a plan.
+
+    Args:
+        robot: a :class:`graspplan.robot.RobotModel` (``visual_shapes``, ``link_transforms_batch``).
+        trajectory: a :class:`graspplan.timing.Trajectory` over ``robot.joint_names`` (t [s], q).
+        objects: scene objects (``name``, ``mesh`` in the object frame [m], ``T_world_obj`` (4, 4)),
+            e.g. :class:`graspplan.scene.SceneObject`; they stay put unless grasped.
+        grasp: the grasp, or None for a motion-only replay.
+        fps: animation frame rate [1/s]; the robot is sampled at these times.
+        camera: the initial view, None to frame everything.
+        target_rgba, obstacle_rgba: colours of the grasped object and of the other objects.
+    """
+    if trajectory.q.shape[1] != robot.n_dof:
+        raise InputError(f"trajectory has {trajectory.q.shape[1]} joints, robot {robot.name!r} has {robot.n_dof}",
+                         source="replay", field="trajectory.q")
+    objects = tuple(objects)
+    names = [o.name for o in objects]
+    if grasp is not None:
+        if grasp.object_name not in names:
+            raise InputError(f"no object {grasp.object_name!r}. Available objects: {', '.join(names) or 'none'}",
+                             source="replay", field="grasp.object_name")
+        if grasp.t_grasp > trajectory.duration:
+            raise InputError(f"t_grasp {grasp.t_grasp} s is after the trajectory's end {trajectory.duration} s",
+                             source="replay", field="grasp.t_grasp")
+    if not np.isfinite(fps) or fps <= 0.0:
+        raise InputError(f"fps must be positive, got {fps}", source="replay", field="fps")
+    # The robot is sampled at the animation's frames, and at the grasp so the hand-over is exact.
+    times = frame_times(trajectory.duration, fps)
+    if grasp is not None:
+        times = np.union1d(times, [grasp.t_grasp])
+    Ts_world_link = robot.link_transforms_batch(trajectory.sample(times)[0])  # (m, n_links, 4, 4)
+
+    bodies = list(_link_bodies(robot, times, Ts_world_link))
+    for obj in objects:
+        T_world_obj = check_transforms(obj.T_world_obj, f"{obj.name}.T_world_obj")
+        grasped = grasp is not None and obj.name == grasp.object_name
+        rgba = check_rgba(target_rgba if grasped else obstacle_rgba)
+        track = _grasped_track(robot, times, Ts_world_link, grasp, T_world_obj) if grasped else \
+            PoseTrack.fixed(T_world_obj)
+        bodies.append(ReplayBody(_body_name(obj.name), (ReplayVisual.from_mesh(obj.mesh, rgba=rgba),), track))
+        if grasped and len(grasp.p_world):
+            T_obj_world = np.linalg.inv(T_world_obj)
+            p_obj = grasp.p_world @ T_obj_world[:3, :3].T + T_obj_world[:3, 3]
+            n_obj = grasp.n_world @ T_obj_world[:3, :3].T
+            bodies.append(ReplayBody(CONTACTS_BODY, contact_visuals(p_obj, n_obj, grasp.mu), track,
+                                     visible_from=grasp.t_grasp))
+    return ReplayScene(tuple(bodies), fps=fps, camera=camera)
+
+
+def _link_bodies(robot, times: np.ndarray, Ts_world_link: np.ndarray):
+    """One body per link that has visuals, tracking its FK at ``times``."""
+    by_link: dict[int, list] = {}
+    for shape in robot.visual_shapes:
+        by_link.setdefault(shape.link_index, []).append(shape)
+    for link_index, shapes in by_link.items():
+        # VisualShape.mesh is already scaled: only its placement in the link remains to apply.
+        visuals = tuple(ReplayVisual.from_mesh(s.mesh, rgba=s.rgba, T_body_mesh=s.T_link_visual) for s in shapes)
+        track = PoseTrack(times, Ts_world_link[:, link_index]) if len(times) > 1 else \
+            PoseTrack.fixed(Ts_world_link[0, link_index])
+        yield ReplayBody(_body_name(f"{robot.name}.{robot.link_names[link_index]}"), visuals, track)
+
+
+def _grasped_track(robot, times, Ts_world_link, grasp: GraspReplay, T_world_obj) -> PoseTrack:
+    """Still at ``T_world_obj`` until ``t_grasp``, then rigidly attached to the palm."""
+    if len(times) == 1:
+        return PoseTrack.fixed(T_world_obj)
+    Ts_world_palm = Ts_world_link[:, robot.link_index(robot.hand.palm_link)]
+    i_grasp = int(np.searchsorted(times, grasp.t_grasp))  # times holds t_grasp exactly
+    T_palm_obj = np.linalg.inv(Ts_world_palm[i_grasp]) @ T_world_obj
+    T = np.where((times <= grasp.t_grasp)[:, None, None], T_world_obj, Ts_world_palm @ T_palm_obj)
+    return PoseTrack(times, T)
+
+
+def _body_name(name: str) -> str:
+    """A body name the replay accepts: other characters become ``_``."""
+    return "".join(c if c in _NAME_CHARS else "_" for c in name)
