@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from graspplan.errors import ContactError
+from graspplan.grasp.vectors import cross_rows
 from graspplan.tolerances import TOL
 
 MODELS = ("frictionless", "point_friction", "soft_finger")
@@ -176,5 +177,5 @@ def tangent_bases(normals: np.ndarray) -> np.ndarray:
     axis = np.eye(3)[np.argmin(np.abs(normals), axis=1)]
     t1 = axis - np.sum(axis * normals, axis=1, keepdims=True) * normals
     t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
-    t2 = np.cross(normals, t1)
+    t2 = cross_rows(normals, t1)
     return np.stack([t1, t2], axis=1)

@@ -16,6 +16,7 @@ import numpy as np
 
 from graspplan.errors import InputError
 from graspplan.grasp.contact import Contact
+from graspplan.grasp.vectors import cross_rows
 from graspplan.tolerances import TOL
 
 
@@ -28,7 +29,7 @@ def _cross(arms: np.ndarray, forces: np.ndarray) -> np.ndarray:
     """Moments ``arm x force``, shape (k,) in 2D, (k, 3) in 3D."""
     if arms.shape[1] == 2:
         return arms[:, 0] * forces[:, 1] - arms[:, 1] * forces[:, 0]
-    return np.cross(arms, forces)
+    return cross_rows(arms, forces)
 
 
 @dataclass(frozen=True, eq=False)
@@ -72,7 +73,7 @@ class WrenchFrame:
                     field="center_of_mass",
                 )
         if torque_scale is None:
-            radius = max(float(np.linalg.norm(c.position - com)) for c in contacts)
+            radius = float(np.max(np.linalg.norm(np.array([c.position for c in contacts]) - com, axis=1)))
             if radius <= TOL.zero:
                 raise InputError(
                     "cannot default: every contact lies at the centre of mass; give a torque_scale > 0",

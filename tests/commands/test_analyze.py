@@ -7,6 +7,7 @@ from graspplan.cli import main
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "configs" / "contacts"
 SPHERE = str(EXAMPLES / "sphere_three_fingers.yaml")
+PLANAR = str(EXAMPLES / "planar_two_fingers_weight.yaml")  # epsilon_linf is quick in 2D
 
 
 def test_report_is_readable(capsys):
@@ -29,10 +30,10 @@ def test_json_has_the_documented_keys(capsys):
 
 
 def test_metrics_request_epsilon_linf(capsys):
-    assert main(["analyze", SPHERE, "--json", "--metrics", "epsilon_l1,epsilon_linf"]) == 0
+    assert main(["analyze", PLANAR, "--json", "--metrics", "epsilon_l1,epsilon_linf"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["epsilon_linf"] >= data["epsilon_l1"] > 0 and data["volume"] is None
-    assert main(["analyze", SPHERE, "--json", "--metrics", "all"]) == 0
+    assert main(["analyze", PLANAR, "--json", "--metrics", "all"]) == 0
     assert None not in json.loads(capsys.readouterr().out).values()
 
 
