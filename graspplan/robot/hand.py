@@ -156,6 +156,8 @@ class Hand:
                              field="tool_frames.tcp.link")
         offsets = robot._tree.link_offset
         self.T_palm_tcp = np.linalg.inv(offsets[palm_index]) @ offsets[tcp_index] @ T_link_tcp
+        for array in (self.u_lower, self.u_upper, self.coupling, self.T_palm_tcp):
+            array.setflags(write=False)
         self._link_index = {n: i for i, n in enumerate(self.link_names)}
         self._shapes = tuple(s for s in robot.collision_shapes if s.link in self._link_index)
         self._fcl = {id(s): fcl_geometry(s) for s in self._shapes}

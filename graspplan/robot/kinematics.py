@@ -72,31 +72,21 @@ class KinematicTree:
             q_cols.append(q_index[joint.name])
             frame_of_link[joint.child] = len(static)
             offset_of_link[joint.child] = np.eye(4)
-        self._static = np.array(static).reshape(-1, 4, 4)
+        # Each movable-joint frame is turned so that its z axis is the joint axis (R_axis); a joint
+        # then only rotates about / slides along z, which costs a few multiply-adds per query.
+        R_axis = np.array([_rotation_z_to(a) for a in axes]).reshape(-1, 4, 4)
+        R_frame = np.concatenate([np.eye(4)[None], R_axis])  # frame 0 is the root itself
+        self._static = np.array([R_frame[p].T @ T @ R for p, T, R in zip(frame_parent, static, R_axis)]).reshape(-1, 4, 4)
         self._frame_parent = tuple(frame_parent)
         self._revolute = np.array([k != "prismatic" for k in kinds], dtype=bool)
-        self._axes = np.array(axes, dtype=float).reshape(-1, 3)
         self._q_cols = np.array(q_cols, dtype=int)
-        self._link_frame = np.array([frame_of_link[n] for n in link_names])
-        self._link_offset = np.array([offset_of_link[n] for n in link_names])
-        # For the Jacobian: which frame each q entry moves, and its axis in that frame.
+        self.link_frame = np.array([frame_of_link[n] for n in link_names])
+        self.link_offset = np.array([R_frame[frame_of_link[n]].T @ offset_of_link[n] for n in link_names])
+        # For the Jacobian: the frame whose z axis and origin are the axis and a point of each joint.
         self.joint_frame = np.empty(self.n_dof, dtype=int)
         self.joint_frame[self._q_cols] = np.arange(1, len(static) + 1)
-        self.joint_axis = np.empty((self.n_dof, 3))
-        self.joint_axis[self._q_cols] = self._axes
         self.joint_revolute = np.empty(self.n_dof, dtype=bool)
         self.joint_revolute[self._q_cols] = self._revolute
-        self.link_frame = self._link_frame
-        self.link_offset = self._link_offset
-        # Antisymmetric K and K^2 of each axis for Rodrigues' formula R = I + sin K + (1 - cos) K^2.
-        a = self._axes
-        K = np.zeros((len(a), 3, 3))
-        K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -a[:, 2], a[:, 1], -a[:, 0]
-        K -= K.transpose(0, 2, 1)
-        K[~self._revolute] = 0.0
-        self._prismatic = (~self._revolute).astype(float)
-        self._K = K
-        self._K2 = K @ K
 
     @staticmethod
     def subtree_links(urdf: UrdfRobot, root: str) -> set[str]:
@@ -109,17 +99,21 @@ class KinematicTree:
         return out
 
     def frames_batch(self, Q: np.ndarray, T_world_root: np.ndarray) -> np.ndarray:
-        """Movable-joint frames. Q (m, n_dof); T_world_root (4, 4) or (m, 4, 4) -> (m, n_frames, 4, 4)."""
+        """Joint frames (z = joint axis), frame 0 the root: Q (m, n_dof); T_world_root (4, 4) or
+        (m, 4, 4) -> (m, n_movable + 1, 4, 4). ``T_world_link = frames[:, link_frame] @ link_offset``."""
         m = Q.shape[0]
-        theta = Q[:, self._q_cols]  # (m, nj)
-        motion = np.empty((m, len(self._q_cols), 4, 4))
-        # K is zero for prismatic joints, so their rotation is I; their translation is theta * axis.
-        s, c = np.sin(theta)[..., None, None], np.cos(theta)[..., None, None]
-        motion[..., :3, :3] = np.eye(3) + s * self._K + (1.0 - c) * self._K2
-        motion[..., :3, 3] = (theta * self._prismatic)[..., None] * self._axes
-        motion[..., 3, :3] = 0.0
-        motion[..., 3, 3] = 1.0
-        local = self._static @ motion  # (m, nj, 4, 4): parent frame -> joint child frame
+        theta = Q[:, self._q_cols]
+        # static @ Rz(theta) turns columns 0 and 1; static @ Tz(d) moves column 3 along column 2.
+        # Revolute joints get d = 0, prismatic ones cos = 1, sin = 0, so one formula serves both.
+        c = np.where(self._revolute, np.cos(theta), 1.0)[..., None]
+        s = np.where(self._revolute, np.sin(theta), 0.0)[..., None]
+        d = np.where(self._revolute, 0.0, theta)[..., None]
+        x, y, z, o = (self._static[..., i] for i in range(4))
+        local = np.empty((m, *self._static.shape))
+        local[..., 0] = c * x + s * y
+        local[..., 1] = c * y - s * x
+        local[..., 2] = z
+        local[..., 3] = o + d * z
         frames = np.empty((m, len(self._q_cols) + 1, 4, 4))
         frames[:, 0] = T_world_root
         for k, parent in enumerate(self._frame_parent):
@@ -129,8 +123,19 @@ class KinematicTree:
     def link_transforms_batch(self, Q: np.ndarray, T_world_root: np.ndarray) -> np.ndarray:
         """T_world_link of every link. Q (m, n_dof) -> (m, n_links, 4, 4)."""
         frames = self.frames_batch(Q, T_world_root)
-        return frames[:, self._link_frame] @ self._link_offset
+        return frames[:, self.link_frame] @ self.link_offset
 
     def link_transforms(self, q: np.ndarray, T_world_root: np.ndarray) -> np.ndarray:
         """T_world_link of every link for one q (n_dof,) -> (n_links, 4, 4)."""
         return self.link_transforms_batch(q[None, :], T_world_root)[0]
+
+
+def _rotation_z_to(axis: np.ndarray) -> np.ndarray:
+    """A (4, 4) rotation whose z axis is the unit vector ``axis``."""
+    z = np.asarray(axis, dtype=float)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    T = np.eye(4)
+    T[:3, :3] = np.column_stack([x, np.cross(z, x), z])
+    return T

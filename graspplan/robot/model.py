@@ -117,6 +117,9 @@ class RobotModel:
         if np.any(self.q_home < self.lower - 1e-9) or np.any(self.q_home > self.upper + 1e-9):
             raise RobotError("home pose outside the joint limits", source=spec_path, field="arm_home")
         self._pybullet = _PybulletReference(self)
+        for array in (self.T_world_base, self.arm_indices, self.hand_indices, self.lower, self.upper,
+                      self.velocity_limits, self.acceleration_limits, self.effort_limits, self.q_home):
+            array.setflags(write=False)  # shared by every user of a cached model
 
     # ---- kinematics -------------------------------------------------------------------------------
     def check_q(self, q: np.ndarray, field: str = "q") -> np.ndarray:
@@ -175,8 +178,8 @@ class RobotModel:
         frames = tree.frames_batch(q[None, :], self.T_world_base)[0]
         T_world_tool = frames[tree.link_frame[index]] @ tree.link_offset[index] @ T_link_tool
         arm = self.arm_indices
-        F = frames[tree.joint_frame[arm]]  # (n_arm, 4, 4) child frame of each arm joint
-        axes = np.einsum("kij,kj->ki", F[:, :3, :3], tree.joint_axis[arm])
+        F = frames[tree.joint_frame[arm]]  # (n_arm, 4, 4): z axis = joint axis, origin on it
+        axes = F[:, :3, 2]
         rev = tree.joint_revolute[arm]
         J = np.zeros((6, len(arm)))
         lever = T_world_tool[:3, 3] - F[:, :3, 3]

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import functools
 import os
 from pathlib import Path
 
 import numpy as np
 
 from graspplan.errors import ConfigError, RobotError
-from graspplan.robot.model import RobotModel
+from graspplan.robot.model import RobotModel, check_transform
 from graspplan.robot.spec import RobotSpec
 from graspplan.robot.urdf import assemble_urdf, default_cache_dir, parse_urdf
 from graspplan.schema import load_yaml_model
@@ -33,8 +34,18 @@ def spec_path_of(name: str | os.PathLike) -> Path:
 
 def load_robot(name: str | os.PathLike, T_world_base: np.ndarray | None = None) -> RobotModel:
     """The robot ``name`` (a registered name such as "panda_barrett", or a spec .yaml path) with its
-    base at T_world_base (4, 4; identity by default). RobotError names the file and field at fault."""
-    path = spec_path_of(name)
+    base at T_world_base (4, 4; identity by default). RobotError names the file and field at fault.
+
+    Models are immutable, so repeated loads of an unchanged spec with the same base pose return the
+    same instance (loading parses meshes and starts a pybullet client, about a second)."""
+    path = spec_path_of(name).resolve()
+    T = np.eye(4) if T_world_base is None else check_transform(T_world_base, "T_world_base")
+    mtime = path.stat().st_mtime_ns if path.is_file() else 0
+    return _load_robot(path, mtime, T.tobytes())
+
+
+@functools.lru_cache(maxsize=32)
+def _load_robot(path: Path, mtime_ns: int, T_world_base: bytes) -> RobotModel:
     try:
         spec = load_yaml_model(RobotSpec, path)
     except ConfigError as exc:  # same message, but the robot's error type
@@ -47,4 +58,4 @@ def load_robot(name: str | os.PathLike, T_world_base: np.ndarray | None = None) 
                                   mount_link=mount.parent_link, mount_xyz=tuple(mount.xyz),
                                   mount_rpy=tuple(mount.rpy), name=spec.name, cache_dir=default_cache_dir())
     urdf = parse_urdf(urdf_path)
-    return RobotModel(spec, path, urdf, np.eye(4) if T_world_base is None else T_world_base)
+    return RobotModel(spec, path, urdf, np.frombuffer(T_world_base).reshape(4, 4).copy())

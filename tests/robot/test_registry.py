@@ -1,0 +1,118 @@
+"""load_robot and bad input: unknown robots, missing files, bad specs and URDFs name file and field."""
+
+from pathlib import Path
+
+import pybullet
+import pytest
+import yaml
+
+from graspplan.errors import RobotError
+from graspplan.robot import available_robots, load_robot
+from graspplan.robot.registry import ROBOTS_DIR
+from graspplan.robot.urdf import parse_urdf
+
+GRIPPER_SPEC = yaml.safe_load((ROBOTS_DIR / "panda_gripper.yaml").read_text())
+BARRETT_SPEC = yaml.safe_load((ROBOTS_DIR / "panda_barrett.yaml").read_text())
+
+
+def write_spec(tmp_path: Path, spec: dict, name: str = "robot.yaml") -> Path:
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(spec))
+    return path
+
+
+def test_registered_robots_and_unknown_name():
+    assert {"panda_gripper", "panda_barrett"} <= set(available_robots())
+    with pytest.raises(RobotError, match=r"unknown robot 'ur5'; available robots: .*panda_barrett.*panda_gripper"):
+        load_robot("ur5")
+
+
+def test_loads_are_cached_per_base_pose(panda_gripper):
+    import numpy as np
+
+    assert load_robot("panda_gripper") is panda_gripper
+    T = np.eye(4)
+    T[0, 3] = 1.0
+    moved = load_robot("panda_gripper", T_world_base=T)
+    assert moved is not panda_gripper and moved.link_transforms(moved.q_home)[3, 0, 3] > 0.5
+    with pytest.raises(ValueError):
+        panda_gripper.q_home[0] = 1.0  # shared, so read-only
+
+
+def test_assembled_urdf_loads_in_pybullet(panda_barrett):
+    client = pybullet.connect(pybullet.DIRECT)
+    try:
+        body = pybullet.loadURDF(str(panda_barrett.urdf_path), physicsClientId=client)
+        names = {pybullet.getJointInfo(body, i, physicsClientId=client)[1].decode()
+                 for i in range(pybullet.getNumJoints(body, physicsClientId=client))}
+    finally:
+        pybullet.disconnect(client)
+    assert set(panda_barrett.joint_names) <= names
+    assert "panda_finger_joint1" not in names  # the Panda gripper was removed
+    text = panda_barrett.urdf_path.read_text()
+    assert "package://" not in text  # mesh paths are absolute
+
+
+def test_spec_with_unknown_key(tmp_path):
+    path = write_spec(tmp_path, {**GRIPPER_SPEC, "colour": "red"})
+    with pytest.raises(RobotError, match=r"robot.yaml: colour: unknown key"):
+        load_robot(path)
+
+
+def test_spec_with_wrong_type(tmp_path):
+    path = write_spec(tmp_path, {**GRIPPER_SPEC, "arm_home": "home"})
+    with pytest.raises(RobotError, match=r"robot.yaml: arm_home: "):
+        load_robot(path)
+
+
+def test_spec_with_missing_urdf(tmp_path):
+    path = write_spec(tmp_path, {**GRIPPER_SPEC, "urdf": {"file": "nowhere.urdf"}})
+    with pytest.raises(RobotError, match=r"robot.yaml: urdf: URDF file not found: .*nowhere.urdf"):
+        load_robot(path)
+
+
+def test_spec_with_unknown_joint(tmp_path):
+    spec = {**GRIPPER_SPEC, "arm_joints": GRIPPER_SPEC["arm_joints"][:6] + ["panda_joint9"]}
+    with pytest.raises(RobotError, match=r"robot.yaml: arm_joints\[6\]: 'panda_joint9' is not a movable joint"):
+        load_robot(write_spec(tmp_path, spec))
+
+
+def test_spec_with_missing_acceleration_limit(tmp_path):
+    limits = dict(GRIPPER_SPEC["acceleration_limits"])
+    del limits["panda_joint3"]
+    with pytest.raises(RobotError, match=r"acceleration_limits: .*missing \['panda_joint3'\]"):
+        load_robot(write_spec(tmp_path, {**GRIPPER_SPEC, "acceleration_limits": limits}))
+
+
+def test_spec_with_bad_hand(tmp_path):
+    hand = {**GRIPPER_SPEC["hand"], "preshapes": {"open": [0.04], "wide": [0.04], "pinch": [0.5]}}
+    with pytest.raises(RobotError, match=r"hand.preshapes.pinch: expected 1 values \(opening\) within"):
+        load_robot(write_spec(tmp_path, {**GRIPPER_SPEC, "hand": hand}))
+    hand = {**GRIPPER_SPEC["hand"], "fingers": [{"name": "left", "links": ["panda_link3"], "closing": {"opening": -1.0}}]}
+    with pytest.raises(RobotError, match=r"hand.fingers\[0\].links: 'panda_link3' is not a hand link"):
+        load_robot(write_spec(tmp_path, {**GRIPPER_SPEC, "hand": hand}))
+
+
+def test_mount_with_a_hand_urdf_missing_a_mesh(tmp_path):
+    urdf = (ROBOTS_DIR / "barrett_hand.urdf").read_text().replace(
+        '<geometry><cylinder radius="0.0425" length="0.07"/></geometry>',
+        '<geometry><mesh filename="palm.stl"/></geometry>', 1)
+    (tmp_path / "hand.urdf").write_text(urdf)
+    mount = {**BARRETT_SPEC["mount"], "hand_urdf": {"file": "hand.urdf"}}
+    with pytest.raises(RobotError, match=r"hand.urdf: mesh.filename: mesh file not found: palm.stl"):
+        load_robot(write_spec(tmp_path, {**BARRETT_SPEC, "mount": mount}))
+
+
+def test_urdf_errors_name_the_element(tmp_path):
+    path = tmp_path / "bad.urdf"
+    path.write_text('<robot name="r"><link name="a"/><link name="b"/>'
+                    '<joint name="j" type="revolute"><parent link="a"/><child link="b"/>'
+                    '<axis xyz="0 0 1"/><limit lower="1" upper="0"/></joint></robot>')
+    with pytest.raises(RobotError, match=r"bad.urdf: joint\[j\].limit: lower 1.0 > upper 0.0"):
+        parse_urdf(path)
+    path.write_text('<robot name="r"><link name="a"/><joint name="j" type="ball"/></robot>')
+    with pytest.raises(RobotError, match=r"bad.urdf: joint\[j\].type: joint type 'ball' not supported"):
+        parse_urdf(path)
+    path.write_text("<robot><link")
+    with pytest.raises(RobotError, match=r"bad.urdf: invalid XML"):
+        parse_urdf(path)
