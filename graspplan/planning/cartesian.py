@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from graspplan.planning.problem import PlanningModel
+from graspplan.planning.space import ConfigSpace
 from graspplan.tolerances import TOL
 
 
@@ -75,3 +76,36 @@ def cartesian_step(
     x_new = np.array(x, dtype=float)
     x_new[: model.n_arm] += damped_pinv_step(J, scale * np.concatenate([v, w]), limits.damping)
     return x_new
+
+
+def cartesian_path(
+    model: PlanningModel,
+    space: ConfigSpace,
+    x0: np.ndarray,
+    p_goal: np.ndarray,
+    z_goal: np.ndarray | None,
+    limits: StepLimits,
+    *,
+    tolerance: float = 1e-3,
+    max_steps: int = 200,
+) -> np.ndarray | None:
+    """Move the tcp from configuration x0 to position p_goal (3,) (and approach axis z_goal (3,) if
+    given) by :func:`cartesian_step` steps, every motion checked in ``space``.
+
+    Returns the configurations from x0 to the end, shape (k, n), or None if a joint limit or a
+    collision blocks the way, the distance grows, or ``max_steps`` do not get within ``tolerance`` (m).
+    """
+    states, x, previous = [np.asarray(x0, dtype=float)], np.asarray(x0, dtype=float), np.inf
+    for _ in range(max_steps):
+        dist = float(np.linalg.norm(p_goal - model.tcp_pose(x)[:3, 3]))
+        if dist <= tolerance:
+            return np.array(states)
+        if dist > previous:
+            return None
+        previous = dist
+        x_new = cartesian_step(model, x, p_goal, z_goal, limits)
+        if not space.within_bounds(x_new) or not space.motion_valid(x, x_new):
+            return None
+        states.append(x_new)
+        x = x_new
+    return None

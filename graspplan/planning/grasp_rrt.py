@@ -27,10 +27,10 @@ import numpy as np
 from ompl import base as ob
 from ompl import geometric as og
 
-from graspplan.planning.cartesian import StepLimits, cartesian_step
+from graspplan.planning.cartesian import StepLimits, cartesian_path, cartesian_step
 from graspplan.planning.motion import DENSE_FACTOR, simplify_path
 from graspplan.planning.ompl_setup import seed_ompl
-from graspplan.planning.problem import GraspOutcome, GraspProblem
+from graspplan.planning.problem import GraspOutcome, GraspProblem, PlanningModel
 from graspplan.planning.result import GraspChoice, PathSegment, PlanResult, PlanStats, PlanStatus
 from graspplan.planning.space import ConfigSpace, check_configuration
 
@@ -98,6 +98,24 @@ def sphere_directions(n: int) -> np.ndarray:
     return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
 
 
+def held_space(cspace: ConfigSpace, problem: GraspProblem) -> ConfigSpace | None:
+    """The configuration space with the object held in the hand (None without an attached checker)."""
+    if problem.is_valid_attached is None:
+        return None
+    return ConfigSpace(cspace.names, cspace.lower, cspace.upper, problem.is_valid_attached,
+                       resolution=cspace.resolution)
+
+
+def lift_path(model: PlanningModel, space: ConfigSpace, x_closed: np.ndarray, params: GraspRRTParams):
+    """Lift the closed hand by ``params.lift_height`` along ``params.lift_direction`` keeping its
+    approach axis: configurations (k, n) from x_closed, or None if blocked."""
+    direction = np.asarray(params.lift_direction, dtype=float)
+    T0 = model.tcp_pose(x_closed)
+    p_goal = T0[:3, 3] + params.lift_height * direction / np.linalg.norm(direction)
+    return cartesian_path(model, space, x_closed, p_goal, T0[:3, 2], params.limits,
+                          tolerance=params.position_tolerance, max_steps=params.approach_steps)
+
+
 @dataclass(frozen=True)
 class _Candidate:
     node: int  # tree index of the grasp configuration (hand in pre-shape)
@@ -156,6 +174,7 @@ class GraspRRT(ob.Planner):
         self._params = params
         self._rng = rng
         self._bins = sphere_directions(params.direction_bins)
+        self._held_space = held_space(cspace, problem)
         self.clear()
 
     # -- OMPL interface ---------------------------------------------------------------------------
@@ -170,7 +189,7 @@ class GraspRRT(ob.Planner):
         self._evaluated = 0
         self._iterations = 0
         self._checks_before = self._cspace.checks
-        self._attached_checks = 0
+        self._held_checks_before = 0 if self._held_space is None else self._held_space.checks
         self._elapsed = 0.0
         self._start_valid = True
 
@@ -291,26 +310,9 @@ class GraspRRT(ob.Planner):
     def _lift(self, x_closed: np.ndarray) -> np.ndarray | None:
         """Configurations lifting the closed hand by lift_height, (k, n); None if it is blocked."""
         problem, params = self._problem, self._params
-        if params.lift_height == 0 or problem.is_valid_attached is None:
+        if params.lift_height == 0 or self._held_space is None:
             return x_closed[None, :]
-        direction = np.asarray(params.lift_direction, dtype=float)
-        T0 = problem.model.tcp_pose(x_closed)
-        p_goal = T0[:3, 3] + params.lift_height * direction / np.linalg.norm(direction)
-        z_keep = T0[:3, 2]
-        states, x = [x_closed], x_closed
-        for _ in range(params.approach_steps):
-            if np.linalg.norm(p_goal - problem.model.tcp_pose(x)[:3, 3]) <= params.position_tolerance:
-                return np.array(states)
-            x_new = cartesian_step(problem.model, x, p_goal, z_keep, params.limits)
-            if not self._cspace.within_bounds(x_new):
-                return None
-            for x_mid in self._cspace.interpolate(x, x_new):
-                self._attached_checks += 1
-                if not problem.is_valid_attached(x_mid):
-                    return None
-            states.append(x_new)
-            x = x_new
-        return None
+        return lift_path(problem.model, self._held_space, x_closed, params)
 
     # -- results ----------------------------------------------------------------------------------
 
@@ -318,10 +320,11 @@ class GraspRRT(ob.Planner):
         return max(self._candidates, key=lambda c: c.outcome.score)  # first one wins ties
 
     def stats(self) -> PlanStats:
+        held_checks = 0 if self._held_space is None else self._held_space.checks - self._held_checks_before
         return PlanStats(
             planning_time_s=self._elapsed,
             tree_size=self._tree.size,
-            collision_checks=self._cspace.checks - self._checks_before + self._attached_checks,
+            collision_checks=self._cspace.checks - self._checks_before + held_checks,
             grasp_hypotheses=self._hypotheses,
             grasps_evaluated=self._evaluated,
             iterations=self._iterations,
