@@ -25,6 +25,12 @@ _BOUNDARY_OFFSET = 1e-6
 """Gridpoints sit this fraction of a piece's length inside it, on both sides of every boundary
 between pieces, so toppra sees each piece's own second derivative (it jumps at the boundary)."""
 
+_MIN_STRAIGHT = 1e-9
+"""A straight piece shorter than this fraction of its segment (left over by rounding when the blends
+at both ends take half the segment each) is dropped; the path jumps by at most that much."""
+_MIN_GRID_STEP = 1e-12
+"""Smallest gridpoint spacing as a fraction of the path length."""
+
 
 def merge_duplicates(waypoints: np.ndarray) -> np.ndarray:
     """Drop waypoints within ``TOL.joint_equal`` of the previous kept one; keep the last exactly.
@@ -144,8 +150,12 @@ class BlendedPath(AbstractGeometricPath):
             first = [start + offset] if i > 0 else []
             last = [end - offset] if i < len(x) - 2 else []
             points.append(np.concatenate([first, inner, last]))
-        points.append(np.array([x[-1]]))
-        return np.concatenate(points)
+        grid = np.concatenate(points)
+        # On tiny pieces rounding can make neighbours coincide; toppra needs a strictly increasing
+        # grid that ends exactly at the path's end (a dropped end point moves its neighbour there).
+        grid = grid[np.diff(grid, prepend=-np.inf) > _MIN_GRID_STEP * x[-1]]
+        grid[-1] = x[-1]
+        return grid
 
 
 def _pieces(points: np.ndarray, directions: np.ndarray, lengths: np.ndarray,
@@ -162,7 +172,7 @@ def _pieces(points: np.ndarray, directions: np.ndarray, lengths: np.ndarray,
     coefficients, widths, is_blend = [], [], []
     for i in range(len(lengths)):
         straight = lengths[i] - lead_in[i] - lead_out[i]
-        if straight > 0.0:
+        if straight > _MIN_STRAIGHT * lengths[i]:
             coefficients.append([np.zeros(n), directions[i], points[i] + lead_in[i] * directions[i]])
             widths.append(straight)
             is_blend.append(False)

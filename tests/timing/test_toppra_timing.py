@@ -118,3 +118,21 @@ def test_bad_input_names_the_argument(kwargs, field):
         time_optimal(**arguments, **options)
     assert info.value.field == field
     assert str(info.value).startswith(f"time_optimal: {field}: ")
+
+
+@pytest.mark.parametrize("waypoints", [
+    np.linspace([0.0, 0.0], [1.0, 2.0], 20),  # collinear: blends of half a segment meet exactly
+    np.array([[0.01 * i, 0.01 * (i % 2)] for i in range(30)]),  # short zigzag, every blend maximal
+    np.array([[0.0, 0.0], [1.0, 1.0], [0.2, 0.2], [1.0, 0.0]]),  # reversal on the line
+])
+def test_degenerate_corners_are_timed_within_limits(waypoints):
+    trajectory = time_optimal(waypoints, [1.0, 1.0], [2.0, 2.0], control_rate_hz=200.0)
+    assert check_limits(trajectory, [1.0, 1.0], [2.0, 2.0]) <= 1.0 + SLACK
+    assert polyline_distance(trajectory.q, waypoints).max() <= trajectory.max_deviation + 1e-12
+    np.testing.assert_array_equal(trajectory.q[[0, -1]], waypoints[[0, -1]])
+
+
+def test_tiny_deviation_stops_at_the_corner():
+    # Blends of 4e-13 rad: the motion all but stops at the corner, two 1 rad legs of 2 s each.
+    trajectory = time_optimal([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]], [1.0, 1.0], [1.0, 1.0], max_deviation=1e-13)
+    assert 4.0 <= trajectory.duration <= 4.0 * 1.005 + 1e-3
