@@ -80,3 +80,58 @@ def test_the_picture_changes_along_the_animation(page):
     changed = np.any(np.abs(start - end) > 30, axis=2)
     assert np.count_nonzero(changed) > 1000
     assert page.problems() == []
+
+
+@pytest.fixture(scope="module")
+def robot_plan():
+    """The Panda with the three-finger hand moving two arm joints, closing and lifting a box held at its TCP."""
+    from types import SimpleNamespace
+
+    import trimesh
+
+    from graspplan.robot import load_robot
+    from graspplan.timing import Segment, Trajectory
+    from graspplan.viz import GraspReplay, grasp_time
+
+    robot = load_robot("panda_barrett")
+    t = np.linspace(0.0, 3.0, 31)
+    q = np.tile(robot.q_home, (len(t), 1))
+    j0, j1 = robot.arm_indices[:2]
+    q[:, j0] += np.interp(t, [0.0, 2.0], [0.0, 0.6])
+    q[:, j1] += np.interp(t, [0.0, 2.0, 3.0], [0.0, 0.3, 0.0])
+    trajectory = Trajectory(t=t, q=q, qd=np.gradient(q, t, axis=0), qdd=np.zeros_like(q),
+                            segments=(Segment("transit", 0, 15), Segment("close", 15, 20), Segment("lift", 20, 30)))
+    t_grasp = grasp_time(trajectory)
+    T_world_tcp = robot.tool_pose(trajectory.sample(t_grasp)[0])
+    target = SimpleNamespace(name="target", mesh=trimesh.creation.box((0.05, 0.05, 0.08)), T_world_obj=T_world_tcp)
+    p_tcp = np.array([[0.025, 0.0, 0.0], [-0.025, 0.0, 0.0]])
+    grasp = GraspReplay("target", t_grasp, p_tcp @ T_world_tcp[:3, :3].T + T_world_tcp[:3, 3],
+                        np.array([[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]]) @ T_world_tcp[:3, :3].T, mu=0.5)
+    return robot, trajectory, target, grasp
+
+
+def test_robot_replay_renders_and_carries_the_object(chromium, robot_plan, tmp_path):
+    from graspplan.viz import robot_replay_scene
+
+    robot, trajectory, target, grasp = robot_plan
+    scene = robot_replay_scene(robot, trajectory, [target], grasp)
+    page = chromium.open(write_replay_html(scene, tmp_path / "robot.html"))
+    try:
+        n_visuals = sum(len(b.visuals) for b in scene.bodies)
+        assert page.wait_for(f"{MESH_COUNT} === {n_visuals} && viewer.animator.actions.length > 0")
+        page.evaluate(f"viewer.animator.pause(); viewer.animator.seek({trajectory.duration}); 0")
+        q_end = trajectory.q[-1]
+        T_world_palm = robot.link_transforms(q_end)[robot.link_index(robot.hand.palm_link)]
+        palm = page.evaluate(node_state(f"{robot.name}.{robot.hand.palm_link}"))
+        np.testing.assert_allclose(palm["position"], T_world_palm[:3, 3], atol=1e-6)
+        # The box was at the TCP at the grasp and is carried along: at the end it is at the TCP again.
+        box = page.evaluate(node_state("target"))
+        np.testing.assert_allclose(box["position"], robot.tool_pose(q_end)[:3, 3], atol=1e-6)
+        image = pixels(page.screenshot())
+        (tmp_path / "robot.png").write_bytes(page.screenshot())
+        r, g, b = image[..., 0], image[..., 1], image[..., 2]
+        grey = (np.abs(r - g) < 12) & (np.abs(g - b) < 12) & (r > 90)  # the arm; the sky is saturated blue
+        assert np.count_nonzero(grey) > 3000
+        assert page.problems() == []
+    finally:
+        page.close()
