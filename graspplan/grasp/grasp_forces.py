@@ -10,8 +10,9 @@ Solves the linear programme
 with scipy's HiGHS (``scipy.optimize.linprog(method="highs")``). In 3D the Coulomb cone
 ``|f_t| <= mu f_n`` is replaced by the polyhedral cone through the same ``cone_edges`` edges as the
 primitive wrenches, which is *inscribed* in the true cone: every force returned satisfies the true
-cone, and the optimum is at most a factor ``1 / cos(pi / cone_edges)`` in friction pessimistic. In 2D
-the cone ``|f_t| <= mu f_n`` is exact.
+cone. Since that polyhedral cone contains the true cone of friction ``mu cos(pi / cone_edges)``, the
+largest normal force found lies between the true optimum for ``mu`` and the one for
+``mu cos(pi / cone_edges)``. In 2D the cone ``|f_t| <= mu f_n`` is exact.
 """
 
 from __future__ import annotations

@@ -77,6 +77,13 @@ def moved(contacts: list[Contact], R: np.ndarray, t: np.ndarray, scale: float = 
     ]
 
 
+def with_friction(contacts: list[Contact], friction) -> list[Contact]:
+    """The contacts with friction set to ``friction`` (a number, or one per contact)."""
+    values = np.broadcast_to(np.asarray(friction, dtype=float), (len(contacts),))
+    return [Contact(position=c.position, normal=c.normal, model=c.model, friction=float(mu),
+                    torsional_friction=c.torsional_friction) for c, mu in zip(contacts, values)]
+
+
 def brute_force_epsilon(points: np.ndarray) -> float:
     """Distance from the origin to the nearest facet of conv(points) for 3D points, by enumeration.
 

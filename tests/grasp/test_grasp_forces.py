@@ -4,7 +4,7 @@ import pytest
 from graspplan.errors import InputError
 from graspplan.grasp import Contact, grasp_forces, grasp_matrix
 
-from .builders import pair_3d, planar_pair, sphere_grasp
+from .builders import pair_3d, planar_pair, sphere_grasp, with_friction
 
 
 @pytest.mark.parametrize("mu", [0.25, 0.5, 1.0])
@@ -59,9 +59,13 @@ def test_inscribed_cone_forces_satisfy_the_true_cone_and_balance():
             assert np.linalg.norm(force[1:3]) <= contact.friction * force[0] + 1e-9
             if contact.model == "soft_finger":
                 assert abs(force[3]) <= contact.torsional_friction * force[0] + 1e-9
-        # the 8-edge cone lies inside the 32-edge one: never a smaller optimum
-        fine = grasp_forces(contacts, external_wrench=wrench, min_normal_force=0.2, cone_edges=32)
-        assert fine.feasible and fine.max_normal_force <= coarse.max_normal_force + 1e-9
+        # the 8-edge cone lies between the true cones of mu cos(pi/8) and mu, and these between
+        # the inscribed 64-edge cone of mu cos(pi/8) and the circumscribed one of mu
+        inner = grasp_forces(with_friction(contacts, [c.friction * np.cos(np.pi / 8) for c in contacts]), external_wrench=wrench,
+                             min_normal_force=0.2, cone_edges=64)
+        outer = grasp_forces(with_friction(contacts, [c.friction / np.cos(np.pi / 64) for c in contacts]), external_wrench=wrench,
+                             min_normal_force=0.2, cone_edges=64)
+        assert outer.max_normal_force - 1e-9 <= coarse.max_normal_force <= inner.max_normal_force + 1e-9
     assert solved >= 10
 
 

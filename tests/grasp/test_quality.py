@@ -5,12 +5,14 @@ import pytest
 from scipy.spatial import ConvexHull
 
 from graspplan.grasp import (
-    Contact, epsilon_l1, epsilon_linf, grasp_matrix, is_force_closure, primitive_wrench_groups, primitive_wrenches,
+    epsilon_l1, epsilon_linf, grasp_matrix, is_force_closure, primitive_wrench_groups, primitive_wrenches,
     singular_value_measures, volume_l1,
 )
 from graspplan.grasp.quality import wrench_hull
 
-from .builders import brute_force_epsilon, moved, pair_3d, planar_grasp, planar_pair, random_rotation, sphere_grasp
+from .builders import (
+    brute_force_epsilon, moved, pair_3d, planar_grasp, planar_pair, random_rotation, sphere_grasp, with_friction,
+)
 
 
 def test_planar_epsilon_matches_direct_hull_enumeration():
@@ -100,10 +102,10 @@ def test_spatial_epsilon_under_rigid_transform_stays_within_cone_discretisation_
     checked = 0
     while checked < 4:
         contacts = sphere_grasp(rng, 4, mu=mu)
-        lower = epsilon_l1(primitive_wrenches(moved_friction(contacts, mu * np.cos(np.pi / 8)), cone_edges=16))
+        lower = epsilon_l1(primitive_wrenches(with_friction(contacts, mu * np.cos(np.pi / 8)), cone_edges=16))
         if lower == 0.0:
             continue
-        upper = epsilon_l1(primitive_wrenches(moved_friction(contacts, mu / np.cos(np.pi / 16)), cone_edges=16))
+        upper = epsilon_l1(primitive_wrenches(with_friction(contacts, mu / np.cos(np.pi / 16)), cone_edges=16))
         R, t = random_rotation(rng, 3), rng.normal(size=3)
         before = epsilon_l1(primitive_wrenches(contacts, torque_scale=0.05))
         after = epsilon_l1(primitive_wrenches(moved(contacts, R, t), center_of_mass=t, torque_scale=0.05))
@@ -112,18 +114,14 @@ def test_spatial_epsilon_under_rigid_transform_stays_within_cone_discretisation_
         checked += 1
 
 
-def moved_friction(contacts, mu):
-    return [Contact(position=c.position, normal=c.normal, model=c.model, friction=mu) for c in contacts]
-
-
 def test_epsilon_non_decreasing_in_friction():
     rng = np.random.default_rng(17)
     for _ in range(15):
         contacts = sphere_grasp(rng, 3, mu=0.0)
-        values = [epsilon_l1(primitive_wrenches(moved_friction(contacts, mu))) for mu in np.linspace(0, 1.2, 7)]
+        values = [epsilon_l1(primitive_wrenches(with_friction(contacts, mu))) for mu in np.linspace(0, 1.2, 7)]
         assert all(b >= a - 1e-12 for a, b in zip(values, values[1:]))
     planar = planar_pair()
-    values = [epsilon_l1(primitive_wrenches(moved_friction(planar, mu))) for mu in np.linspace(0, 2, 9)]
+    values = [epsilon_l1(primitive_wrenches(with_friction(planar, mu))) for mu in np.linspace(0, 2, 9)]
     assert all(b >= a - 1e-12 for a, b in zip(values, values[1:])) and values[-1] > values[1] > 0
 
 
