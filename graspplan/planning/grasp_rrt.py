@@ -106,14 +106,15 @@ def held_space(cspace: ConfigSpace, problem: GraspProblem) -> ConfigSpace | None
                        resolution=cspace.resolution)
 
 
-def lift_path(model: PlanningModel, space: ConfigSpace, x_closed: np.ndarray, params: GraspRRTParams):
-    """Lift the closed hand by ``params.lift_height`` along ``params.lift_direction`` keeping its
-    approach axis: configurations (k, n) from x_closed, or None if blocked."""
-    direction = np.asarray(params.lift_direction, dtype=float)
+def lift_path(model: PlanningModel, space: ConfigSpace, x_closed: np.ndarray, *, height: float,
+              direction, limits: StepLimits, tolerance: float, max_steps: int) -> np.ndarray | None:
+    """Lift the closed hand by ``height`` (m) along ``direction`` (3,) keeping its approach axis:
+    configurations (k, n) from x_closed, or None if blocked."""
+    direction = np.asarray(direction, dtype=float)
     T0 = model.tcp_pose(x_closed)
-    p_goal = T0[:3, 3] + params.lift_height * direction / np.linalg.norm(direction)
-    return cartesian_path(model, space, x_closed, p_goal, T0[:3, 2], params.limits,
-                          tolerance=params.position_tolerance, max_steps=params.approach_steps)
+    p_goal = T0[:3, 3] + height * direction / np.linalg.norm(direction)
+    return cartesian_path(model, space, x_closed, p_goal, T0[:3, 2], limits, tolerance=tolerance,
+                          max_steps=max_steps)
 
 
 @dataclass(frozen=True)
@@ -312,7 +313,9 @@ class GraspRRT(ob.Planner):
         problem, params = self._problem, self._params
         if params.lift_height == 0 or self._held_space is None:
             return x_closed[None, :]
-        return lift_path(problem.model, self._held_space, x_closed, params)
+        return lift_path(problem.model, self._held_space, x_closed, height=params.lift_height,
+                         direction=params.lift_direction, limits=params.limits,
+                         tolerance=params.position_tolerance, max_steps=params.approach_steps)
 
     # -- results ----------------------------------------------------------------------------------
 

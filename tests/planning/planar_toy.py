@@ -149,3 +149,30 @@ def make_problem(start=START, obstacles=OBSTACLES, target: Disc = TARGET, *, lif
     is_valid_attached = make_validity(arm, list(obstacles)) if lift else None
     return GraspProblem(model=arm, is_valid=is_valid, target=target, evaluator=JawEvaluator(arm, target),
                         x_start=np.asarray(start, dtype=float), is_valid_attached=is_valid_attached)
+
+
+def ik(p_tcp: np.ndarray, z: np.ndarray, elbow: float) -> np.ndarray | None:
+    """Arm joints putting the tcp at p_tcp with approach axis z (both in the plane), elbow = +1/-1;
+    None if out of reach. Returns x with the jaws open (u = 1)."""
+    theta = math.atan2(z[1], z[0])
+    wrist = p_tcp[:2] - (LINKS[2] + TCP_OFFSET) * np.array([math.cos(theta), math.sin(theta)])
+    d2 = float(wrist @ wrist)
+    c2 = (d2 - LINKS[0] ** 2 - LINKS[1] ** 2) / (2 * LINKS[0] * LINKS[1])
+    if abs(c2) > 1:
+        return None
+    q2 = elbow * math.acos(c2)
+    q1 = math.atan2(wrist[1], wrist[0]) - math.atan2(LINKS[1] * math.sin(q2), LINKS[0] + LINKS[1] * math.cos(q2))
+    q3 = (theta - q1 - q2 + math.pi) % (2 * math.pi) - math.pi
+    return np.array([q1, q2, q3, 1.0])
+
+
+def grasp_configurations(target: Disc = TARGET, count: int = 16) -> list[np.ndarray]:
+    """IK solutions with the tcp on the disc surface facing its centre, around the disc."""
+    out = []
+    for phi in np.linspace(-math.pi, math.pi, count, endpoint=False):
+        outward = np.array([math.cos(phi), math.sin(phi), 0.0])
+        for elbow in (1.0, -1.0):
+            x = ik(target.center + target.radius * outward, -outward, elbow)
+            if x is not None:
+                out.append(x)
+    return out
