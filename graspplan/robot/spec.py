@@ -5,6 +5,7 @@ and pre-shapes."""
 from __future__ import annotations
 
 import importlib
+import importlib.metadata
 from pathlib import Path
 
 from pydantic import Field
@@ -15,26 +16,36 @@ from graspplan.schema import StrictModel
 
 class UrdfSource(StrictModel):
     """A URDF file: ``file`` relative to the spec's folder, or ``path`` inside an installed Python
-    package (``package``: its import name, e.g. pybullet_data)."""
+    package (``package``: its import name, e.g. pybullet_data) or inside an installed distribution's
+    files (``distribution``: its PyPI name, e.g. example-robot-data, whose data is not a module)."""
 
     file: str | None = None
     package: str | None = None
+    distribution: str | None = None
     path: str | None = None
 
     def resolve(self, spec_path: Path, field: str) -> Path:
-        if (self.file is None) == (self.package is None):
-            raise RobotError("give either 'file' or 'package' + 'path'", source=spec_path, field=field)
+        given = [k for k in ("file", "package", "distribution") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise RobotError("give exactly one of 'file', 'package' + 'path', 'distribution' + 'path'",
+                             source=spec_path, field=field)
         if self.file is not None:
             out = (spec_path.parent / self.file).resolve()
         else:
             if self.path is None:
-                raise RobotError("'package' needs 'path'", source=spec_path, field=f"{field}.path")
-            try:
-                module = importlib.import_module(self.package)
-            except ImportError:
-                raise RobotError(f"Python package {self.package!r} is not installed",
-                                 source=spec_path, field=f"{field}.package") from None
-            out = Path(module.__file__).parent / self.path
+                raise RobotError(f"'{given[0]}' needs 'path'", source=spec_path, field=f"{field}.path")
+            if self.package is not None:
+                try:
+                    out = Path(importlib.import_module(self.package).__file__).parent / self.path
+                except ImportError:
+                    raise RobotError(f"Python package {self.package!r} is not installed",
+                                     source=spec_path, field=f"{field}.package") from None
+            else:
+                try:
+                    out = Path(importlib.metadata.distribution(self.distribution).locate_file(self.path))
+                except importlib.metadata.PackageNotFoundError:
+                    raise RobotError(f"distribution {self.distribution!r} is not installed (pip install "
+                                     f"{self.distribution})", source=spec_path, field=f"{field}.distribution") from None
         if not out.is_file():
             raise RobotError(f"URDF file not found: {out}", source=spec_path, field=field)
         return out

@@ -13,6 +13,6 @@ def panda_barrett():
     return load_robot("panda_barrett")
 
 
-@pytest.fixture(scope="session", params=["panda_gripper", "panda_barrett"])
-def robot(request, panda_gripper, panda_barrett):
-    return {"panda_gripper": panda_gripper, "panda_barrett": panda_barrett}[request.param]
+@pytest.fixture(scope="session", params=["panda_gripper", "panda_barrett", "panda_allegro"])
+def robot(request):
+    return load_robot(request.param)

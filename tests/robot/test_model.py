@@ -135,3 +135,12 @@ def test_visual_shapes(panda_gripper):
     for v in visuals:
         assert v.mesh_path is not None and v.mesh_path.is_file() and len(v.mesh.vertices) > 0
         assert v.rgba.shape == (4,) and v.T_link_visual.shape == (4, 4)
+
+
+def test_allegro_hand_from_example_robot_data():
+    robot = load_robot("panda_allegro")
+    assert robot.n_dof == 7 + 16 and robot.hand.n_actuated == 16
+    assert [f.name for f in robot.hand.fingers] == ["index", "middle", "ring", "thumb"]
+    # its collision geometry is the URDF's boxes (links) and spheres (fingertips)
+    kinds = {s.link: s.kind for s in robot.collision_shapes}
+    assert kinds["link_3.0_tip"] == "sphere" and kinds["palm_link"] == "box"

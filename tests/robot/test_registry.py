@@ -22,7 +22,7 @@ def write_spec(tmp_path: Path, spec: dict, name: str = "robot.yaml") -> Path:
 
 
 def test_registered_robots_and_unknown_name():
-    assert {"panda_gripper", "panda_barrett"} <= set(available_robots())
+    assert {"panda_gripper", "panda_barrett", "panda_allegro"} <= set(available_robots())
     with pytest.raises(RobotError, match=r"unknown robot 'ur5'; available robots: .*panda_barrett.*panda_gripper"):
         load_robot("ur5")
 
