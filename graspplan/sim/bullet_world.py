@@ -80,7 +80,8 @@ class BulletWorld:
         client: the pybullet client id.
         robot_id, object_id: pybullet body ids.
         joint_ids: (n_dof,) pybullet joint index of each entry of ``robot.joint_names``.
-        palm_link_id: pybullet link index of the palm (-1 if it is the URDF root).
+        link_ids: pybullet link index of every URDF link by name (-1: the root link).
+        palm_link_id: pybullet link index of the palm.
         hand_link_ids: pybullet link indices of the hand links.
     """
 
@@ -92,9 +93,9 @@ class BulletWorld:
         try:
             self._configure()
             self.robot_id = self._load_robot(robot)
-            self.joint_ids, link_ids = self._index_robot(robot)
-            self.palm_link_id = link_ids[robot.hand.palm_link]
-            self.hand_link_ids = tuple(link_ids[name] for name in robot.hand.link_names)
+            self.joint_ids, self.link_ids = self._index_robot(robot)
+            self.palm_link_id = self.link_ids[robot.hand.palm_link]
+            self.hand_link_ids = tuple(self.link_ids[name] for name in robot.hand.link_names)
             for link in self.hand_link_ids:
                 # Bullet multiplies the two bodies' coefficients: 1 here leaves the object's own.
                 pb.changeDynamics(

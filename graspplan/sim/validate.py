@@ -229,11 +229,11 @@ def _run(world: BulletWorld, robot, schedule: ReplaySchedule, params: Validation
     palm_lift = float(T_world_palm_end[2, 3] - T_world_palm_grasp[2, 3])
     disturbance = float(np.linalg.norm(p_world_obj_close - T_world_obj_start[:3, 3]))
     if palm_lift < params.min_palm_lift_m:
-        reason = f"the trajectory does not lift the hand (palm rose {100 * palm_lift:.1f} cm)"
+        reason = f"the trajectory does not lift the hand (the palm rose {palm_lift:.3f} m)"
     elif lift < params.min_lift_fraction * palm_lift:
-        reason = f"object not lifted: it rose {100 * lift:.1f} cm while the palm rose {100 * palm_lift:.1f} cm"
+        reason = f"object not lifted: its height changed by {lift:+.3f} m while the palm rose {palm_lift:.3f} m"
     elif slip > params.max_slip_m:
-        reason = f"object slipped {100 * slip:.1f} cm relative to the palm (limit {100 * params.max_slip_m:.1f} cm)"
+        reason = f"object slipped {slip:.3f} m relative to the palm (limit {params.max_slip_m:.3f} m)"
     elif n_contacts == 0:
         reason = "the hand no longer touches the object at the end of the hold"
     else:

@@ -1,0 +1,146 @@
+"""Physics validation: real pybullet grasps of a box that hold, slip out, or never happen."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from graspplan.errors import InputError
+from graspplan.sim import PhysicsVerdict, ValidationParams, validate_grasp
+from graspplan.sim.validate import build_schedule, closing_targets
+from graspplan.timing import Segment, Trajectory
+
+from .conftest import LIFT_M, side_grasp_trajectory
+
+
+@pytest.fixture(scope="module")
+def grasp_trajectory(box_scene):
+    return side_grasp_trajectory(box_scene)
+
+
+@pytest.fixture(scope="module")
+def held(box_scene, grasp_trajectory):
+    return validate_grasp(box_scene, grasp_trajectory)
+
+
+def with_target(scene, **changes):
+    return dataclasses.replace(scene, target=dataclasses.replace(scene.target, **changes))
+
+
+def test_side_grasp_of_a_box_holds_through_lift_and_hold(held):
+    assert held.success, held.reason
+    assert held.reason == "held"
+    assert held.slip_m < 0.01
+    assert held.lift_height_m == pytest.approx(LIFT_M, abs=0.01)
+    assert held.palm_lift_m == pytest.approx(LIFT_M, abs=0.005)
+    assert held.n_touching_links == 2  # both jaws
+    assert held.n_contacts >= 2
+    assert held.disturbance_m < 0.005  # the approach did not push the box
+
+
+def test_same_inputs_give_the_same_verdict(box_scene, grasp_trajectory, held):
+    assert validate_grasp(box_scene, grasp_trajectory) == held
+
+
+def test_frictionless_box_slips_out_of_the_jaws(box_scene, grasp_trajectory):
+    verdict = validate_grasp(with_target(box_scene, friction=0.0), grasp_trajectory)
+    assert not verdict.success
+    assert verdict.reason.startswith("object not lifted")
+    assert verdict.lift_height_m < 0.01
+
+
+@pytest.mark.parametrize("factor, holds", [(2.0, True), (0.5, False)])
+def test_grip_force_needed_matches_coulomb_friction(box_scene, grasp_trajectory, factor, holds):
+    # Two jaws squeezing with force F hold a weight m g by friction iff 2 mu F > m g.
+    target = box_scene.target
+    jaw_force_n = box_scene.robot.effort_limits[box_scene.robot.hand_indices[0]]
+    needed_n = target.mass * 9.81 / (2.0 * target.friction)
+    params = ValidationParams(grip_effort_fraction=factor * needed_n / jaw_force_n)
+    verdict = validate_grasp(box_scene, grasp_trajectory, params=params)
+    assert verdict.success is holds, verdict.reason
+    if not holds:
+        assert "not lifted" in verdict.reason or "slipped" in verdict.reason
+
+
+def test_trajectory_that_never_reaches_the_object_lifts_nothing(box_scene):
+    verdict = validate_grasp(box_scene, side_grasp_trajectory(box_scene, grasp_offset_m=0.12))
+    assert not verdict.success
+    assert verdict.reason.startswith("object not lifted")
+    assert abs(verdict.lift_height_m) < 1e-3
+    assert verdict.palm_lift_m == pytest.approx(LIFT_M, abs=0.005)
+    assert verdict.n_contacts == 0
+
+
+def test_trajectory_without_a_lift_is_not_judged_held(box_scene, grasp_trajectory):
+    end = grasp_trajectory.segment("close").end
+    no_lift = Trajectory(
+        t=grasp_trajectory.t[: end + 1], q=grasp_trajectory.q[: end + 1], qd=grasp_trajectory.qd[: end + 1],
+        qdd=grasp_trajectory.qdd[: end + 1], segments=grasp_trajectory.segments[:3],
+    )
+    verdict = validate_grasp(box_scene, no_lift, params=ValidationParams(hold_s=0.2))
+    assert not verdict.success
+    assert verdict.reason.startswith("the trajectory does not lift the hand")
+
+
+def test_schedule_resamples_dwells_and_squeezes(box_scene, grasp_trajectory):
+    robot = box_scene.robot
+    params = ValidationParams()
+    dt = params.world.time_step_s
+    schedule = build_schedule(robot, grasp_trajectory, params)
+    close = grasp_trajectory.segment("close")
+    t_close_end, duration = grasp_trajectory.t[close.end], grasp_trajectory.duration
+    n = lambda seconds: int(round(seconds / dt))  # noqa: E731
+    assert schedule.start_step == n(params.settle_s)
+    assert schedule.grasp_step == n(params.settle_s) + int(np.ceil(t_close_end / dt - 1e-9)) + n(params.grip_dwell_s) - 1
+    assert schedule.q_target.shape == (
+        schedule.grasp_step + 1 + int(np.ceil((duration - t_close_end) / dt - 1e-9)) + n(params.hold_s),
+        robot.n_dof,
+    )
+    arm = robot.arm_indices
+    # resampled arm targets pass through the trajectory's own samples
+    q_mid, _, _ = grasp_trajectory.sample(1.0)
+    np.testing.assert_allclose(schedule.q_target[schedule.start_step + n(1.0), arm], q_mid[arm], atol=1e-12)
+    np.testing.assert_allclose(schedule.q_target[schedule.grasp_step, arm], grasp_trajectory.q[close.end, arm], atol=1e-12)
+    np.testing.assert_allclose(schedule.q_target[-1], np.r_[grasp_trajectory.q[-1, arm], 0.0, 0.0], atol=1e-12)
+    # the arm stands still while settling, dwelling and holding
+    dwell = slice(schedule.grasp_step - n(params.grip_dwell_s) + 1, schedule.grasp_step + 1)
+    for still in (slice(0, schedule.start_step), dwell, slice(-n(params.hold_s), None)):
+        assert np.all(schedule.qd_target[still] == 0.0)
+        assert np.ptp(schedule.q_target[still, arm], axis=0).max() == 0.0
+    # jaws: planned values until "close", then towards fully closed (0 m) at the 0.2 m/s limit
+    hand = robot.hand_indices
+    np.testing.assert_allclose(schedule.q_target[: schedule.close_step, hand], 0.04, atol=1e-12)
+    steps = np.diff(schedule.q_target[schedule.close_step :, hand], axis=0)
+    assert np.all(steps <= 0.0) and np.all(steps >= -0.2 * dt - 1e-15)
+    assert np.all(schedule.q_target[-1, hand] == 0.0)
+
+
+def test_closing_targets_of_the_parallel_gripper(box_scene):
+    direction, limit = closing_targets(box_scene.robot)
+    np.testing.assert_array_equal(direction, [-1.0, -1.0])
+    np.testing.assert_array_equal(limit, [0.0, 0.0])
+
+
+def test_bad_trajectories_are_rejected_with_their_field(box_scene, grasp_trajectory):
+    no_close = Trajectory(
+        t=grasp_trajectory.t, q=grasp_trajectory.q, qd=grasp_trajectory.qd, qdd=grasp_trajectory.qdd,
+        segments=(Segment("transit", 0, grasp_trajectory.t.size - 1),),
+    )
+    with pytest.raises(InputError, match="no segment 'close'"):
+        validate_grasp(box_scene, no_close)
+    arm_only = Trajectory(
+        t=grasp_trajectory.t, q=grasp_trajectory.q[:, :7], qd=grasp_trajectory.qd[:, :7],
+        qdd=grasp_trajectory.qdd[:, :7], segments=grasp_trajectory.segments,
+    )
+    with pytest.raises(InputError, match="trajectory.q: has 7 joints, robot 'panda_gripper' has 9"):
+        validate_grasp(box_scene, arm_only)
+
+
+def test_verdict_round_trips_through_json(held):
+    data = json.loads(json.dumps(held.to_dict()))
+    assert PhysicsVerdict.from_dict(data) == held
+    with pytest.raises(InputError, match="physics: expected keys"):
+        PhysicsVerdict.from_dict({**data, "extra": 1})
