@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from graspplan.planning.cartesian import StepLimits, cartesian_path
-from graspplan.planning.grasp_rrt import held_space, lift_path
+from graspplan.planning.grasp_rrt import HeldChecks, lift_path
 from graspplan.planning.motion import DENSE_FACTOR, GoalConfigurations, plan_motion
 from graspplan.planning.problem import GraspOutcome, GraspProblem
 from graspplan.planning.result import GraspChoice, PathSegment, PlanResult, PlanStats, PlanStatus
@@ -89,8 +89,7 @@ class _Prepared:
 class _GoalPreparer:
     """Turns ranked grasps into pre-grasp goals one at a time, keeping what each needs later."""
 
-    def __init__(self, problem: GraspProblem, cspace: ConfigSpace, held: ConfigSpace | None,
-                 params: BaselineParams):
+    def __init__(self, problem: GraspProblem, cspace: ConfigSpace, held: HeldChecks, params: BaselineParams):
         self.problem, self.cspace, self.held, self.params = problem, cspace, held, params
         self.prepared: list[_Prepared] = []
         self.tried = 0
@@ -122,8 +121,9 @@ class _GoalPreparer:
                 and outcome.epsilon >= params.min_epsilon):
             return None
         lift = outcome.x_closed[None, :]
-        if params.lift_height > 0 and self.held is not None:
-            lift = lift_path(problem.model, self.held, outcome.x_closed, height=params.lift_height,
+        space = None if params.lift_height == 0 else self.held.space_for(outcome.x_closed)
+        if space is not None:
+            lift = lift_path(problem.model, space, outcome.x_closed, height=params.lift_height,
                              direction=params.lift_direction, limits=params.limits,
                              tolerance=params.position_tolerance, max_steps=params.approach_steps)
             if lift is None:
@@ -158,7 +158,7 @@ def plan_ranked_rrtconnect(problem: GraspProblem, goals: Iterable[GraspGoal], *,
                          resolution=params.resolution)
     if not cspace.is_valid(x_start):
         return unsolved(PlanStatus.START_INVALID, "start configuration is outside the limits or in collision")
-    held = held_space(cspace, problem)
+    held = HeldChecks(cspace, problem)
     preparer = _GoalPreparer(problem, cspace, held, params)
     t0 = time.perf_counter()
     try:
@@ -167,9 +167,8 @@ def plan_ranked_rrtconnect(problem: GraspProblem, goals: Iterable[GraspGoal], *,
         return unsolved(PlanStatus.INVALID_INPUT, str(exc))
 
     def stats(motion_stats: PlanStats) -> PlanStats:
-        held_checks = 0 if held is None else held.checks
         return PlanStats(planning_time_s=time.perf_counter() - t0, tree_size=motion_stats.tree_size,
-                         collision_checks=cspace.checks + held_checks, grasp_hypotheses=preparer.tried,
+                         collision_checks=cspace.checks + held.total, grasp_hypotheses=preparer.tried,
                          grasps_evaluated=preparer.closed, iterations=motion_stats.iterations)
 
     if not preparer.prepared:

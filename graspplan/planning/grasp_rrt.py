@@ -98,12 +98,28 @@ def sphere_directions(n: int) -> np.ndarray:
     return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
 
 
-def held_space(cspace: ConfigSpace, problem: GraspProblem) -> ConfigSpace | None:
-    """The configuration space with the object held in the hand (None without an attached checker)."""
-    if problem.is_valid_attached is None:
-        return None
-    return ConfigSpace(cspace.names, cspace.lower, cspace.upper, problem.is_valid_attached,
-                       resolution=cspace.resolution)
+class HeldChecks:
+    """Configuration spaces with the object held, one per grasp, and the checks made in them."""
+
+    def __init__(self, cspace: ConfigSpace, problem: GraspProblem):
+        self._cspace, self._problem = cspace, problem
+        self.checks = 0
+        self._last: ConfigSpace | None = None
+
+    def space_for(self, x_closed: np.ndarray) -> ConfigSpace | None:
+        """The space with the object held as grasped at x_closed; None without held_validity."""
+        if self._problem.held_validity is None:
+            return None
+        if self._last is not None:
+            self.checks += self._last.checks
+        c = self._cspace
+        self._last = ConfigSpace(c.names, c.lower, c.upper, self._problem.held_validity(x_closed),
+                                 resolution=c.resolution)
+        return self._last
+
+    @property
+    def total(self) -> int:
+        return self.checks + (0 if self._last is None else self._last.checks)
 
 
 def lift_path(model: PlanningModel, space: ConfigSpace, x_closed: np.ndarray, *, height: float,
@@ -175,7 +191,6 @@ class GraspRRT(ob.Planner):
         self._params = params
         self._rng = rng
         self._bins = sphere_directions(params.direction_bins)
-        self._held_space = held_space(cspace, problem)
         self.clear()
 
     # -- OMPL interface ---------------------------------------------------------------------------
@@ -190,7 +205,7 @@ class GraspRRT(ob.Planner):
         self._evaluated = 0
         self._iterations = 0
         self._checks_before = self._cspace.checks
-        self._held_checks_before = 0 if self._held_space is None else self._held_space.checks
+        self._held = HeldChecks(self._cspace, self._problem)
         self._elapsed = 0.0
         self._start_valid = True
 
@@ -311,9 +326,10 @@ class GraspRRT(ob.Planner):
     def _lift(self, x_closed: np.ndarray) -> np.ndarray | None:
         """Configurations lifting the closed hand by lift_height, (k, n); None if it is blocked."""
         problem, params = self._problem, self._params
-        if params.lift_height == 0 or self._held_space is None:
+        space = None if params.lift_height == 0 else self._held.space_for(x_closed)
+        if space is None:
             return x_closed[None, :]
-        return lift_path(problem.model, self._held_space, x_closed, height=params.lift_height,
+        return lift_path(problem.model, space, x_closed, height=params.lift_height,
                          direction=params.lift_direction, limits=params.limits,
                          tolerance=params.position_tolerance, max_steps=params.approach_steps)
 
@@ -323,11 +339,10 @@ class GraspRRT(ob.Planner):
         return max(self._candidates, key=lambda c: c.outcome.score)  # first one wins ties
 
     def stats(self) -> PlanStats:
-        held_checks = 0 if self._held_space is None else self._held_space.checks - self._held_checks_before
         return PlanStats(
             planning_time_s=self._elapsed,
             tree_size=self._tree.size,
-            collision_checks=self._cspace.checks - self._checks_before + held_checks,
+            collision_checks=self._cspace.checks - self._checks_before + self._held.total,
             grasp_hypotheses=self._hypotheses,
             grasps_evaluated=self._evaluated,
             iterations=self._iterations,

@@ -8,6 +8,7 @@ robot and scene (through an adapter over :mod:`graspplan.robot`, :mod:`graspplan
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -99,8 +100,9 @@ class GraspProblem:
         evaluator: closes the hand and scores the grasp.
         x_start: start configuration, shape (n,); its hand coordinates are the pre-shape the arm
             moves with until the hand closes.
-        is_valid_attached: collision test with the object held in the hand (for the lift), or None
-            to plan no lift.
+        held_validity: given the closed configuration x_closed (n,), the collision test with the
+            object held as the hand grasps it there (for the lift); None plans no lift. The test
+            it returns is used right away, before the next call (it may share state).
     """
 
     model: PlanningModel
@@ -108,4 +110,4 @@ class GraspProblem:
     target: GraspTarget
     evaluator: GraspEvaluator
     x_start: np.ndarray
-    is_valid_attached: ValidityFn | None = None
+    held_validity: Callable[[np.ndarray], ValidityFn] | None = None

@@ -146,9 +146,10 @@ OBSTACLES = [(np.array([0.35, 0.3, 0.0]), 0.07), (np.array([0.85, 0.45, 0.0]), 0
 def make_problem(start=START, obstacles=OBSTACLES, target: Disc = TARGET, *, lift: bool = True) -> GraspProblem:
     arm = PlanarArm()
     is_valid = make_validity(arm, list(obstacles) + [(target.center, target.radius)])
-    is_valid_attached = make_validity(arm, list(obstacles)) if lift else None
+    held = make_validity(arm, list(obstacles))  # the toy ignores the held disc itself
     return GraspProblem(model=arm, is_valid=is_valid, target=target, evaluator=JawEvaluator(arm, target),
-                        x_start=np.asarray(start, dtype=float), is_valid_attached=is_valid_attached)
+                        x_start=np.asarray(start, dtype=float),
+                        held_validity=(lambda x_closed: held) if lift else None)
 
 
 def ik(p_tcp: np.ndarray, z: np.ndarray, elbow: float) -> np.ndarray | None:

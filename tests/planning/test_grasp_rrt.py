@@ -46,7 +46,7 @@ def test_every_segment_is_collision_free_when_rechecked_densely(solved):
     fine = 0.002
     assert space.path_valid(result.segment("transit").waypoints, fine)
     assert space.path_valid(result.segment("approach").waypoints, fine)
-    held = ConfigSpace(model.coordinate_names, model.lower, model.upper, problem.is_valid_attached,
+    held = ConfigSpace(model.coordinate_names, model.lower, model.upper, problem.held_validity(result.grasp.q_closed),
                        resolution=0.02)
     assert held.path_valid(result.segment("lift").waypoints, fine)
     assert result.segment("lift").attached
