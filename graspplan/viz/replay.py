@@ -18,7 +18,7 @@ import io
 import logging
 import os
 from collections.abc import Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -35,6 +35,8 @@ ROOT = "replay"
 DEFAULT_RGBA = (0.7, 0.7, 0.75, 1.0)
 CONTACT_RGBA = (0.9, 0.1, 0.1, 1.0)
 CONE_RGBA = (1.0, 0.55, 0.0, 0.45)
+# Characters a body name may have: it becomes one element of a meshcat path.
+BODY_NAME_CHARS = frozenset("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-.")
 # Vertical field of view of meshcat's default camera [deg].
 VIEWER_FOV_DEG = 75.0
 # Seconds to wait for one answer of the meshcat server before giving up on it.
@@ -56,6 +58,11 @@ def check_transforms(T, name: str, *, source: str = "replay") -> np.ndarray:
     if np.max(err, initial=0.0) > TOL.rotation or np.any(np.linalg.det(R) < 0):
         raise InputError("rotation block is not a proper rotation matrix", source=source, field=name)
     return T
+
+
+def body_name(name: str) -> str:
+    """``name`` as a valid body name: characters outside :data:`BODY_NAME_CHARS` become ``_``."""
+    return "".join(c if c in BODY_NAME_CHARS else "_" for c in name)
 
 
 def check_rgba(rgba, name: str = "rgba") -> np.ndarray:
@@ -174,8 +181,7 @@ class ReplayBody:
     visible_from: float = 0.0
 
     def __post_init__(self):
-        allowed = set("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-.")
-        if not self.name or not set(self.name) <= allowed:
+        if not self.name or not set(self.name) <= BODY_NAME_CHARS:
             raise InputError(f"body name {self.name!r} must be non-empty and use only letters, digits, _ - .",
                              source="replay", field="name")
         object.__setattr__(self, "visuals", tuple(self.visuals))
@@ -198,6 +204,16 @@ class Camera:
     target: np.ndarray
     position: np.ndarray
 
+    def __post_init__(self):
+        for name in ("target", "position"):
+            value = np.asarray(getattr(self, name), dtype=float)
+            if value.shape != (3,) or not np.all(np.isfinite(value)):
+                raise InputError(f"expected 3 finite numbers, got {value.tolist()}", source="replay",
+                                 field=f"camera.{name}")
+            object.__setattr__(self, name, value)
+        if np.linalg.norm(self.position - self.target) < TOL.surface_m:
+            raise InputError("camera position and target coincide", source="replay", field="camera")
+
 
 @dataclass(frozen=True, eq=False)
 class ReplayScene:
@@ -211,7 +227,7 @@ class ReplayScene:
 
     bodies: tuple[ReplayBody, ...]
     fps: float = 30.0
-    camera: Camera | None = field(default=None)
+    camera: Camera | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "bodies", tuple(self.bodies))
@@ -253,7 +269,7 @@ class ReplayScene:
 
 def frame_times(duration: float, fps: float) -> np.ndarray:
     """(m,) times 0, 1/fps, 2/fps, ... [s] up to ``duration``, which is always the last one."""
-    t = np.arange(int(np.floor(duration * fps + 1e-9)) + 1) / fps
+    t = np.arange(int(np.floor(duration * fps)) + 1) / fps
     return t if t[-1] >= duration - TOL.zero else np.append(t, duration)
 
 
@@ -269,7 +285,7 @@ def default_camera(scene: ReplayScene) -> Camera:
 
 
 def friction_cone_mesh(p, n, mu: float, *, height: float = 0.03, sections: int = 24) -> trimesh.Trimesh:
-    """The friction cone of a contact as a closed mesh in the contact's frame of reference [m].
+    """The friction cone of a contact as a closed mesh, in the frame ``p`` and ``n`` are given in [m].
 
     The cone has its apex at ``p`` (3,) and half-angle ``atan(mu)`` about the inward unit normal
     ``n`` (3,); it is drawn opening outward (along ``-n``, ``height`` long) so that it stays
@@ -394,11 +410,11 @@ def _animation(scene: ReplayScene, meshcat_animation):
     return animation
 
 
-def _body_path(body_name: str):
+def _body_path(name: str):
     """The meshcat path of a body's node, as the page's scene tree names it."""
     from meshcat.path import Path as MeshcatPath
 
-    return MeshcatPath(("meshcat", ROOT, body_name))
+    return MeshcatPath(("meshcat", ROOT, name))
 
 
 @contextlib.contextmanager

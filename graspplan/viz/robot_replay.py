@@ -16,6 +16,7 @@ from graspplan.viz.replay import (
     ReplayBody,
     ReplayScene,
     ReplayVisual,
+    body_name,
     check_rgba,
     check_transforms,
     contact_visuals,
@@ -25,7 +26,6 @@ from graspplan.viz.replay import (
 TARGET_RGBA = (0.95, 0.6, 0.1, 1.0)
 OBSTACLE_RGBA = (0.55, 0.55, 0.6, 1.0)
 CONTACTS_BODY = "contacts"
-_NAME_CHARS = set("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-.")
 
 
 @dataclass(frozen=True, eq=False)
@@ -110,7 +110,7 @@ def robot_replay_scene(robot, trajectory, objects: Sequence = (), grasp: GraspRe
         rgba = check_rgba(target_rgba if grasped else obstacle_rgba)
         track = _grasped_track(robot, times, Ts_world_link, grasp, T_world_obj) if grasped else \
             PoseTrack.fixed(T_world_obj)
-        bodies.append(ReplayBody(_body_name(obj.name), (ReplayVisual.from_mesh(obj.mesh, rgba=rgba),), track))
+        bodies.append(ReplayBody(body_name(obj.name), (ReplayVisual.from_mesh(obj.mesh, rgba=rgba),), track))
         if grasped and len(grasp.p_world):
             T_obj_world = np.linalg.inv(T_world_obj)
             p_obj = grasp.p_world @ T_obj_world[:3, :3].T + T_obj_world[:3, 3]
@@ -130,7 +130,7 @@ def _link_bodies(robot, times: np.ndarray, Ts_world_link: np.ndarray):
         visuals = tuple(ReplayVisual.from_mesh(s.mesh, rgba=s.rgba, T_body_mesh=s.T_link_visual) for s in shapes)
         track = PoseTrack(times, Ts_world_link[:, link_index]) if len(times) > 1 else \
             PoseTrack.fixed(Ts_world_link[0, link_index])
-        yield ReplayBody(_body_name(f"{robot.name}.{robot.link_names[link_index]}"), visuals, track)
+        yield ReplayBody(body_name(f"{robot.name}.{robot.link_names[link_index]}"), visuals, track)
 
 
 def _grasped_track(robot, times, Ts_world_link, grasp: GraspReplay, T_world_obj) -> PoseTrack:
@@ -142,8 +142,3 @@ def _grasped_track(robot, times, Ts_world_link, grasp: GraspReplay, T_world_obj)
     T_palm_obj = np.linalg.inv(Ts_world_palm[i_grasp]) @ T_world_obj
     T = np.where((times <= grasp.t_grasp)[:, None, None], T_world_obj, Ts_world_palm @ T_palm_obj)
     return PoseTrack(times, T)
-
-
-def _body_name(name: str) -> str:
-    """A body name the replay accepts: other characters become ``_``."""
-    return "".join(c if c in _NAME_CHARS else "_" for c in name)
