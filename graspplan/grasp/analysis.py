@@ -22,7 +22,7 @@ METRICS = ("epsilon_l1", "epsilon_linf", "volume", "min_singular_value", "isotro
 """Quality measures :func:`analyze` can compute."""
 
 DEFAULT_METRICS = ("epsilon_l1", "volume", "min_singular_value", "isotropy")
-"""What ``metrics=None`` computes: everything but the costly ``epsilon_linf``."""
+"""What ``metrics=None`` computes: everything but ``epsilon_linf``, which takes seconds to minutes in 3D."""
 
 
 def check_metrics(metrics: Iterable[str] | None) -> frozenset[str]:

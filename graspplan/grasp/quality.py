@@ -105,8 +105,10 @@ def linf_vertices(groups: Sequence[np.ndarray]) -> np.ndarray:
 def epsilon_linf(groups: Sequence[np.ndarray]) -> float:
     """Ferrari-Canny epsilon over the L-infinity grasp wrench space (each normal force at most 1).
 
-    Cost grows quickly with the number of contacts (the Minkowski sum has many vertices in 6D);
-    it is meant for analysis, not for scoring in a loop.
+    Exact, but the cost grows steeply with the contact count, because the Minkowski sum has very many
+    facets in 6D: milliseconds in 2D, seconds for 3 hard fingers with 8 cone edges in 3D, about a
+    minute for 4 (measured on the 2-core development machine). It is meant for analysis on request,
+    not for scoring in a loop; use :func:`epsilon_l1` there.
 
     Args:
         groups: primitive wrenches per contact, each shape (k_i, d).
