@@ -6,7 +6,8 @@ a local server process (127.0.0.1); :func:`replay_html` starts one, sends the sc
 and shuts the server down again before returning, whatever happens.
 
 Motion is a meshcat animation (``set_animation``), sampled on a uniform grid at ``scene.fps``: the
-page opens playing it once and has play / pause / reset / time controls under "Animations".
+page opens playing it once, then holds the last frame; the "Animations" panel (Open Controls) has
+play / pause / reset (which plays it again) and a time slider.
 Each body is a group node ``/meshcat/replay/<body>`` whose pose (and visibility) the animation
 drives; its meshes are children of that node, so commands may arrive in any order.
 """
