@@ -112,10 +112,6 @@ class Contact:
         """Number of local force components this contact transmits (columns in the grasp matrix)."""
         return component_count(self.model, self.dimension)
 
-    def frictionless(self) -> Contact:
-        """The same contact point and normal without friction (used for form closure)."""
-        return Contact(position=self.position, normal=self.normal, model="frictionless")
-
     def __repr__(self) -> str:
         return (
             f"Contact(position={self.position.tolist()}, normal={self.normal.tolist()}, model={self.model!r}, "
