@@ -132,3 +132,14 @@ def test_bad_input_names_the_field():
     robot.n_dof = 3
     with pytest.raises(InputError, match="trajectory.q"):
         robot_replay_scene(robot, traj, scene_objects())
+
+
+def test_a_single_configuration_gives_a_still_replay():
+    robot = SlideTurnRobot()
+    at_rest = Trajectory.at_rest(np.array([0.4, 0.0]), "close")
+    scene = robot_replay_scene(robot, at_rest, scene_objects(), GraspReplay("target", 0.0, [[0.38, 0, 0.25]],
+                                                                           [[1.0, 0, 0]], mu=0.3))
+    assert all(b.track.is_fixed for b in scene.bodies)
+    assert scene.duration == 0.0 and not scene.is_animated
+    np.testing.assert_allclose(bodies(scene)["toy.palm"].track.T_world_body[0],
+                               robot.link_transforms_batch([[0.4, 0.0]])[0, 1])
