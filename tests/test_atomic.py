@@ -17,3 +17,15 @@ def test_failed_write_leaves_nothing(tmp_path):
             tmp.write_text("half")
             raise RuntimeError("boom")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_written_file_gets_umask_permissions(tmp_path):
+    import os
+
+    umask = os.umask(0o022)
+    try:
+        target = tmp_path / "replay.html"
+        write_text_atomic(target, "<html></html>")
+    finally:
+        os.umask(umask)
+    assert target.stat().st_mode & 0o777 == 0o644
