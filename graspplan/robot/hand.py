@@ -5,17 +5,19 @@ the Panda gripper: one finger opening). Every hand joint follows one of them lin
 ``q_joint = ratio * u_actuator`` (a coupled distal joint has ratio k, a mimic joint ratio 1).
 
 Closing (:meth:`Hand.close_until_contact`) is geometric, as GraspIt!'s auto-grasp and Simox's
-closeActors: each finger moves along its closing direction in u from the pre-shape in coarse steps
-until one of its links collides with the object (fcl), the step is refined by bisection until the
-links move less than ``resolution``, and the contact is read from fcl's nearest points at the last
-free configuration, projected onto the object mesh (trimesh) for the point and the face normal.
-Fingers that share an actuator (the two jaws of a parallel gripper) close together and stop when
-the first of them touches.
+closeActors: each finger moves along its closing direction in u from the pre-shape until one of its
+links comes within ``resolution`` of the object. It advances by conservative steps: the fcl gap
+divided by a bound on how fast the finger's points move, so it cannot pass through a thin object
+and needs few steps (a dozen, typically). The contact is read from fcl's nearest points, projected
+onto the object mesh (trimesh) for the point and the face normal. Fingers that share an actuator
+(the two jaws of a parallel gripper) close together and stop when the first of them touches.
+A finger stops as a whole at its first contact (no breakaway of distal joints).
 """
 
 from __future__ import annotations
 
 import logging
+import weakref
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -160,9 +162,26 @@ class Hand:
             array.setflags(write=False)
         self._link_index = {n: i for i, n in enumerate(self.link_names)}
         self._shapes = tuple(s for s in robot.collision_shapes if s.link in self._link_index)
-        self._fcl = {id(s): fcl_geometry(s) for s in self._shapes}
-        # Corners of each shape's bounding box, to measure how far a link moves between two poses.
-        self._probe = {id(s): s.mesh.bounding_box.vertices for s in self._shapes}
+        self._fcl = tuple(fcl_geometry(s) for s in self._shapes)
+        self._reach = self._reach_bounds(urdf)
+
+    def _reach_bounds(self, urdf: UrdfRobot) -> np.ndarray:
+        """(n_shapes, n_hand_joints): for each shape and each joint that moves it, a bound on the
+        distance of the shape's points from the joint axis (m; 1 for a prismatic joint), so that
+        sum_j reach[s, j] |dq_j| bounds the speed of the shape's points."""
+        joints = {j.name: j for j in urdf.joints}
+        reach = np.zeros((len(self._shapes), len(self.joint_names)))
+        for row, shape in enumerate(self._shapes):
+            # radius of the shape about its link's origin, then up the chain by the joint offsets
+            span = np.linalg.norm(shape.T_link_shape[:3, 3]) + np.max(np.linalg.norm(shape.mesh.vertices, axis=1))
+            i = self.link_names.index(shape.link)
+            while self._tree.parent_joint[i] is not None:
+                joint = joints[self._tree.parent_joint[i]]
+                if joint.kind != "fixed":
+                    reach[row, self.joint_names.index(joint.name)] = 1.0 if joint.kind == "prismatic" else span
+                span += np.linalg.norm(joint.T_parent_joint[:3, 3])
+                i = self._tree.parent_link[i]
+        return reach
 
     def _finger(self, spec, k: int, spec_path: Path) -> Finger:
         field = f"hand.fingers[{k}]"
@@ -222,12 +241,13 @@ class Hand:
         return groups
 
     def close_until_contact(self, T_world_palm: np.ndarray, u_preshape: np.ndarray, obj_mesh: trimesh.Trimesh,
-                            T_world_obj: np.ndarray, *, max_steps: int = 100,
+                            T_world_obj: np.ndarray, *, max_steps: int = 200,
                             resolution: float = 1e-4) -> ClosingResult:
         """Close every finger from ``u_preshape`` until it touches ``obj_mesh`` (posed at T_world_obj,
-        4x4) or reaches its limit. ``max_steps`` coarse steps span a finger's full range (an object
-        thinner than one step can be missed); ``resolution`` (m) is how far the links may still move
-        when the bisection stops. Palm contacts are not reported."""
+        4x4) or reaches its limit. A link touches when its gap to the object is below ``resolution``
+        (m). Fingers advance by conservative steps (gap / bound on the links' speed), so they never
+        pass through a thin object; ``max_steps`` caps the steps per finger. Palm contacts are not
+        reported."""
         from graspplan.robot.model import check_transform
 
         T_world_palm = check_transform(T_world_palm, "T_world_palm")
@@ -243,93 +263,78 @@ class Hand:
         contacts: list[HandContact] = []
         for group in self._finger_groups():
             direction = self.fingers[group[0]].closing_direction
-            shapes = [s for s in self._shapes if any(s.link in self.fingers[k].link_names for k in group)]
+            shapes = [i for i, s in enumerate(self._shapes) if any(s.link in self.fingers[k].link_names for k in group)]
             t, touching = self._close_group(T_world_palm, u0, direction, shapes, obj, max_steps, resolution)
             u_final = u_final + t * direction
-            if not touching:
-                continue
-            poses = self.link_transforms(u0 + t * direction, T_world_palm)
             for k in group:
                 for link in self.fingers[k].link_names:
-                    link_shapes = [s for s in touching if s.link == link]
-                    if link_shapes:
+                    on_link = [touch for touch in touching if self._shapes[touch[0]].link == link]
+                    if on_link:
                         stopped[k] = True
-                        contacts.append(self._contact(link_shapes, poses, obj, obj_mesh, T_world_obj,
-                                                      self.fingers[k].name))
+                        contacts.append(self._contact(min(on_link, key=lambda touch: touch[1]), obj_mesh,
+                                                      T_world_obj, link, self.fingers[k].name))
         return ClosingResult(u_final, self.coupling @ u_final, tuple(contacts), tuple(stopped))
 
-    def _collision_objects(self, shapes: list[LinkShape], poses: np.ndarray) -> list[fcl.CollisionObject]:
-        return [fcl.CollisionObject(self._fcl[id(s)], fcl_transform(poses[self._link_index[s.link]] @ s.T_link_shape))
-                for s in shapes]
-
-    def _colliding(self, T_world_palm, u, shapes, obj) -> list[LinkShape]:
-        poses = self.link_transforms(u, T_world_palm)
-        request = fcl.CollisionRequest()
-        return [s for s, o in zip(shapes, self._collision_objects(shapes, poses))
-                if fcl.collide(o, obj, request, fcl.CollisionResult())]
-
-    def _motion(self, T_world_palm, u_a, u_b, shapes) -> float:
-        """Largest displacement (m) of any shape's bounding-box corner between u_a and u_b."""
-        pa, pb = self.link_transforms(u_a, T_world_palm), self.link_transforms(u_b, T_world_palm)
-        out = 0.0
-        for s in shapes:
-            i = self._link_index[s.link]
-            corners = np.c_[self._probe[id(s)], np.ones(8)] @ s.T_link_shape.T
-            out = max(out, float(np.max(np.linalg.norm(corners @ (pa[i] - pb[i]).T, axis=1))))
-        return out
-
     def _close_group(self, T_world_palm, u0, direction, shapes, obj, max_steps, resolution):
-        """Closing parameter t (u = u0 + t * direction) where the shapes first touch the object, and
-        the shapes touching there ([] when the limit is reached without contact)."""
+        """Advance u = u0 + t * direction from t = 0 until a shape's gap to the object is below
+        ``resolution`` or t reaches the actuator limits. Returns t and, per touching shape, (shape
+        index, gap, object point (3,) world, approach direction (3,) world)."""
         moving = direction != 0
         room = np.where(direction[moving] > 0, self.u_upper[moving] - u0[moving], self.u_lower[moving] - u0[moving])
         t_max = max(float(np.min(room / direction[moving])), 0.0)
-        hit = self._colliding(T_world_palm, u0, shapes, obj)
-        if hit:  # already touching (or penetrating) at the pre-shape: the finger does not move
-            return 0.0, hit
-        t_free = 0.0
-        for step in range(1, max_steps + 1):
-            t = t_max * step / max_steps
-            hit = self._colliding(T_world_palm, u0 + t * direction, shapes, obj)
-            if hit:
-                break
-            t_free = t
-        else:
-            return t_max, []
-        t_hit = t
-        while self._motion(T_world_palm, u0 + t_free * direction, u0 + t_hit * direction, shapes) > resolution:
-            t_mid = 0.5 * (t_free + t_hit)
-            mid_hit = self._colliding(T_world_palm, u0 + t_mid * direction, shapes, obj)
-            if mid_hit:
-                t_hit, hit = t_mid, mid_hit
-            else:
-                t_free = t_mid
-        return t_free, hit
+        # Bound on how fast (m per unit t) any point of each shape moves along the closing motion.
+        speed = self._reach[shapes] @ np.abs(self.coupling @ direction)
+        objects = [fcl.CollisionObject(self._fcl[i], fcl.Transform()) for i in shapes]
+        request = fcl.DistanceRequest(enable_nearest_points=True)
+        t = 0.0
+        for _ in range(max_steps):
+            poses = self.link_transforms(u0 + t * direction, T_world_palm)
+            gaps, touching = np.empty(len(shapes)), []
+            for k, (i, o) in enumerate(zip(shapes, objects)):
+                shape = self._shapes[i]
+                T_world_link = poses[self._link_index[shape.link]]
+                o.setTransform(fcl_transform(T_world_link @ shape.T_link_shape))
+                result = fcl.DistanceResult()
+                gaps[k] = fcl.distance(o, obj, request, result)
+                if gaps[k] <= 0:  # overlapping (only possible at the pre-shape)
+                    depth, p_object = _penetration_point(o, obj, shape, T_world_link)
+                    touching.append((i, depth, p_object, np.zeros(3)))
+                elif gaps[k] <= resolution:
+                    p_link, p_object = (np.asarray(p, dtype=float) for p in result.nearest_points)
+                    touching.append((i, float(gaps[k]), p_object, p_object - p_link))
+            if touching:
+                return t, touching
+            if t >= t_max:
+                return t_max, []
+            t = min(t + float(np.min(gaps / speed)), t_max)
+        log.debug("closing stopped after %d steps without contact (gap %.2g m)", max_steps, float(np.min(gaps)))
+        return t, []
 
-    def _contact(self, shapes, poses, obj, obj_mesh, T_world_obj, finger: str) -> HandContact:
-        """Contact of one link: fcl's nearest object point (or contact point if penetrating), projected
-        onto the mesh; the inward normal is the flipped normal of the nearest face (at an edge or a
-        vertex, of the adjacent face that best faces the finger)."""
-        best = None
-        for s, o in zip(shapes, self._collision_objects(shapes, poses)):
-            result = fcl.DistanceResult()
-            d = fcl.distance(o, obj, fcl.DistanceRequest(enable_nearest_points=True), result)
-            p_link, p_object = (np.asarray(p, dtype=float) for p in result.nearest_points)
-            approach = p_object - p_link  # finger -> object, the direction the finger pushes
-            if d <= 0:  # penetration: fcl gives no nearest points, use a contact point instead
-                collision = fcl.CollisionResult()
-                fcl.collide(o, obj, fcl.CollisionRequest(enable_contact=True), collision)
-                d = -max(c.penetration_depth for c in collision.contacts)
-                p_object, approach = np.asarray(collision.contacts[0].pos, dtype=float), np.zeros(3)
-            if best is None or d < best[0]:
-                best = (d, p_object, approach)
+    def _contact(self, touch, obj_mesh, T_world_obj, link: str, finger: str) -> HandContact:
+        """Contact of one link from (shape, gap, object point, approach): the point projected onto
+        the mesh; the inward normal is the flipped normal of the nearest face (at an edge or a
+        vertex, of the adjacent face that best faces the finger's approach)."""
+        _, _, p_world, approach = touch
         R_world_obj, p_world_obj = T_world_obj[:3, :3], T_world_obj[:3, 3]
-        p_obj = R_world_obj.T @ (best[1] - p_world_obj)
+        p_obj = R_world_obj.T @ (p_world - p_world_obj)
         closest, _, triangle = trimesh.proximity.closest_point(obj_mesh, p_obj[None, :])
         inward = -_adjacent_face_normals(obj_mesh, closest[0], int(triangle[0]))
-        n_obj = inward[np.argmax(inward @ (R_world_obj.T @ best[2]))]
+        n_obj = inward[np.argmax(inward @ (R_world_obj.T @ approach))]
         position = R_world_obj @ closest[0] + p_world_obj
-        return HandContact(position, R_world_obj @ n_obj, shapes[0].link, finger)
+        return HandContact(position, R_world_obj @ n_obj, link, finger)
+
+
+def _penetration_point(link_obj: fcl.CollisionObject, obj: fcl.CollisionObject, shape: LinkShape,
+                       T_world_link: np.ndarray) -> tuple[float, np.ndarray]:
+    """(-depth, world point) for a link overlapping the object: fcl's deepest contact, or, when fcl
+    reports none (touching within its tolerance), the centre of the link shape."""
+    collision = fcl.CollisionResult()
+    fcl.collide(link_obj, obj, fcl.CollisionRequest(num_max_contacts=16, enable_contact=True), collision)
+    if collision.contacts:
+        deepest = max(collision.contacts, key=lambda c: c.penetration_depth)
+        return -float(deepest.penetration_depth), np.asarray(deepest.pos, dtype=float)
+    T_world_shape = T_world_link @ shape.T_link_shape
+    return 0.0, T_world_shape[:3, :3] @ shape.mesh.centroid + T_world_shape[:3, 3]
 
 
 def _adjacent_face_normals(mesh: trimesh.Trimesh, point: np.ndarray, triangle: int, tol: float = 1e-7) -> np.ndarray:
@@ -344,12 +349,21 @@ def _adjacent_face_normals(mesh: trimesh.Trimesh, point: np.ndarray, triangle: i
     return mesh.face_normals[faces]
 
 
+_BVH_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
 def _fcl_mesh_object(mesh: trimesh.Trimesh, T_world_obj: np.ndarray) -> fcl.CollisionObject:
-    """An fcl BVH mesh of ``mesh`` at T_world_obj."""
+    """An fcl BVH mesh of ``mesh`` at T_world_obj. The BVH is built once per mesh (kept while the
+    mesh lives, rebuilt if its data changes: trimesh's hash follows its vertices and faces)."""
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
         raise RobotError("expected a non-empty trimesh.Trimesh", field="obj_mesh")
-    model = fcl.BVHModel()
-    model.beginModel(len(mesh.vertices), len(mesh.faces))
-    model.addSubModel(np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces, dtype=np.int64))
-    model.endModel()
-    return fcl.CollisionObject(model, fcl_transform(T_world_obj))
+    key = hash(mesh)
+    cached = _BVH_CACHE.get(mesh)
+    if cached is None or cached[0] != key:
+        model = fcl.BVHModel()
+        model.beginModel(len(mesh.vertices), len(mesh.faces))
+        model.addSubModel(np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces, dtype=np.int64))
+        model.endModel()
+        cached = (key, model)
+        _BVH_CACHE[mesh] = cached
+    return fcl.CollisionObject(cached[1], fcl_transform(T_world_obj))

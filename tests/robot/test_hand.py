@@ -171,3 +171,12 @@ def test_finger_touching_at_the_preshape_does_not_move(panda_barrett):
     (contact,) = result.contacts
     assert contact.link == "bh_f3_prox"
     assert np.linalg.norm(contact.position - T_world_obj[:3, 3]) == pytest.approx(0.012, abs=1e-3)
+
+
+def test_gripper_does_not_pass_through_a_thin_plate(panda_gripper):
+    hand = panda_gripper.hand
+    plate = trimesh.creation.box(extents=[0.04, 0.001, 0.04])  # 1 mm thick, across the jaws
+    T_world_obj = hand.T_palm_tcp @ pose([0.0, 0.0, -0.01])
+    result = hand.close_until_contact(np.eye(4), hand.preshapes["wide"], plate, T_world_obj)
+    assert result.finger_stopped_by_contact == (True, True)
+    assert result.u[0] == pytest.approx(0.0005, abs=2e-4)
