@@ -33,9 +33,18 @@ class HandObjectChecker:
         link_row = {name: i for i, name in enumerate(self.hand.link_names)}
         shapes = [s for s in robot.collision_shapes if s.link in link_row]
         self._shape_row = np.array([link_row[s.link] for s in shapes], dtype=int)
+        self._shape_link = np.array([s.link for s in shapes], dtype=object)
         self._T_link_shape = np.stack([np.asarray(s.T_link_shape, float) for s in shapes])
         self._shapes = [fcl.CollisionObject(fcl_geometry(s), fcl.Transform()) for s in shapes]
+        self._cached_u: np.ndarray | None = None
+        self._cached_T = np.zeros((0, 4, 4))
+        self.mesh = mesh
         self._object = fcl.CollisionObject(bvh_from_mesh(mesh), fcl.Transform())
+        hull = mesh.convex_hull
+        faces = np.column_stack([np.full(len(hull.faces), 3), hull.faces]).ravel()
+        self._hull = fcl.CollisionObject(
+            fcl.Convex(np.asarray(hull.vertices, float), len(hull.faces), faces), fcl.Transform()
+        )
         finger_links = {name for f in self.hand.fingers for name in f.link_names}
         self.is_finger_shape = np.array([s.link in finger_links for s in shapes])
         self.finger_shapes = {f.name: np.array([s.link in f.link_names for s in shapes]) for f in self.hand.fingers}
@@ -57,24 +66,72 @@ class HandObjectChecker:
 
     def place(self, u: np.ndarray, T_obj_palm: np.ndarray) -> None:
         """Pose every hand shape for hand coordinates ``u`` (n_actuated,) and palm pose (4, 4)."""
-        T_obj_link = self.hand.link_transforms(u, T_obj_palm)
-        T_obj_shape = T_obj_link[self._shape_row] @ self._T_link_shape
+        T_obj_shape = T_obj_palm @ self._palm_shapes(np.asarray(u, float))
         for obj, T in zip(self._shapes, T_obj_shape):
             obj.setTransform(fcl_transform(T))
 
+    def _palm_shapes(self, u: np.ndarray) -> np.ndarray:
+        """(k, 4, 4) shape poses in the palm frame at u; the last u is remembered, because the
+        approach moves the palm many times at one pre-shape."""
+        if self._cached_u is None or not np.array_equal(u, self._cached_u):
+            T_palm_link = self.hand.link_transforms(u, np.eye(4))
+            self._cached_u, self._cached_T = u.copy(), T_palm_link[self._shape_row] @ self._T_link_shape
+        return self._cached_T
+
+    def distance_lower_bound(self, which: np.ndarray | None = None) -> float:
+        """A lower bound [m] on :meth:`distance`: the distance to the object's convex hull (cheap,
+        convex against convex), which contains the object."""
+        return float(min(self._hull_distances(which), default=np.inf))
+
     def distance(self, which: np.ndarray | None = None) -> float:
         """Smallest distance [m] between the placed hand (or the shapes selected by the bool mask
-        ``which``) and the object; 0 when they touch."""
+        ``which``) and the object; 0 when they touch.
+
+        Shapes are visited in order of their hull distance, a lower bound, and the visit stops
+        once that bound exceeds the best exact (BVH) distance found.
+        """
+        bounds = self._hull_distances(which)
+        rows = np.flatnonzero(np.ones(len(self._shapes), bool) if which is None else which)
         request = fcl.DistanceRequest()
         best = np.inf
-        for k, obj in enumerate(self._shapes):
-            if which is not None and not which[k]:
-                continue
-            d = fcl.distance(obj, self._object, request, fcl.DistanceResult())
+        for k in np.argsort(bounds, kind="stable"):
+            if bounds[k] >= best:
+                break
+            d = fcl.distance(self._shapes[rows[k]], self._object, request, fcl.DistanceResult())
             if d <= 0:
                 return 0.0
             best = min(best, d)
         return float(best)
+
+    def _hull_distances(self, which: np.ndarray | None) -> np.ndarray:
+        request = fcl.DistanceRequest()
+        return np.array([
+            max(fcl.distance(obj, self._hull, request, fcl.DistanceResult()), 0.0)
+            for k, obj in enumerate(self._shapes)
+            if which is None or which[k]
+        ])
+
+    def separation(self, link: str) -> tuple[np.ndarray, np.ndarray, float] | None:
+        """Nearest points of the placed ``link`` and the object: (p_link (3,), p_object (3,), gap [m]),
+        None when they touch. The unit vector p_link -> p_object is the contact normal a finger
+        pushing from there would have, for face, edge and vertex contacts alike."""
+        request = fcl.DistanceRequest(enable_nearest_points=True)
+        best = None
+        for k in np.flatnonzero(self._shape_link == link):
+            result = fcl.DistanceResult()
+            d = fcl.distance(self._shapes[k], self._object, request, result)
+            if d <= 0:
+                return None
+            if best is None or d < best[2]:
+                a, b = (np.asarray(p, float) for p in result.nearest_points)
+                best = (a, b, float(d))
+        if best is None:
+            return None
+        a, b, d = best
+        # python-fcl does not keep the argument order of the nearest points for shape-mesh pairs:
+        # the object's point is the one on the mesh.
+        _, on_mesh, _ = trimesh.proximity.closest_point(self.mesh, np.array([a, b]))
+        return (a, b, d) if on_mesh[1] <= on_mesh[0] else (b, a, d)
 
     def touching(self, which: np.ndarray | None = None) -> bool:
         """Whether any placed hand shape (or any selected by the bool mask ``which``) hits the object."""

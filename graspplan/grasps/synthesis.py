@@ -194,7 +194,7 @@ class HypothesisEvaluator:
             return _Outcome("closing_error")
         if len(closing.contacts) == 0:
             return _Outcome("no_contact")
-        u = np.asarray(closing.u, float)
+        u = self._retract_missed(closing, u0)
         self.checker.place(u, T_obj_palm)
         if self.checker.touching(~self.checker.is_finger_shape):
             return _Outcome("palm_penetration")
@@ -204,7 +204,23 @@ class HypothesisEvaluator:
         self.checker.place(relaxed, T_obj_palm)
         if self.checker.touching():
             return _Outcome("finger_not_released")
-        return self._analyse(closing, T_obj_palm, u)
+        return self._analyse(closing, T_obj_palm, u, relaxed)
+
+    def _retract_missed(self, closing, u0: np.ndarray) -> np.ndarray:
+        """Closed hand coordinates with every finger that touched nothing back at its pre-shape.
+
+        Such a finger closes to its limit and may curl into the palm; it adds no contact, so
+        leaving it open keeps the hand free of self-collision without changing the grasp. Coupled
+        fingers share coordinates and are left as they are.
+        """
+        u = np.asarray(closing.u, float).copy()
+        if self.coupled:
+            return u
+        for finger, stopped in zip(self.hand.fingers, closing.finger_stopped_by_contact):
+            if not stopped:
+                moving = np.asarray(finger.closing_direction, float) != 0
+                u[moving] = u0[moving]
+        return u
 
     def _close(self, T_obj_palm: np.ndarray, u0: np.ndarray):
         """Close from ``u0``; a coupled (parallel-jaw) hand is first centred on the object.
@@ -248,7 +264,9 @@ class HypothesisEvaluator:
         for _ in range(_MAX_ADVANCE_STEPS):
             T[:3, 3] = T_obj_tcp[:3, 3] + travel * approach
             self.checker.place(u0, T @ self.T_tcp_palm)
-            d = self.checker.distance()
+            d = self.checker.distance_lower_bound()  # safe step while the convex hull is far
+            if d < self.params.approach_tol:
+                d = self.checker.distance()
             if d < self.params.approach_tol:
                 return travel
             travel += d
@@ -256,13 +274,19 @@ class HypothesisEvaluator:
                 return None
         return travel  # still approaching slowly (grazing): close from here
 
-    def _analyse(self, closing, T_obj_palm: np.ndarray, u: np.ndarray) -> _Outcome:
-        from graspplan.grasp import analyze
-
-        from graspplan.grasp import Contact
+    def _analyse(self, closing, T_obj_palm: np.ndarray, u: np.ndarray, relaxed: np.ndarray) -> _Outcome:
+        from graspplan.grasp import Contact, analyze
 
         p_obj = np.array([c.position for c in closing.contacts], float).reshape(-1, 3)
         n_obj = np.array([c.normal for c in closing.contacts], float).reshape(-1, 3)
+        # The mesh normal of the nearest face is wrong where a finger touches an edge or a vertex
+        # of the object: take the direction from the slightly opened finger to its nearest object
+        # point instead (the face normal again for a face contact).
+        self.checker.place(relaxed, T_obj_palm)
+        for k, c in enumerate(closing.contacts):
+            gap = self.checker.separation(c.link)
+            if gap is not None and gap[2] > TOL.zero:
+                n_obj[k] = (gap[1] - gap[0]) / gap[2]
         torsion = 0.0
         if self.model == "soft_finger":
             # pads push at the centre of their contact patch (see graspplan.grasps.pads)
