@@ -42,6 +42,18 @@ class AllowedCollisionMatrix:
         return frozenset((link_a, link_b)) in self.reasons
 
 
+def random_configurations(robot, rng: np.random.Generator, m: int) -> np.ndarray:
+    """(m, n_dof) configurations: arm joints uniform within their limits, hand joints from actuated
+    coordinates u uniform within the hand's limits (so couplings hold, as on the real hand)."""
+    Q = np.empty((m, robot.n_dof))
+    arm = robot.arm_indices
+    Q[:, arm] = rng.uniform(robot.lower[arm], robot.upper[arm], size=(m, len(arm)))
+    hand = robot.hand
+    U = rng.uniform(hand.u_lower, hand.u_upper, size=(m, hand.n_actuated))
+    Q[:, robot.hand_indices] = np.array([hand.expand(u) for u in U]).reshape(m, -1)
+    return Q
+
+
 def shape_pairs(shapes: RobotShapes) -> np.ndarray:
     """(p, 2) indices of shape pairs on different links, i < j."""
     pairs = [(i, j) for i, j in combinations(range(len(shapes)), 2) if shapes.links[i] != shapes.links[j]]
@@ -78,7 +90,7 @@ def compute_acm(robot, shapes: RobotShapes, *, n_samples: int = ACM_SAMPLES, see
     Args:
         robot: a :class:`graspplan.robot.RobotModel`.
         shapes: its collision shapes.
-        n_samples: random configurations (uniform within the joint limits).
+        n_samples: random configurations (:func:`random_configurations`).
         seed: seeds the sampler, so the matrix is reproducible.
     """
     reasons: dict[frozenset[str], str] = {}
@@ -103,7 +115,7 @@ def compute_acm(robot, shapes: RobotShapes, *, n_samples: int = ACM_SAMPLES, see
     counts = {key: 0 for key in pair_links}
     for start in range(0, n_samples, _BATCH):
         m = min(_BATCH, n_samples - start)
-        Q = rng.uniform(robot.lower, robot.upper, size=(m, robot.n_dof))
+        Q = random_configurations(robot, rng, m)
         for key, hit in link_hits(robot.link_transforms_batch(Q)).items():
             counts[key] += int(np.count_nonzero(hit))
     for key, count in counts.items():

@@ -80,8 +80,14 @@ class PybulletMirror:
             # pybullet inflates convex hulls by a 1 mm collision margin; fcl's geometry has none
             pybullet.changeDynamics(body, -1, collisionMargin=0.0, physicsClientId=self.client)
         env_s, env_e = np.nonzero(moving.env_mask)
-        self._env_pairs = [(self._moving_ids[s], self._static_ids[e]) for s, e in zip(env_s, env_e)]
-        self._self_pairs = [(self._moving_ids[a], self._moving_ids[b]) for a, b in moving.self_pairs]
+        n_moving = len(self._moving_ids)
+        # pairs as indices into moving + static bodies (statics numbered after the moving ones)
+        self._env_pairs = np.column_stack([env_s, n_moving + env_e]).astype(int).reshape(-1, 2)
+        self._self_pairs = np.asarray(moving.self_pairs, dtype=int).reshape(-1, 2)
+        self._bodies = self._moving_ids + self._static_ids
+        self._static_aabbs = np.array(
+            [np.ravel(pybullet.getAABB(b, physicsClientId=self.client)) for b in self._static_ids]
+        ).reshape(-1, 6)
 
     def close(self) -> None:
         """Disconnect the pybullet client."""
@@ -104,11 +110,22 @@ class PybulletMirror:
         world = self._world
         return world._moving_poses(world.robot.link_transforms(np.asarray(q, dtype=float))[None])[0]
 
+    def _near_pairs(self, q: np.ndarray, margin: float, include_self: bool) -> np.ndarray:
+        """Checked pairs (as body indices) whose pybullet AABBs, grown by margin [m], overlap."""
+        self._place(self._shape_poses(q))
+        moving = np.array([np.ravel(self._p.getAABB(b, physicsClientId=self.client)) for b in self._moving_ids])
+        boxes = np.vstack([moving.reshape(-1, 6), self._static_aabbs])
+        pairs = np.vstack([self._env_pairs, self._self_pairs]) if include_self else self._env_pairs
+        lo, hi = boxes[:, :3] - margin, boxes[:, 3:] + margin
+        overlap = np.all((lo[pairs[:, 0]] <= hi[pairs[:, 1]]) & (lo[pairs[:, 1]] <= hi[pairs[:, 0]]), axis=1)
+        return pairs[overlap]
+
     def in_collision(self, q: np.ndarray) -> bool:
         """pybullet's verdict at configuration q (n_dof,): any checked pair at negative distance."""
-        self._place(self._shape_poses(q))
-        for a, b in self._env_pairs + self._self_pairs:
-            points = self._p.getClosestPoints(a, b, _QUERY_DISTANCE_M, physicsClientId=self.client)
+        for a, b in self._near_pairs(q, 0.0, include_self=True):
+            points = self._p.getClosestPoints(
+                self._bodies[a], self._bodies[b], _QUERY_DISTANCE_M, physicsClientId=self.client
+            )
             if any(point[8] < 0.0 for point in points):
                 return True
         return False
@@ -116,10 +133,11 @@ class PybulletMirror:
     def min_distance(self, q: np.ndarray, max_distance: float, *, include_self: bool = True) -> float:
         """Smallest signed distance [m] over the checked pairs at q (robot-scene, and robot-self
         unless ``include_self`` is False), capped at ``max_distance``."""
-        self._place(self._shape_poses(q))
         best = max_distance
-        for a, b in self._env_pairs + (self._self_pairs if include_self else []):
-            for point in self._p.getClosestPoints(a, b, max_distance, physicsClientId=self.client):
+        for a, b in self._near_pairs(q, max_distance, include_self):
+            for point in self._p.getClosestPoints(
+                self._bodies[a], self._bodies[b], max_distance, physicsClientId=self.client
+            ):
                 best = min(best, point[8])
         return float(best)
 
