@@ -125,9 +125,29 @@ class KinematicTree:
         frames = self.frames_batch(Q, T_world_root)
         return frames[:, self.link_frame] @ self.link_offset
 
+    def frames(self, q: np.ndarray, T_world_root: np.ndarray) -> np.ndarray:
+        """Joint frames for one q (n_dof,) -> (n_movable + 1, 4, 4), as :meth:`frames_batch`.
+
+        The same computation without the batch axis: one configuration at a time is what a sampling
+        planner's validity checker asks for, and small arrays are cheaper."""
+        theta = q[self._q_cols]
+        c = np.where(self._revolute, np.cos(theta), 1.0)[:, None]
+        s = np.where(self._revolute, np.sin(theta), 0.0)[:, None]
+        d = np.where(self._revolute, 0.0, theta)[:, None]
+        static = self._static
+        local = static.copy()
+        local[..., 0] = c * static[..., 0] + s * static[..., 1]
+        local[..., 1] = c * static[..., 1] - s * static[..., 0]
+        local[..., 3] += d * static[..., 2]
+        frames = np.empty((len(local) + 1, 4, 4))
+        frames[0] = T_world_root
+        for k, parent in enumerate(self._frame_parent):
+            np.matmul(frames[parent], local[k], out=frames[k + 1])
+        return frames
+
     def link_transforms(self, q: np.ndarray, T_world_root: np.ndarray) -> np.ndarray:
         """T_world_link of every link for one q (n_dof,) -> (n_links, 4, 4)."""
-        return self.link_transforms_batch(q[None, :], T_world_root)[0]
+        return self.frames(q, T_world_root)[self.link_frame] @ self.link_offset
 
 
 def _rotation_z_to(axis: np.ndarray) -> np.ndarray:

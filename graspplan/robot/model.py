@@ -175,7 +175,7 @@ class RobotModel:
     def _tool_and_jacobian(self, q: np.ndarray, frame: str) -> tuple[np.ndarray, np.ndarray]:
         index, T_link_tool = self._tool(frame)
         tree = self._tree
-        frames = tree.frames_batch(q[None, :], self.T_world_base)[0]
+        frames = tree.frames(q, self.T_world_base)
         T_world_tool = frames[tree.link_frame[index]] @ tree.link_offset[index] @ T_link_tool
         arm = self.arm_indices
         F = frames[tree.joint_frame[arm]]  # (n_arm, 4, 4): z axis = joint axis, origin on it
