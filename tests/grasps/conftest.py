@@ -38,3 +38,65 @@ def grasp_set():
 @pytest.fixture
 def make_grasp_set():
     return synthetic_grasp_set
+
+
+MUG_PATH = "objects/mug_col.obj"
+MUG_SCALE = 0.75  # as in envs/scenes/tabletop_clutter.yaml: body 6.2 cm across
+
+
+@pytest.fixture(scope="session")
+def barrett():
+    from graspplan.robot import load_robot
+
+    return load_robot("panda_barrett")
+
+
+@pytest.fixture(scope="session")
+def gripper():
+    from graspplan.robot import load_robot
+
+    return load_robot("panda_gripper")
+
+
+@pytest.fixture(scope="session")
+def mug_mesh():
+    import pybullet_data
+    import trimesh
+
+    mesh = trimesh.load(f"{pybullet_data.getDataPath()}/{MUG_PATH}", force="mesh")
+    return mesh.apply_scale(MUG_SCALE)
+
+
+@pytest.fixture(scope="session")
+def box_mesh():
+    import trimesh
+
+    return trimesh.creation.box(extents=(0.04, 0.04, 0.12))
+
+
+def hand_points_obj(robot, u, T_obj_palm, samples=300):
+    """Surface samples of every hand collision shape at (u, T_obj_palm), object frame, (k, 3)."""
+    import trimesh
+
+    hand = robot.hand
+    T_obj_link = hand.link_transforms(u, T_obj_palm)
+    rows = {name: i for i, name in enumerate(hand.link_names)}
+    rng = np.random.default_rng(0)
+    out = []
+    for shape in robot.collision_shapes:
+        if shape.link in rows:
+            p, _ = trimesh.sample.sample_surface(shape.mesh, samples, seed=rng)
+            p = np.vstack([p, shape.mesh.vertices])
+            T = T_obj_link[rows[shape.link]] @ shape.T_link_shape
+            out.append(p @ T[:3, :3].T + T[:3, 3])
+    return np.vstack(out)
+
+
+def max_penetration(mesh, points):
+    """Deepest point of ``points`` inside ``mesh`` [m] (0 if none is inside)."""
+    import trimesh
+
+    inside = mesh.contains(points)
+    if not inside.any():
+        return 0.0
+    return float(np.max(trimesh.proximity.signed_distance(mesh, points[inside])))
