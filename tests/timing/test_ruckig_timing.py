@@ -2,6 +2,7 @@ import re
 
 import numpy as np
 import pytest
+import ruckig
 
 from graspplan.errors import InputError
 from graspplan.timing import check_limits, jerk_limited, limit_ratios, polyline_distance
@@ -15,18 +16,20 @@ def distance_from_line(q, start, goal):
     return np.linalg.norm(relative - np.outer(relative @ unit, unit), axis=1)
 
 
-@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("seed", range(8))
 def test_random_segments_stay_on_the_line_and_within_limits(seed):
     rng = np.random.default_rng(seed)
     start = rng.uniform(-2.0, 2.0, 7)
     goal = start + rng.normal(scale=[0.02, 0.1, 0.5][seed % 3], size=7)
+    # Limits not proportional to one another, where ruckig's phase synchronisation often fails.
+    vel, acc, jerk = (limit * rng.uniform(0.3, 3.0, 7) for limit in (PANDA_VEL, PANDA_ACC, PANDA_JERK))
     # Every other case starts moving toward the goal at half the allowed speed.
     direction = (goal - start) / np.abs(goal - start).max()
-    qd_start = 0.5 * direction * PANDA_VEL.min() if seed % 2 else None
-    trajectory = jerk_limited(start, goal, PANDA_VEL, PANDA_ACC, PANDA_JERK, control_rate_hz=1000.0,
-                              qd_start=qd_start, label="approach")
+    qd_start = 0.5 * direction * vel.min() if seed % 2 else None
+    trajectory = jerk_limited(start, goal, vel, acc, jerk, control_rate_hz=1000.0, qd_start=qd_start,
+                              label="approach")
     assert distance_from_line(trajectory.q, start, goal).max() <= 1e-9
-    assert check_limits(trajectory, PANDA_VEL, PANDA_ACC, PANDA_JERK) <= 1.0 + SLACK
+    assert check_limits(trajectory, vel, acc, jerk) <= 1.0 + SLACK
     np.testing.assert_array_equal(trajectory.q[[0, -1]], [start, goal])
     np.testing.assert_array_equal(trajectory.qd[-1], 0.0)
     np.testing.assert_allclose(trajectory.qd[0], 0.0 if qd_start is None else qd_start, atol=1e-12)
@@ -38,6 +41,40 @@ def test_random_segments_stay_on_the_line_and_within_limits(seed):
     if qd_start is None:
         assert trajectory.max_deviation <= 1e-9
     assert trajectory.segments[0].label == "approach"
+
+
+def ruckig_phase_synchronised(start, goal, vel, acc, jerk):
+    """ruckig's own multi-DoF phase-synchronised motion: (duration, largest distance from the line)."""
+    n = len(start)
+    request = ruckig.InputParameter(n)
+    request.current_position, request.target_position = start, goal
+    request.max_velocity, request.max_acceleration, request.max_jerk = vel, acc, jerk
+    request.synchronization = ruckig.Synchronization.Phase
+    motion = ruckig.Trajectory(n)
+    assert ruckig.Ruckig(n).calculate(request, motion) == ruckig.Result.Working
+    q = np.array([motion.at_time(t)[0] for t in np.linspace(0.0, motion.duration, 501)])
+    return motion.duration, distance_from_line(q, np.asarray(start), np.asarray(goal)).max()
+
+
+def test_as_fast_as_ruckig_phase_synchronisation_where_that_stays_on_the_line():
+    rng = np.random.default_rng(11)
+    for _ in range(5):
+        start = rng.uniform(-2.0, 2.0, 7)
+        goal = start + rng.normal(scale=0.3, size=7)
+        duration, off_line = ruckig_phase_synchronised(start, goal, PANDA_VEL, PANDA_ACC, PANDA_JERK)
+        assert off_line < 1e-9
+        ours = jerk_limited(start, goal, PANDA_VEL, PANDA_ACC, PANDA_JERK, control_rate_hz=1000.0)
+        assert duration - 1e-9 <= ours.duration <= duration + 1e-3 + 1e-9  # rounded up to a period
+
+
+def test_stays_on_the_line_where_ruckig_phase_synchronisation_does_not():
+    start, goal = np.zeros(2), np.array([-0.7, 0.4])
+    vel, acc, jerk = [1.1, 0.6], [1.7, 6.8], [25.0, 3.0]
+    _, off_line = ruckig_phase_synchronised(start, goal, vel, acc, jerk)
+    assert off_line > 0.01  # ruckig fell back to time synchronisation
+    ours = jerk_limited(start, goal, vel, acc, jerk)
+    assert distance_from_line(ours.q, start, goal).max() <= 1e-9
+    assert check_limits(ours, vel, acc, jerk) <= 1.0 + SLACK
 
 
 def test_long_one_joint_move_reaches_every_limit():
