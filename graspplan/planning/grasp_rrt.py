@@ -51,6 +51,8 @@ class GraspRRTParams:
             for a grasp step, m; with none that close, the node nearest the object is used.
         grasp_distance: the hand closes when the approach ends with the tcp at most this far from
             the object surface, m.
+        approach_depth: the approach aims this far beyond the closest surface point (into the
+            object, along the approach), m; a parallel-jaw gripper needs its tcp inside the object.
         position_tolerance: the approach has reached its target within this distance, m.
         direction_bins: number of approach-direction bins on the sphere around the object.
         min_epsilon: smallest epsilon a grasp may have (unit-free, >= 0).
@@ -66,6 +68,7 @@ class GraspRRTParams:
     approach_steps: int = 150
     near_radius: float = 0.35
     grasp_distance: float = 0.02
+    approach_depth: float = 0.0
     position_tolerance: float = 1e-3
     direction_bins: int = 32
     min_epsilon: float = 0.0
@@ -83,8 +86,8 @@ class GraspRRTParams:
         for name in ("approach_steps", "direction_bins"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name}: expected an integer >= 1, got {getattr(self, name)}")
-        if not (self.min_epsilon >= 0 and self.lift_height >= 0):
-            raise ValueError("min_epsilon and lift_height: expected values >= 0")
+        if not (self.min_epsilon >= 0 and self.lift_height >= 0 and self.approach_depth >= 0):
+            raise ValueError("min_epsilon, lift_height and approach_depth: expected values >= 0")
         if np.linalg.norm(self.lift_direction) == 0:
             raise ValueError("lift_direction: expected a non-zero vector")
 
@@ -291,9 +294,11 @@ class GraspRRT(ob.Planner):
         self._tried[i] = True
         problem, params = self._problem, self._params
         x = self._tree.X[i].copy()
-        p_target = problem.target.closest_point(self._tree.p_tcp[i])
+        p_surface = problem.target.closest_point(self._tree.p_tcp[i])
+        inward = p_surface - self._tree.p_tcp[i]
+        p_target = p_surface + params.approach_depth * inward / max(float(np.linalg.norm(inward)), 1e-12)
         self._hypotheses += 1
-        node, previous = i, math.inf
+        node, previous, touched = i, math.inf, False
         for _ in range(params.approach_steps):
             error = p_target - problem.model.tcp_pose(x)[:3, 3]
             dist = float(np.linalg.norm(error))
@@ -303,12 +308,16 @@ class GraspRRT(ob.Planner):
             # Turn the hand toward the target; near it the direction is ill-defined, keep the axis.
             z_target = error / dist if dist > 5 * params.position_tolerance else None
             x_new = cartesian_step(problem.model, x, p_target, z_target, params.limits)
-            if not self._cspace.within_bounds(x_new) or not self._cspace.motion_valid(x, x_new):
-                break  # trapped by a joint limit or a collision
+            if not self._cspace.within_bounds(x_new):
+                break  # trapped by a joint limit
+            if not self._cspace.motion_valid(x, x_new):
+                # The hand reaching the object is the arrival; anything else traps the approach.
+                touched = problem.touches_target is not None and bool(problem.touches_target(x_new))
+                break
             node = self._add(x_new, node)
             x = x_new
         p_tcp = self._tree.p_tcp[node]
-        if np.linalg.norm(problem.target.closest_point(p_tcp) - p_tcp) > params.grasp_distance:
+        if not touched and np.linalg.norm(problem.target.closest_point(p_tcp) - p_tcp) > params.grasp_distance:
             return
         self._tried[node] = True
         self._evaluated += 1

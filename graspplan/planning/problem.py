@@ -100,6 +100,9 @@ class GraspProblem:
         evaluator: closes the hand and scores the grasp.
         x_start: start configuration, shape (n,); its hand coordinates are the pre-shape the arm
             moves with until the hand closes.
+        touches_target: True if a configuration collides with nothing but the target, and only
+            with the hand: an approach that runs into it has arrived (Vahrenkamp et al. close the
+            hand there). None: an approach arrives only within ``grasp_distance`` of the surface.
         held_validity: given the closed configuration x_closed (n,), the collision test with the
             object held as the hand grasps it there (for the lift); None plans no lift. The test
             it returns is used right away, before the next call (it may share state).
@@ -111,3 +114,4 @@ class GraspProblem:
     evaluator: GraspEvaluator
     x_start: np.ndarray
     held_validity: Callable[[np.ndarray], ValidityFn] | None = None
+    touches_target: ValidityFn | None = None

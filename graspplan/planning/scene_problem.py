@@ -1,0 +1,213 @@
+"""The planners' Protocols implemented for a real robot in a loaded scene.
+
+:func:`problem_from_scene` builds a :class:`~graspplan.planning.problem.GraspProblem` from a
+:class:`graspplan.scene.Scene`: planning coordinates are the arm joints plus the hand's actuated
+coordinates, collision tests go through the scene's :class:`~graspplan.scene.CollisionWorld`,
+closing uses ``hand.close_until_contact`` and scoring :func:`graspplan.grasp.analyze` with the
+ranking's combined score (quality, clearance, reachability). :func:`ranked_goals` turns a ranking
+of a grasp set into the baseline's :class:`~graspplan.planning.baseline.GraspGoal` sequence.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Iterator
+
+import numpy as np
+import trimesh
+
+from graspplan.errors import ContactError, InputError
+from graspplan.planning.baseline import GraspGoal
+from graspplan.planning.problem import GraspOutcome, GraspProblem
+from graspplan.planning.space import ValidityFn
+
+log = logging.getLogger(__name__)
+
+
+class RobotPlanningModel:
+    """:class:`~graspplan.planning.problem.PlanningModel` of a RobotModel: x = (q_arm, u_hand)."""
+
+    def __init__(self, robot):
+        self.robot = robot
+        self.hand = robot.hand
+        self.arm_indices = np.asarray(robot.arm_indices)
+        self.hand_indices = np.asarray(robot.hand_indices)
+        self.n_arm = len(self.arm_indices)
+        self.coordinate_names = tuple(robot.joint_names[i] for i in self.arm_indices) + tuple(self.hand.actuated_names)
+        self.lower = np.concatenate([robot.lower[self.arm_indices], self.hand.u_lower])
+        self.upper = np.concatenate([robot.upper[self.arm_indices], self.hand.u_upper])
+        self.joint_names = tuple(robot.joint_names)
+        self._q_template = np.array(robot.q_home, dtype=float)
+        self._palm_index = robot.link_names.index(self.hand.palm_link)
+
+    def full_q(self, x: np.ndarray) -> np.ndarray:
+        q = self._q_template.copy()
+        q[self.arm_indices] = x[: self.n_arm]
+        q[self.hand_indices] = self.hand.expand(x[self.n_arm :])
+        return q
+
+    def x_of(self, q: np.ndarray) -> np.ndarray:
+        """Planning coordinates (n,) of a full joint vector (hand coordinates by least squares)."""
+        q = np.asarray(q, dtype=float)
+        return np.concatenate([q[self.arm_indices], self.hand.contract(q[self.hand_indices])])
+
+    def tcp_pose(self, x: np.ndarray) -> np.ndarray:
+        return self.robot.tool_pose(self.full_q(x), frame="tcp")
+
+    def tcp_jacobian(self, x: np.ndarray) -> np.ndarray:
+        return self.robot.jacobian(self.full_q(x), frame="tcp")
+
+    def palm_pose(self, x: np.ndarray) -> np.ndarray:
+        """T_world_palm (4, 4)."""
+        return self.robot.link_transforms(self.full_q(x))[self._palm_index]
+
+
+class MeshTarget:
+    """:class:`~graspplan.planning.problem.GraspTarget` of a scene object (surface from its mesh)."""
+
+    def __init__(self, obj):
+        T = np.asarray(obj.T_world_obj, dtype=float)
+        self.center = T[:3, :3] @ obj.center_of_mass + T[:3, 3]
+        self._query = trimesh.proximity.ProximityQuery(obj.mesh_world)
+
+    def closest_point(self, p_world: np.ndarray) -> np.ndarray:
+        points, _, _ = self._query.on_surface(np.asarray(p_world, dtype=float)[None, :])
+        return points[0]
+
+
+def required_contacts(hand) -> int:
+    """Contacts a grasp needs: 3 for a hand of three or more fingers, 2 (one jaw pair) otherwise."""
+    return 3 if len(hand.fingers) >= 3 else 2
+
+
+class HandGraspEvaluator:
+    """:class:`~graspplan.planning.problem.GraspEvaluator`: close the hand on the scene's target and
+    score it.
+
+    The combined score is the ranking's weighted mean of quality (epsilon_l1 over
+    ``epsilon_ref``, capped at 1), clearance (smallest robot-obstacle distance at the closed
+    configuration over ``clearance_scale``, capped) and reachability (0.5 + 0.5 * manipulability over
+    the robot's reference manipulability, capped).
+
+    Args:
+        scene: the loaded scene.
+        model: its planning model.
+        contact_model: contact model for analysis ("point_friction", "soft_finger", ...).
+        epsilon_ref: epsilon_l1 at which the quality score saturates (unit-free).
+        clearance_scale: m.
+        weights: :class:`graspplan.grasps.params.RankingWeights` (default weights if None).
+    """
+
+    def __init__(self, scene, model: RobotPlanningModel, *, contact_model: str | None = None,
+                 epsilon_ref: float = 0.1, clearance_scale: float = 0.05, weights=None):
+        from graspplan.grasps.params import RankingWeights
+        from graspplan.grasps.ranking import obstacle_world, reach_model
+
+        self.scene, self.model = scene, model
+        self.hand = scene.robot.hand
+        self.required_contacts = required_contacts(self.hand)
+        self.contact_model = contact_model or ("soft_finger" if len(self.hand.fingers) == 2 else "point_friction")
+        self.epsilon_ref, self.clearance_scale = epsilon_ref, clearance_scale
+        self.weights = weights or RankingWeights()
+        target = scene.target
+        self._T_world_obj = np.asarray(target.T_world_obj, dtype=float)
+        self._com_world = self._T_world_obj[:3, :3] @ target.center_of_mass + self._T_world_obj[:3, 3]
+        self._torque_scale = float(np.max(np.linalg.norm(target.mesh.vertices - target.center_of_mass, axis=1)))
+        self._obstacles = obstacle_world(scene)
+        self._manipulability_ref = reach_model(scene.robot).manipulability_ref
+
+    def close_and_score(self, x: np.ndarray) -> GraspOutcome:
+        from graspplan.grasp import analyze
+
+        model, target = self.model, self.scene.target
+        u0 = np.clip(x[model.n_arm :], self.hand.u_lower, self.hand.u_upper)
+        closing = self.hand.close_until_contact(model.palm_pose(x), u0, target.mesh, self._T_world_obj)
+        x_closed = np.concatenate([x[: model.n_arm], closing.u])
+        contacts = closing.contacts
+        if len(contacts) < self.required_contacts:
+            return GraspOutcome(x_closed=x_closed, n_contacts=len(contacts), force_closure=False, epsilon=0.0, score=0.0)
+        try:
+            analysis = analyze(
+                [c.to_grasp_contact(self.contact_model, friction=target.friction,
+                                    torsional_friction=target.torsional_friction) for c in contacts],
+                center_of_mass=self._com_world, torque_scale=self._torque_scale, metrics={"epsilon_l1"},
+            )
+        except (ContactError, InputError) as exc:  # e.g. coincident contacts
+            log.debug("grasp analysis rejected the contacts: %s", exc)
+            return GraspOutcome(x_closed=x_closed, n_contacts=len(contacts), force_closure=False, epsilon=0.0, score=0.0)
+        epsilon = float(analysis.epsilon_l1 or 0.0)
+        q_closed = model.full_q(x_closed)
+        quality = min(epsilon / self.epsilon_ref, 1.0)
+        clearance = float(np.clip(self._obstacles.distance(q_closed) / self.clearance_scale, 0.0, 1.0))
+        reach = 0.5 + 0.5 * min(self.scene.robot.manipulability(q_closed) / self._manipulability_ref, 1.0)
+        w = self.weights
+        score = (w.quality * quality + w.clearance * clearance + w.reachability * reach) / (
+            w.quality + w.clearance + w.reachability)
+        return GraspOutcome(x_closed=x_closed, n_contacts=len(contacts), force_closure=analysis.force_closure,
+                            epsilon=epsilon, score=float(score),
+                            scores={"quality": quality, "clearance": clearance, "reachability": reach})
+
+
+class HeldObjectValidity:
+    """held_validity for a scene: a second collision world with the target attached to the palm."""
+
+    def __init__(self, scene, model: RobotPlanningModel):
+        from graspplan.scene.collision import CollisionWorld
+
+        self.model = model
+        self._world = CollisionWorld(scene.robot, scene.obstacles, scene.target, acm=scene.collision.acm)
+        self._T_world_obj = np.asarray(scene.target.T_world_obj, dtype=float)
+
+    def __call__(self, x_closed: np.ndarray) -> ValidityFn:
+        if self._world.attached:
+            self._world.detach()
+        self._world.attach(np.linalg.inv(self.model.palm_pose(x_closed)) @ self._T_world_obj)
+        world, full_q = self._world, self.model.full_q
+        return lambda x: not world.in_collision(full_q(x))
+
+
+def problem_from_scene(scene, *, preshape: str | None = None, lift: bool = True, **evaluator_options) -> GraspProblem:
+    """The grasp-planning query of a scene: from ``scene.q_start`` to grasping ``scene.target``.
+
+    Args:
+        scene: a loaded :class:`graspplan.scene.Scene`.
+        preshape: name of a hand pre-shape (``hand.preshapes``) the hand holds while the arm moves;
+            None keeps the hand as in ``q_start``.
+        lift: plan the lift with the object held.
+        evaluator_options: passed to :class:`HandGraspEvaluator`.
+    """
+    model = RobotPlanningModel(scene.robot)
+    x_start = model.x_of(scene.q_start)
+    if preshape is not None:
+        if preshape not in model.hand.preshapes:
+            raise InputError(f"unknown pre-shape {preshape!r}; available: {', '.join(model.hand.preshapes)}",
+                             field="preshape")
+        x_start[model.n_arm :] = model.hand.preshapes[preshape]
+    world = scene.collision
+    full_q = model.full_q
+    hand_links = frozenset(model.hand.link_names)
+    target_name = scene.target.name
+
+    def touches_target(x: np.ndarray) -> bool:
+        pairs = world.colliding_pairs(full_q(x))
+        return bool(pairs) and all(target_name in pair and (set(pair) - {target_name}) <= hand_links
+                                   for pair in pairs)
+
+    return GraspProblem(
+        model=model,
+        is_valid=lambda x: not world.in_collision(full_q(x)),
+        target=MeshTarget(scene.target),
+        evaluator=HandGraspEvaluator(scene, model, **evaluator_options),
+        x_start=x_start,
+        held_validity=HeldObjectValidity(scene, model) if lift else None,
+        touches_target=touches_target,
+    )
+
+
+def ranked_goals(ranking, model: RobotPlanningModel) -> Iterator[GraspGoal]:
+    """The collision-free, reachable grasps of a :class:`graspplan.grasps.ranking.Ranking`, best
+    first, as baseline goals (their IK solutions in planning coordinates)."""
+    for grasp in ranking.valid:
+        yield GraspGoal(x_grasp=model.x_of(grasp.q), score=grasp.combined,
+                        scores={"quality": grasp.quality, "clearance": grasp.clearance,
+                                "reachability": grasp.reachability})
