@@ -62,4 +62,4 @@ hand:
     open: [0.0, 0.0, 0.0, 0.0]          # fingers straight, 1 and 2 opposite 3 (cylindrical)
     wide: [0.0, 0.0, 0.0, 0.0]          # fingers straight: the widest aperture (0.09 m)
     spherical: [1.047198, 0.0, 0.0, 0.0]  # three fingers 120 deg apart
-    pinch: [1.570796, 0.3, 0.3, 0.3]    # fingers 1 and 2 face each other
+    pinch: [0.0, 0.2, 0.2, 0.2]         # fingertips converging above the palm (precision)

@@ -6,7 +6,6 @@ uses for a URDF mesh collision, so fcl and pybullet check the same geometry.
 
 from __future__ import annotations
 
-import logging
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -16,8 +15,6 @@ import trimesh
 
 from graspplan.errors import RobotError
 from graspplan.robot.urdf import UrdfGeometry
-
-log = logging.getLogger(__name__)
 
 SHAPE_KINDS = ("box", "sphere", "cylinder", "capsule", "convex")
 _DEFAULT_RGBA = np.array([0.8, 0.8, 0.8, 1.0])

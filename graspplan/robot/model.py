@@ -120,6 +120,8 @@ class RobotModel:
         for array in (self.T_world_base, self.arm_indices, self.hand_indices, self.lower, self.upper,
                       self.velocity_limits, self.acceleration_limits, self.effort_limits, self.q_home):
             array.setflags(write=False)  # shared by every user of a cached model
+        log.debug("loaded robot %s: %d joints, %d links, %d collision shapes, from %s", self.name, self.n_dof,
+                  len(self.link_names), len(self.collision_shapes), self.urdf_path)
 
     # ---- kinematics -------------------------------------------------------------------------------
     def check_q(self, q: np.ndarray, field: str = "q") -> np.ndarray:

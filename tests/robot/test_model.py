@@ -144,3 +144,24 @@ def test_allegro_hand_from_example_robot_data():
     # its collision geometry is the URDF's boxes (links) and spheres (fingertips)
     kinds = {s.link: s.kind for s in robot.collision_shapes}
     assert kinds["link_3.0_tip"] == "sphere" and kinds["palm_link"] == "box"
+
+
+def colliding_pairs(robot, T_links, link_names):
+    """Non-adjacent link pairs whose collision shapes overlap, with links posed at T_links."""
+    placed = [(s.link, fcl.CollisionObject(fcl_geometry(s), fcl.Transform(T[:3, :3], T[:3, 3])))
+              for s in robot.collision_shapes if s.link in link_names
+              for T in [T_links[link_names.index(s.link)] @ s.T_link_shape]]
+    pairs = set()
+    for i, (a, oa) in enumerate(placed):
+        for b, ob in placed[i + 1:]:
+            if a != b and frozenset((a, b)) not in robot.adjacent_links and \
+                    fcl.collide(oa, ob, fcl.CollisionRequest(), fcl.CollisionResult()):
+                pairs.add((a, b))
+    return pairs
+
+
+def test_home_pose_and_preshapes_are_free_of_self_collision(robot):
+    assert colliding_pairs(robot, robot.link_transforms(robot.q_home), list(robot.link_names)) == set()
+    hand = robot.hand
+    for name, u in hand.preshapes.items():
+        assert colliding_pairs(robot, hand.link_transforms(u, np.eye(4)), list(hand.link_names)) == set(), name
