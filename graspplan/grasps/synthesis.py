@@ -68,8 +68,13 @@ class ObjectModel:
 
     @classmethod
     def from_scene_object(cls, obj) -> ObjectModel:
-        """From a :class:`graspplan.scene.SceneObject` (its friction and centre of mass)."""
-        return cls(obj.mesh, obj.friction, obj.torsional_friction, np.asarray(obj.center_of_mass, float))
+        """From a :class:`graspplan.scene.SceneObject` (its friction and centre of mass).
+
+        Scenes default the torsional friction to 0, which would make every pad a hard point
+        contact; an object that leaves it at 0 gets :data:`DEFAULT_TORSIONAL_FRICTION`.
+        """
+        torsion = obj.torsional_friction if obj.torsional_friction > 0 else DEFAULT_TORSIONAL_FRICTION
+        return cls(obj.mesh, obj.friction, torsion, np.asarray(obj.center_of_mass, float))
 
 
 def check_mesh(mesh: trimesh.Trimesh) -> trimesh.Trimesh:

@@ -1,0 +1,130 @@
+import numpy as np
+import pytest
+
+from graspplan.errors import PlanningError
+from graspplan.grasps import RankingParams, RankingWeights, SynthesisParams, get_grasp_set, rank_grasps
+from graspplan.grasps.ranking import combine_scores, quality_scores
+from graspplan.grasps.synthesis import ObjectModel
+
+WALL_SCENE = """
+name: wall_test
+robot: panda_gripper
+base: {xyz: [0.0, 0.0, 0.0]}
+target:
+  name: box
+  primitive: {type: box, extents: [0.04, 0.04, 0.2]}
+  pose: {xyz: [0.5, 0.0, 0.101]}
+  mass: 0.2
+  friction: 0.8
+obstacles:
+  - name: table
+    primitive: {type: box, extents: [0.8, 1.2, 0.04]}
+    pose: {xyz: [0.6, 0.0, -0.02]}
+  - name: wall
+    primitive: {type: box, extents: [0.4, 0.02, 0.4]}
+    pose: {xyz: [0.5, 0.08, 0.2]}
+"""
+
+
+def test_combined_score_is_the_weighted_mean_and_invalid_grasps_rank_last():
+    quality = np.array([1.0, 0.5, 0.9, 0.2])
+    clearance = np.array([0.0, 0.5, 1.0, 0.2])
+    reach = np.array([0.0, 1.0, 0.0, 0.7])
+    valid = np.array([False, True, False, True])
+    combined, order = combine_scores(quality, clearance, reach, valid, RankingWeights(quality=2, clearance=1, reachability=1))
+    assert np.allclose(combined, [(2 * 1.0 + 0) / 4, (1 + 0.5 + 1) / 4, (1.8 + 1) / 4, (0.4 + 0.2 + 0.7) / 4])
+    assert order.tolist() == [1, 3, 2, 0]  # valid by score, then invalid by score
+
+
+def test_ties_keep_the_set_order():
+    ones = np.ones(4)
+    _, order = combine_scores(ones, ones, ones, np.ones(4, bool), RankingWeights())
+    assert order.tolist() == [0, 1, 2, 3]
+
+
+def test_quality_score_is_epsilon_over_the_best(make_grasp_set):
+    grasp_set = make_grasp_set(n=4)
+    score = quality_scores(grasp_set)
+    assert score.max() == 1.0
+    assert np.allclose(score, grasp_set.epsilon_l1 / grasp_set.epsilon_l1.max())
+
+
+def test_all_zero_weights_are_rejected():
+    with pytest.raises(ValueError, match="at least one"):
+        RankingWeights(quality=0, clearance=0, reachability=0)
+
+
+@pytest.fixture(scope="module")
+def wall_scene(tmp_path_factory):
+    from graspplan.scene import load_scene
+
+    path = tmp_path_factory.mktemp("scene") / "wall.yaml"
+    path.write_text(WALL_SCENE)
+    return load_scene(path)
+
+
+@pytest.fixture(scope="module")
+def wall_set(wall_scene, tmp_path_factory):
+    params = SynthesisParams(seed=0, n_normal=64, box_step=0.02, max_hypotheses=200)
+    cached = get_grasp_set(
+        wall_scene.robot, ObjectModel.from_scene_object(wall_scene.target), params,
+        cache_dir=tmp_path_factory.mktemp("cache"),
+    )
+    return cached.grasp_set
+
+
+@pytest.fixture(scope="module")
+def wall_ranking(wall_set, wall_scene):
+    return rank_grasps(wall_set, wall_scene, RankingParams(seed=0))
+
+
+def _from_wall_side(g) -> bool:
+    """The hand comes from +y (where the wall is): its approach direction points along -y."""
+    return g.T_world_tcp[1, 2] < -0.7
+
+
+def test_no_top_ten_grasp_approaches_from_the_walled_side(wall_set, wall_scene, wall_ranking, tmp_path):
+    from graspplan.scene import load_scene
+
+    # without the wall, grasps from that side are among the best ten ...
+    open_path = tmp_path / "open.yaml"
+    open_path.write_text(WALL_SCENE.split("  - name: wall")[0])
+    open_ranking = rank_grasps(wall_set, load_scene(open_path), RankingParams(seed=0))
+    assert any(_from_wall_side(g) and g.valid for g in open_ranking.grasps[:10])
+    # ... with it, none is, and every grasp from that side is in collision
+    assert not any(_from_wall_side(g) for g in wall_ranking.grasps[:10])
+    assert all(not g.valid and g.reachability == 0 for g in wall_ranking.grasps if _from_wall_side(g))
+    assert sum(g.valid for g in wall_ranking.grasps[:10]) >= 5
+
+
+def test_valid_grasps_have_a_collision_free_ik_solution_at_the_grasp(wall_ranking, wall_scene):
+    robot = wall_scene.robot
+    for g in wall_ranking.valid[:5]:
+        assert g.reachability >= 0.5 and g.manipulability > 0
+        assert np.allclose(robot.tool_pose(g.q, "tcp")[:3, 3], g.T_world_tcp[:3, 3], atol=1.5e-3)
+        assert not wall_scene.collision.in_collision(g.q)
+
+
+def test_ranking_is_deterministic_under_the_seed(wall_set, wall_scene, wall_ranking):
+    again = rank_grasps(wall_set, wall_scene, RankingParams(seed=0))
+    assert [g.index for g in again.grasps] == [g.index for g in wall_ranking.grasps]
+    assert [g.combined for g in again.grasps] == [g.combined for g in wall_ranking.grasps]
+
+
+def test_a_pose_no_arm_configuration_reaches_gets_reachability_zero(wall_set, wall_scene):
+    T_far = np.eye(4)
+    T_far[:3, 3] = [2.5, 0.0, 0.06]  # 2.5 m from the base, far beyond the Panda's reach
+    ranking = rank_grasps(wall_set, wall_scene, RankingParams(), T_world_obj=T_far)
+    assert all(g.reachability == 0.0 and not g.valid for g in ranking.grasps)
+    assert {g.status for g in ranking.grasps} <= {"out_of_reach", "hand_in_collision"}
+    assert ranking.ik_calls == 0  # decided by the reach pre-check, no IK
+
+
+def test_an_empty_set_gives_an_empty_ranking_with_the_reason(make_grasp_set, wall_scene):
+    ranking = rank_grasps(make_grasp_set(n=0), wall_scene)
+    assert len(ranking) == 0 and "empty grasp set: nothing" in ranking.reason
+
+
+def test_a_set_for_another_hand_is_refused(make_grasp_set, wall_scene):
+    with pytest.raises(PlanningError, match="hand 'hand'"):
+        rank_grasps(make_grasp_set(n=2), wall_scene)
