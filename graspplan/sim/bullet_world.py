@@ -21,7 +21,7 @@ import numpy as np
 import pybullet as pb
 from scipy.spatial.transform import Rotation
 
-from graspplan.errors import RobotError, SceneError
+from graspplan.errors import InputError, RobotError, SceneError
 
 log = logging.getLogger(__name__)
 
@@ -42,9 +42,11 @@ class WorldParams:
 
     def __post_init__(self):
         if not self.time_step_s > 0.0:
-            raise ValueError(f"time_step_s must be > 0, got {self.time_step_s}")
-        if self.solver_iterations < 1:
-            raise ValueError(f"solver_iterations must be >= 1, got {self.solver_iterations}")
+            raise InputError(f"expected a step > 0 s, got {self.time_step_s!r}", source="WorldParams",
+                             field="time_step_s")
+        if not self.solver_iterations >= 1:
+            raise InputError(f"expected at least 1 iteration, got {self.solver_iterations!r}", source="WorldParams",
+                             field="solver_iterations")
 
 
 def pose_from_transform(T: np.ndarray) -> tuple[list[float], list[float]]:

@@ -24,8 +24,9 @@ from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
 
-from graspplan.errors import InputError
+from graspplan.errors import InputError, RobotError
 from graspplan.sim.bullet_world import BulletWorld, WorldParams
+from graspplan.tolerances import TOL
 
 log = logging.getLogger(__name__)
 
@@ -58,14 +59,16 @@ class ValidationParams:
     grip_effort_fraction: float = 1.0
 
     def __post_init__(self):
+        source = "ValidationParams"
         for name in ("settle_s", "grip_dwell_s", "hold_s"):
-            if getattr(self, name) < 0.0:
-                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
+            if not getattr(self, name) >= 0.0:
+                raise InputError(f"expected a duration >= 0 s, got {getattr(self, name)!r}", source=source, field=name)
         for name in ("max_slip_m", "min_palm_lift_m", "grip_effort_fraction"):
             if not getattr(self, name) > 0.0:
-                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+                raise InputError(f"expected a number > 0, got {getattr(self, name)!r}", source=source, field=name)
         if not 0.0 < self.min_lift_fraction <= 1.0:
-            raise ValueError(f"min_lift_fraction must be in (0, 1], got {self.min_lift_fraction}")
+            raise InputError(f"expected a fraction in (0, 1], got {self.min_lift_fraction!r}", source=source,
+                             field="min_lift_fraction")
 
 
 @dataclass(frozen=True)
@@ -101,13 +104,13 @@ class PhysicsVerdict:
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, data: dict) -> PhysicsVerdict:
-        """Inverse of :meth:`to_dict`; a missing or unknown key raises :class:`InputError`."""
+    def from_dict(cls, data: dict, *, source=None) -> PhysicsVerdict:
+        """Inverse of :meth:`to_dict`; a missing or unknown key raises :class:`InputError`
+        naming ``source`` (e.g. the plan.json file)."""
         names = {f.name for f in fields(cls)}
-        if set(data) != names:
-            raise InputError(
-                f"expected keys {sorted(names)}, got {sorted(data)}", field="physics"
-            )
+        if not isinstance(data, dict) or set(data) != names:
+            got = sorted(data) if isinstance(data, dict) else type(data).__name__
+            raise InputError(f"expected keys {sorted(names)}, got {got}", source=source, field="physics")
         return cls(**data)
 
 
@@ -142,7 +145,7 @@ def closing_targets(robot) -> tuple[np.ndarray, np.ndarray]:
     u_step = 1e-3 * (np.asarray(hand.u_upper, dtype=float) - np.asarray(hand.u_lower, dtype=float))
     u_close = np.sum([np.asarray(f.closing_direction, dtype=float) for f in hand.fingers], axis=0)
     dq = np.asarray(hand.expand(u_mid + u_step * np.sign(u_close))) - np.asarray(hand.expand(u_mid))
-    direction = np.sign(np.where(np.abs(dq) > 1e-12, dq, 0.0))
+    direction = np.sign(np.where(np.abs(dq) > TOL.zero, dq, 0.0))
     hand_indices = np.asarray(robot.hand_indices)
     lower = np.asarray(robot.lower, dtype=float)[hand_indices]
     upper = np.asarray(robot.upper, dtype=float)[hand_indices]
@@ -207,6 +210,10 @@ def build_schedule(robot, trajectory, params: ValidationParams) -> ReplaySchedul
 def _run(world: BulletWorld, robot, schedule: ReplaySchedule, params: ValidationParams) -> PhysicsVerdict:
     """Run a schedule in a freshly built world and judge the grasp."""
     effort = np.asarray(robot.effort_limits, dtype=float).copy()
+    weak = [name for name, limit in zip(robot.joint_names, effort) if not limit > 0.0]
+    if weak:
+        # a motor with no effort limit would not move its joint at all
+        raise RobotError(f"joints {weak} have no positive effort limit to drive them with", field="effort_limits")
     effort[np.asarray(robot.hand_indices)] *= params.grip_effort_fraction
     world.reset_joints(schedule.q_target[0])
     for step, (q_target, qd_target) in enumerate(zip(schedule.q_target, schedule.qd_target)):

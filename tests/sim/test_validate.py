@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from graspplan.errors import InputError
-from graspplan.sim import PhysicsVerdict, ValidationParams, validate_grasp
+from graspplan.sim import PhysicsVerdict, ValidationParams, WorldParams, validate_grasp
 from graspplan.sim.validate import build_schedule, closing_targets
 from graspplan.timing import Segment, Trajectory
 
@@ -155,3 +155,12 @@ def test_verdict_round_trips_through_json(held):
     assert PhysicsVerdict.from_dict(data) == held
     with pytest.raises(InputError, match="physics: expected keys"):
         PhysicsVerdict.from_dict({**data, "extra": 1})
+
+
+def test_bad_params_name_the_field():
+    with pytest.raises(InputError, match="ValidationParams: hold_s: expected a duration >= 0 s"):
+        ValidationParams(hold_s=-1.0)
+    with pytest.raises(InputError, match="ValidationParams: min_lift_fraction"):
+        ValidationParams(min_lift_fraction=1.5)
+    with pytest.raises(InputError, match="WorldParams: time_step_s"):
+        WorldParams(time_step_s=0.0)
