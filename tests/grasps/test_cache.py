@@ -49,3 +49,21 @@ def test_a_corrupt_cache_file_is_rebuilt(tmp_path, make_grasp_set):
     first.path.write_bytes(b"truncated")
     again = load_or_build(key, lambda: make_grasp_set(key=key), tmp_path)
     assert not again.hit and again.grasp_set.equals(first.grasp_set)
+
+
+def test_get_grasp_set_reuses_the_cache_and_rebuilds_when_mesh_or_parameters_change(tmp_path, gripper, box_mesh):
+    from graspplan.grasps import SynthesisParams, get_grasp_set
+
+    params = SynthesisParams(n_normal=6, box_step=None, n_rolls=2, max_hypotheses=8)
+    first = get_grasp_set(gripper, box_mesh, params, cache_dir=tmp_path)
+    again = get_grasp_set(gripper, box_mesh.copy(), params, cache_dir=tmp_path)
+    assert not first.hit and again.hit and again.path == first.path
+    assert again.grasp_set.equals(first.grasp_set) and first.grasp_set.key in first.path.name
+    scaled = get_grasp_set(gripper, box_mesh.copy().apply_scale(1.1), params, cache_dir=tmp_path)
+    other_seed = get_grasp_set(gripper, box_mesh, params.model_copy(update={"seed": 1}), cache_dir=tmp_path)
+    other_friction = get_grasp_set(gripper, box_mesh, params.model_copy(update={"friction": 0.3}), cache_dir=tmp_path)
+    assert not (scaled.hit or other_seed.hit or other_friction.hit)
+    assert len({first.path, scaled.path, other_seed.path, other_friction.path}) == 4
+    # worker count and chunk size do not change the result, so they do not change the key
+    chunked = get_grasp_set(gripper, box_mesh, params.model_copy(update={"chunk_size": 3}), cache_dir=tmp_path)
+    assert chunked.hit
