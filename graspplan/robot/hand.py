@@ -99,9 +99,10 @@ class ClosingResult:
 class Hand:
     """The hand of a RobotModel (``robot.hand``); see the module docstring."""
 
-    def __init__(self, spec: HandSpec, spec_path: Path, urdf: UrdfRobot, robot: RobotModel):
+    def __init__(self, spec: HandSpec, spec_path: Path, urdf: UrdfRobot, robot: RobotModel, T_palm_tcp: np.ndarray):
         self.name = spec.name
         self.palm_link = spec.palm_link
+        self.T_palm_tcp = T_palm_tcp
         self.joint_names = tuple(robot.joint_names[i] for i in robot.hand_indices)
         self._tree = KinematicTree(urdf, self.palm_link, self.joint_names)
         self.link_names = self._tree.link_names
@@ -151,13 +152,6 @@ class Hand:
         missing = [n for n in REQUIRED_PRESHAPES if n not in self.preshapes]
         if missing:
             raise RobotError(f"missing pre-shapes {missing}", source=spec_path, field="hand.preshapes")
-        tcp_index, T_link_tcp = robot._tool("tcp")
-        palm_index = robot.link_index(self.palm_link)
-        if robot._tree.link_frame[tcp_index] != robot._tree.link_frame[palm_index]:
-            raise RobotError("the tcp frame must be rigidly attached to the palm", source=spec_path,
-                             field="tool_frames.tcp.link")
-        offsets = robot._tree.link_offset
-        self.T_palm_tcp = np.linalg.inv(offsets[palm_index]) @ offsets[tcp_index] @ T_link_tcp
         for array in (self.u_lower, self.u_upper, self.coupling, self.T_palm_tcp):
             array.setflags(write=False)
         self._link_index = {n: i for i, n in enumerate(self.link_names)}

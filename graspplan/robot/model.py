@@ -106,7 +106,7 @@ class RobotModel:
             for link in urdf.links for geom in link.collisions)
         self._urdf = urdf
         self.adjacent_links = _adjacent_links(urdf)
-        self.hand = Hand(spec.hand, spec_path, urdf, self)
+        self.hand = Hand(spec.hand, spec_path, urdf, self, self._rigid_tcp(palm, spec_path))
         if len(spec.arm_home) != len(self.arm_indices):
             raise RobotError(f"expected {len(self.arm_indices)} values, got {len(spec.arm_home)}",
                              source=spec_path, field="arm_home")
@@ -122,6 +122,16 @@ class RobotModel:
             array.setflags(write=False)  # shared by every user of a cached model
         log.debug("loaded robot %s: %d joints, %d links, %d collision shapes, from %s", self.name, self.n_dof,
                   len(self.link_names), len(self.collision_shapes), self.urdf_path)
+
+    def _rigid_tcp(self, palm: str, spec_path: Path) -> np.ndarray:
+        """T_palm_tcp (4, 4); the tcp frame must be rigidly attached to the palm."""
+        tcp_index, T_link_tcp = self._tool_frames["tcp"]
+        palm_index = self._link_index[palm]
+        tree = self._tree
+        if tree.link_frame[tcp_index] != tree.link_frame[palm_index]:
+            raise RobotError("the tcp frame must be rigidly attached to the palm", source=spec_path,
+                             field="tool_frames.tcp.link")
+        return np.linalg.inv(tree.link_offset[palm_index]) @ tree.link_offset[tcp_index] @ T_link_tcp
 
     # ---- kinematics -------------------------------------------------------------------------------
     def check_q(self, q: np.ndarray, field: str = "q") -> np.ndarray:

@@ -116,3 +116,9 @@ def test_urdf_errors_name_the_element(tmp_path):
     path.write_text("<robot><link")
     with pytest.raises(RobotError, match=r"bad.urdf: invalid XML"):
         parse_urdf(path)
+
+
+def test_tcp_must_be_rigid_with_the_palm(tmp_path):
+    frames = {**GRIPPER_SPEC["tool_frames"], "tcp": {"link": "panda_leftfinger"}}
+    with pytest.raises(RobotError, match=r"tool_frames.tcp.link: the tcp frame must be rigidly attached to the palm"):
+        load_robot(write_spec(tmp_path, {**GRIPPER_SPEC, "tool_frames": frames}))
