@@ -6,7 +6,7 @@ The result of either, and of joining them, is a :class:`Trajectory` sampled at a
 from graspplan.timing.blended_path import BlendedPath, polyline_distance
 from graspplan.timing.compose import concatenate
 from graspplan.timing.limits import LimitRatios, check_limits, limit_ratios
-from graspplan.timing.ruckig_timing import jerk_limited
+from graspplan.timing.ruckig_timing import jerk_limited, stop
 from graspplan.timing.toppra_timing import time_optimal
 from graspplan.timing.trajectory import Segment, Trajectory
 
@@ -20,5 +20,6 @@ __all__ = [
     "jerk_limited",
     "limit_ratios",
     "polyline_distance",
+    "stop",
     "time_optimal",
 ]

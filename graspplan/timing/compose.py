@@ -38,13 +38,14 @@ def concatenate(trajectories: Sequence[Trajectory], labels: Sequence[str] | None
         if part.dof != n:
             raise InputError(f"has {part.dof} joints, trajectories[0] has {n}", source=source,
                              field=f"trajectories[{i}]")
-        if i and (np.linalg.norm(part.q[0] - parts[i - 1].q[-1]) > TOL.joint_equal
-                  or np.linalg.norm(part.qd[0]) > TOL.joint_equal
-                  or np.linalg.norm(parts[i - 1].qd[-1]) > TOL.joint_equal):
-            raise InputError(
-                f"does not start at rest where trajectories[{i - 1}] ends at rest: start gap "
-                f"{np.linalg.norm(part.q[0] - parts[i - 1].q[-1]):.3g}, speeds {np.linalg.norm(parts[i - 1].qd[-1]):.3g} "
-                f"and {np.linalg.norm(part.qd[0]):.3g}", source=source, field=f"trajectories[{i}]")
+        if i == 0:
+            continue
+        gap = np.linalg.norm(part.q[0] - parts[i - 1].q[-1])
+        speeds = np.linalg.norm(parts[i - 1].qd[-1]), np.linalg.norm(part.qd[0])
+        if gap > TOL.joint_equal or max(speeds) > TOL.joint_equal:
+            raise InputError(f"does not start at rest where trajectories[{i - 1}] ends at rest: start gap "
+                             f"{gap:.3g}, speeds {speeds[0]:.3g} and {speeds[1]:.3g}", source=source,
+                             field=f"trajectories[{i}]")
 
     # Every part but the last drops its final sample: the next part's first sample replaces it.
     keep = [slice(0, len(part.t) - 1) for part in parts[:-1]] + [slice(0, len(parts[-1].t))]

@@ -24,6 +24,7 @@ import ruckig
 from numpy.typing import ArrayLike
 
 from graspplan.errors import InputError, SolverError
+from graspplan.timing.sampling import time_grid
 from graspplan.timing.trajectory import Segment, Trajectory
 from graspplan.timing.validation import check_configuration, check_joint_vector, check_limit_vector, check_positive
 from graspplan.tolerances import TOL
@@ -82,11 +83,10 @@ def jerk_limited(q_start: ArrayLike, q_goal: ArrayLike, velocity_limits: ArrayLi
     rd0 = _along(qd0, unit, "qd_start", source)
     rdd0 = _along(qdd0, unit, "qdd_start", source)
 
-    r, rd, rdd = _line_motion(length, rd0, rdd0, _on_line(vel, unit), _on_line(acc, unit), _on_line(jerk, unit),
-                              period)
+    t, r, rd, rdd = _line_motion(length, rd0, rdd0, _on_line(vel, unit), _on_line(acc, unit),
+                                 _on_line(jerk, unit), period)
     q = start + np.outer(r, unit)
     q[-1] = goal
-    t = np.arange(len(r)) * period
     trajectory = Trajectory(t=t, q=q, qd=np.outer(rd, unit), qdd=np.outer(rdd, unit),
                             segments=(Segment(label, 0, len(r) - 1),),
                             max_deviation=_overshoot(r, rd, rdd, length, period))
@@ -94,18 +94,73 @@ def jerk_limited(q_start: ArrayLike, q_goal: ArrayLike, velocity_limits: ArrayLi
     return trajectory
 
 
-def _line_motion(length: float, rd0: float, rdd0: float, vel: float, acc: float, jerk: float,
-                 period: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Sampled arc length, speed and acceleration of the 1-DoF ruckig motion from 0 to rest at ``length``.
+def stop(q: ArrayLike, qd: ArrayLike, velocity_limits: ArrayLike, acceleration_limits: ArrayLike,
+         jerk_limits: ArrayLike, *, qdd: ArrayLike | None = None, control_rate_hz: float = 1000.0,
+         label: str = "stop") -> Trajectory:
+    """Brake from a moving state to rest as fast as the jerk-limited profile allows, on a straight line.
 
-    Returns three arrays of shape (k,), at times 0, period, ..., the last exactly at rest at ``length``.
+    The arm keeps moving along the direction of ``qd`` until it stops, so the motion covers the
+    straight segment from ``q`` to the returned trajectory's last configuration.
+
+    Args:
+        q: current configuration in rad/m, shape (n,).
+        qd: current velocity in rad/s or m/s, shape (n,), within the velocity limits.
+        velocity_limits, acceleration_limits, jerk_limits: as for :func:`jerk_limited`.
+        qdd: current acceleration, shape (n,), default zero; must be parallel to ``qd``.
+        control_rate_hz: sampling rate in Hz.
+        label: the label of the single segment of the result.
+
+    Returns:
+        A trajectory from (q, qd, qdd) to rest; ``max_deviation`` bounds how far it runs back past
+        its end point (only a start acceleration that speeds it up further can make it turn).
+    """
+    source = "stop"
+    start = check_configuration(q, "q", source)
+    n = start.size
+    vel = check_limit_vector(velocity_limits, n, "velocity_limits", source)
+    acc = check_limit_vector(acceleration_limits, n, "acceleration_limits", source)
+    jerk = check_limit_vector(jerk_limits, n, "jerk_limits", source)
+    period = 1.0 / check_positive(control_rate_hz, "control_rate_hz", source)
+    qd0 = check_joint_vector(qd, n, "qd", source)
+    qdd0 = np.zeros(n) if qdd is None else check_joint_vector(qdd, n, "qdd", source)
+    _check_within(qd0, vel, "qd", source)
+    _check_within(qdd0, acc, "qdd", source)
+    speed = float(np.linalg.norm(qd0))
+    if speed == 0.0:
+        if np.any(qdd0):
+            raise InputError("must be zero when qd is zero: the braking direction comes from qd", source=source,
+                             field="qdd")
+        return Trajectory.at_rest(start, label)
+    unit = qd0 / speed
+    rdd0 = _along(qdd0, unit, "qdd", source)
+    t, r, rd, rdd = _line_motion(None, speed, rdd0, _on_line(vel, unit), _on_line(acc, unit), _on_line(jerk, unit),
+                                 period)
+    return Trajectory(t=t, q=start + np.outer(r, unit), qd=np.outer(rd, unit), qdd=np.outer(rdd, unit),
+                      segments=(Segment(label, 0, len(r) - 1),),
+                      max_deviation=_overshoot(r, rd, rdd, float(r[-1]), period))
+
+
+def _line_motion(length: float | None, rd0: float, rdd0: float, vel: float, acc: float, jerk: float,
+                 period: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The 1-DoF ruckig motion from arc length 0 to rest, sampled every ``period`` s.
+
+    Args:
+        length: where to come to rest; None to stop as soon as possible wherever that is.
+
+    Returns:
+        Times, arc length, speed and acceleration, each shape (k,); the last sample is exactly at
+        rest (at ``length`` if given).
     """
     generator = ruckig.Ruckig(1, period)
     request = ruckig.InputParameter(1)
     request.current_position = [0.0]
     request.current_velocity = [rd0]
     request.current_acceleration = [rdd0]
-    request.target_position = [length]
+    if length is None:
+        request.control_interface = ruckig.ControlInterface.Velocity
+        request.target_velocity = [0.0]
+    else:
+        request.target_position = [length]
     request.max_velocity = [vel]
     request.max_acceleration = [acc]
     request.max_jerk = [jerk]
@@ -114,10 +169,11 @@ def _line_motion(length: float, rd0: float, rdd0: float, vel: float, acc: float,
     result = generator.calculate(request, motion)
     if result != ruckig.Result.Working:
         raise SolverError(f"ruckig could not plan the motion: {result.name}")
-    periods = max(1, round(motion.duration / period))
-    states = np.array([motion.at_time(min(i * period, motion.duration)) for i in range(periods + 1)])[:, :, 0]
-    states[-1] = (length, 0.0, 0.0)
-    return states[:, 0], states[:, 1], states[:, 2]
+    # Discrete duration discretisation makes the duration a whole number of periods.
+    t = time_grid(max(1, round(motion.duration / period)), period)
+    states = np.array([motion.at_time(min(time, motion.duration)) for time in t])[:, :, 0]  # (k, 3)
+    states[-1] = (states[-1, 0] if length is None else length, 0.0, 0.0)
+    return t, states[:, 0], states[:, 1], states[:, 2]
 
 
 def _on_line(limits: np.ndarray, unit: np.ndarray) -> float:

@@ -29,8 +29,8 @@ from graspplan.timing.blended_path import BlendedPath, merge_duplicates
 from graspplan.timing.limits import limit_ratios
 from graspplan.timing.sampling import periods_to_cover, time_grid
 from graspplan.timing.trajectory import Segment, Trajectory
-from graspplan.tolerances import TOL
 from graspplan.timing.validation import check_joint_path, check_limit_vector, check_positive
+from graspplan.tolerances import TOL
 
 logger = logging.getLogger(__name__)
 

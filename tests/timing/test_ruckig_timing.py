@@ -5,7 +5,7 @@ import pytest
 import ruckig
 
 from graspplan.errors import InputError
-from graspplan.timing import check_limits, jerk_limited, limit_ratios, polyline_distance
+from graspplan.timing import check_limits, jerk_limited, limit_ratios, polyline_distance, stop
 
 from .conftest import PANDA_ACC, PANDA_JERK, PANDA_VEL, SLACK
 
@@ -130,3 +130,35 @@ def test_bad_input_names_the_argument(kwargs, field, message):
     with pytest.raises(InputError, match=re.escape(message)) as info:
         jerk_limited(**arguments)
     assert info.value.field == field
+
+
+def test_stop_worked_example():
+    # Braking from 1 rad/s at a = 2 rad/s^2, j = 10 rad/s^3: 0.2 s jerk ramps around 0.3 s at -a:
+    # 0.7 s, and by symmetry of the speed profile 1 rad/s * 0.7 s / 2 = 0.35 rad.
+    trajectory = stop([0.0], [1.0], [1.0], [2.0], [10.0], label="stop")
+    assert trajectory.duration == pytest.approx(0.7, abs=1e-9)
+    assert trajectory.q[-1, 0] == pytest.approx(0.35, abs=1e-9)
+    np.testing.assert_array_equal(trajectory.qd[[0, -1], 0], [1.0, 0.0])
+    assert trajectory.max_deviation == 0.0
+
+
+def test_stop_keeps_to_the_line_of_the_velocity():
+    rng = np.random.default_rng(4)
+    q = rng.uniform(-2.0, 2.0, 7)
+    qd = rng.normal(size=7)
+    qd *= 0.8 * np.min(PANDA_VEL / np.abs(qd))
+    trajectory = stop(q, qd, PANDA_VEL, PANDA_ACC, PANDA_JERK, qdd=-0.3 * qd)
+    assert distance_from_line(trajectory.q, q, q + qd).max() <= 1e-9
+    assert check_limits(trajectory, PANDA_VEL, PANDA_ACC, PANDA_JERK) <= 1.0 + SLACK
+    assert np.all(trajectory.qd @ qd >= 0.0) and trajectory.max_deviation == 0.0
+    np.testing.assert_array_equal(trajectory.qd[-1], 0.0)
+
+
+def test_stop_from_rest_and_bad_input():
+    assert stop([0.1, 0.2], [0.0, 0.0], [1.0, 1.0], [1.0, 1.0], [1.0, 1.0]).t.tolist() == [0.0]
+    for kwargs, field in (({"qdd": [0.5, 0.0]}, "qdd"), ({"qd": [2.0, 2.0]}, "qd")):
+        arguments = {"q": [0.0, 0.0], "qd": [0.5, 0.5], "velocity_limits": [1.0, 1.0],
+                     "acceleration_limits": [1.0, 1.0], "jerk_limits": [1.0, 1.0], **kwargs}
+        with pytest.raises(InputError) as info:
+            stop(**arguments)
+        assert info.value.field == field and str(info.value).startswith(f"stop: {field}: ")
