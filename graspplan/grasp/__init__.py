@@ -13,7 +13,8 @@ from graspplan.grasp.contact import MODELS, Contact, check_contacts, tangent_bas
 from graspplan.grasp.grasp_forces import GraspForces, grasp_forces
 from graspplan.grasp.grasp_matrix import component_slices, grasp_matrix
 from graspplan.grasp.internal_forces import InternalForces, internal_forces
-from graspplan.grasp.quality import epsilon_l1, epsilon_linf, singular_value_measures, volume_l1
+from graspplan.grasp.linf_wrench_space import epsilon_linf
+from graspplan.grasp.quality import epsilon_l1, singular_value_measures, volume_l1
 from graspplan.grasp.wrench_frame import WrenchFrame
 from graspplan.grasp.wrench_space import primitive_wrench_groups, primitive_wrenches
 

@@ -14,7 +14,8 @@ from graspplan.grasp.contact import Contact, check_contacts
 from graspplan.grasp.grasp_forces import GraspForces, check_min_normal_force, grasp_forces_in_frame
 from graspplan.grasp.grasp_matrix import grasp_matrix_in_frame, numerical_rank
 from graspplan.grasp.internal_forces import InternalForces, internal_forces
-from graspplan.grasp.quality import epsilon_linf, epsilon_of_hull, singular_value_measures, wrench_hull
+from graspplan.grasp.linf_wrench_space import epsilon_linf
+from graspplan.grasp.quality import epsilon_of_hull, singular_value_measures, wrench_hull
 from graspplan.grasp.wrench_frame import WrenchFrame
 from graspplan.grasp.wrench_space import check_cone_edges, primitive_wrench_groups_in_frame
 
@@ -22,7 +23,7 @@ METRICS = ("epsilon_l1", "epsilon_linf", "volume", "min_singular_value", "isotro
 """Quality measures :func:`analyze` can compute."""
 
 DEFAULT_METRICS = ("epsilon_l1", "volume", "min_singular_value", "isotropy")
-"""What ``metrics=None`` computes: everything but ``epsilon_linf``, which takes seconds to minutes in 3D."""
+"""What ``metrics=None`` computes: everything but ``epsilon_linf``, which takes seconds for 5 or more fingers."""
 
 
 def check_metrics(metrics: Iterable[str] | None) -> frozenset[str]:

@@ -1,11 +1,9 @@
-import itertools
-
 import numpy as np
 import pytest
 from scipy.spatial import ConvexHull
 
 from graspplan.grasp import (
-    epsilon_l1, epsilon_linf, grasp_matrix, is_force_closure, primitive_wrench_groups, primitive_wrenches,
+    epsilon_l1, grasp_matrix, is_force_closure, primitive_wrenches,
     singular_value_measures, volume_l1,
 )
 from graspplan.grasp.quality import wrench_hull
@@ -55,7 +53,6 @@ def test_degenerate_wrench_sets_give_zero_not_an_error():
     single = primitive_wrenches(pair_3d("frictionless", "frictionless")[:1])
     assert epsilon_l1(single) == 0.0
     assert epsilon_l1(np.ones((20, 6))) == 0.0
-    assert epsilon_linf(primitive_wrench_groups(pair_3d("point_friction", "point_friction"))) == 0.0
 
 
 def test_epsilon_positive_exactly_in_force_closure():
@@ -123,24 +120,3 @@ def test_epsilon_non_decreasing_in_friction():
     planar = planar_pair()
     values = [epsilon_l1(primitive_wrenches(with_friction(planar, mu))) for mu in np.linspace(0, 2, 9)]
     assert all(b >= a - 1e-12 for a, b in zip(values, values[1:])) and values[-1] > values[1] > 0
-
-
-def brute_force_linf_epsilon(groups):
-    """Hull of every sum of one choice (zero or a primitive) per contact."""
-    dim = groups[0].shape[1]
-    options = [np.vstack([np.zeros((1, dim)), g]) for g in groups]
-    points = np.array([np.sum(choice, axis=0) for choice in itertools.product(*options)])
-    hull = ConvexHull(points)
-    return max(0.0, -float(np.max(hull.equations[:, -1])))
-
-
-def test_linf_epsilon_matches_full_minkowski_sum():
-    rng = np.random.default_rng(18)
-    for _ in range(8):
-        planar = primitive_wrench_groups(planar_grasp(rng, 4, mu=0.6))
-        assert epsilon_linf(planar) == pytest.approx(brute_force_linf_epsilon(planar), abs=1e-9)
-    for _ in range(3):
-        groups = primitive_wrench_groups(sphere_grasp(rng, 3, mu=0.6), cone_edges=4)
-        expected = brute_force_linf_epsilon(groups)
-        assert epsilon_linf(groups) == pytest.approx(expected, abs=1e-9)
-        assert expected >= epsilon_l1(np.vstack(groups))
