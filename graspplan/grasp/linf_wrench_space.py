@@ -18,7 +18,6 @@ in the span of ``P_i`` and closing the facets' vertex sets under intersection.
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Sequence
 
 import numpy as np
@@ -66,7 +65,13 @@ def face_directions(points: np.ndarray) -> list[np.ndarray]:
 
 def _compositions(total: int, limits: Sequence[int]) -> list[tuple[int, ...]]:
     """All tuples ``k`` with ``0 <= k_i <= limits[i]`` summing to ``total``."""
-    return [k for k in itertools.product(*(range(limit + 1) for limit in limits)) if sum(k) == total]
+    if not limits:
+        return [()] if total == 0 else []
+    return [
+        (first, *rest)
+        for first in range(min(limits[0], total) + 1)
+        for rest in _compositions(total - first, limits[1:])
+    ]
 
 
 def _hyperplane_normals(directions: np.ndarray) -> np.ndarray:
