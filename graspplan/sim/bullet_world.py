@@ -13,8 +13,11 @@ a hand-object contact then has exactly the object's friction (lateral and spinni
 
 from __future__ import annotations
 
+import hashlib
 import logging
+import tempfile
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Sequence
 
 import numpy as np
@@ -165,10 +168,12 @@ class BulletWorld:
         return np.array([joints[name] for name in robot.joint_names], dtype=int), links
 
     def _collision_shape(self, obj, *, dynamic: bool) -> int:
-        """A pybullet collision shape in the object frame: the exact primitive, else a mesh.
+        """A pybullet collision shape in the object frame: the exact primitive, else from the mesh.
 
-        A dynamic body gets the convex hull of its mesh (Bullet simulates only convex shapes
-        robustly in motion); a static obstacle keeps its exact triangles when it is not convex.
+        Bullet simulates only convex shapes robustly in motion, so a dynamic body gets the convex
+        hull of each connected part of its mesh (meshes shipped as convex decompositions, like
+        pybullet_data's ``*_vhacd.obj``, keep their parts and concavities); a static obstacle keeps
+        its exact triangles when it is not convex.
         """
         c = self.client
         primitive = obj.primitive
@@ -182,10 +187,13 @@ class BulletWorld:
                 geometry = pb.GEOM_CYLINDER if kind == "cylinder" else pb.GEOM_CAPSULE
                 return pb.createCollisionShape(geometry, radius=p[0], height=p[1], physicsClientId=c)
         mesh = obj.mesh
-        if dynamic or mesh.is_convex:
-            return pb.createCollisionShape(
-                pb.GEOM_MESH, vertices=mesh.convex_hull.vertices.tolist(), physicsClientId=c
-            )
+        if dynamic:
+            parts = mesh.split(only_watertight=False)
+            if len(parts) > 1:
+                return self._convex_compound([part.convex_hull for part in parts])
+            return pb.createCollisionShape(pb.GEOM_MESH, vertices=mesh.convex_hull.vertices.tolist(), physicsClientId=c)
+        if mesh.is_convex:
+            return pb.createCollisionShape(pb.GEOM_MESH, vertices=mesh.vertices.tolist(), physicsClientId=c)
         return pb.createCollisionShape(
             pb.GEOM_MESH,
             vertices=mesh.vertices.tolist(),
@@ -193,6 +201,25 @@ class BulletWorld:
             flags=pb.GEOM_FORCE_CONCAVE_TRIMESH,
             physicsClientId=c,
         )
+
+    def _convex_compound(self, hulls) -> int:
+        """One shape made of several convex hulls (each a trimesh.Trimesh in the object frame).
+
+        pybullet builds a compound of convex hulls only from an OBJ file with one object per
+        part, so the parts go through a temporary file. Its name is the content's hash: pybullet
+        may cache meshes by file name, and equal content must give the equal shape.
+        """
+        lines, first = [], 1
+        for i, hull in enumerate(hulls):
+            lines.append(f"o part{i}")
+            lines.extend("v %.17g %.17g %.17g" % tuple(v) for v in hull.vertices)
+            lines.extend("f %d %d %d" % tuple(f + first) for f in hull.faces)
+            first += len(hull.vertices)
+        text = "\n".join(lines) + "\n"
+        with tempfile.TemporaryDirectory(prefix="graspplan-sim-") as directory:
+            path = Path(directory) / f"{hashlib.sha1(text.encode()).hexdigest()}.obj"
+            path.write_text(text, encoding="ascii")
+            return pb.createCollisionShape(pb.GEOM_MESH, fileName=str(path), physicsClientId=self.client)
 
     def _add_object(self, obj, *, dynamic: bool) -> int:
         c = self.client

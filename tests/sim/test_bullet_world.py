@@ -107,3 +107,24 @@ def test_bad_inputs_are_named(robot, table):
     )
     with pytest.raises(RobotError, match="no_such_joint"):
         BulletWorld(renamed, obj, [table])
+
+
+def test_mesh_of_separate_parts_keeps_its_gap(robot, table):
+    # two 4 cm cubes 4 cm apart: one convex hull would fill the gap, the per-part compound does not
+    left, right = trimesh.creation.box(extents=(0.04,) * 3), trimesh.creation.box(extents=(0.04,) * 3)
+    left.apply_translation([-0.04, 0.0, 0.0])
+    right.apply_translation([0.04, 0.0, 0.0])
+    mesh = trimesh.util.concatenate([left, right])
+    T_world_obj = transform_from_xyz_rpy([0.6, 0.0, 0.5], [0.0, 0.0, 0.0])
+    obj = SceneObject(
+        name="pair", mesh=mesh, T_world_obj=T_world_obj, mass=0.2, friction=0.5, torsional_friction=0.0,
+        center_of_mass=np.asarray(mesh.center_mass), source="test",
+    )
+    with BulletWorld(robot, obj, [table]) as world:
+        c = world.client
+        assert len(pb.getCollisionShapeData(world.object_id, -1, physicsClientId=c)) == 2
+        hit_gap = pb.rayTest([0.6, 0.0, 0.6], [0.6, 0.0, 0.4], physicsClientId=c)[0]
+        hit_part = pb.rayTest([0.64, 0.0, 0.6], [0.64, 0.0, 0.4], physicsClientId=c)[0]
+    assert hit_gap[0] != world.object_id
+    assert hit_part[0] == world.object_id
+    assert hit_part[3][2] == pytest.approx(0.52, abs=2e-3)  # the cube's top face (plus Bullet's margin)
