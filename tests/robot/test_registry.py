@@ -122,3 +122,16 @@ def test_tcp_must_be_rigid_with_the_palm(tmp_path):
     frames = {**GRIPPER_SPEC["tool_frames"], "tcp": {"link": "panda_leftfinger"}}
     with pytest.raises(RobotError, match=r"tool_frames.tcp.link: the tcp frame must be rigidly attached to the palm"):
         load_robot(write_spec(tmp_path, {**GRIPPER_SPEC, "tool_frames": frames}))
+
+
+def test_urdf_source_from_a_missing_package_or_distribution(tmp_path):
+    spec = {**GRIPPER_SPEC, "urdf": {"package": "no_such_package_xyz", "path": "robot.urdf"}}
+    with pytest.raises(RobotError, match=r"robot.yaml: urdf.package: Python package 'no_such_package_xyz' is not"):
+        load_robot(write_spec(tmp_path, spec))
+    spec = {**GRIPPER_SPEC, "urdf": {"distribution": "no-such-dist-xyz", "path": "robot.urdf"}}
+    with pytest.raises(RobotError, match=r"urdf.distribution: distribution 'no-such-dist-xyz' is not installed "
+                                         r"\(pip install no-such-dist-xyz\)"):
+        load_robot(write_spec(tmp_path, spec))
+    spec = {**GRIPPER_SPEC, "urdf": {"file": "a.urdf", "package": "pybullet_data", "path": "a.urdf"}}
+    with pytest.raises(RobotError, match=r"urdf: give exactly one of"):
+        load_robot(write_spec(tmp_path, spec))
