@@ -124,12 +124,11 @@ def epsilon_linf(groups: Sequence[np.ndarray]) -> float:
     limits = [max(faces, default=0) for faces in by_dimension]
     nearest = np.inf
     for composition in _compositions(dim - 1, limits):
-        chosen = [(faces[k], k) for faces, k in zip(by_dimension, composition) if k > 0]
-        if any(k not in faces for faces, k in zip(by_dimension, composition) if k > 0):
-            continue
-        counts = [len(bases) for bases, _ in chosen]
+        # an r-dimensional polytope has faces of every dimension 1..r, so faces[k] exists
+        chosen = [faces[k] for faces, k in zip(by_dimension, composition) if k > 0]
+        counts = [len(bases) for bases in chosen]
         for flat in _index_chunks(counts):
-            directions = np.concatenate([bases[index] for (bases, _), index in zip(chosen, flat)], axis=1)
+            directions = np.concatenate([bases[index] for bases, index in zip(chosen, flat)], axis=1)
             normals = _hyperplane_normals(directions)
             length = np.linalg.norm(normals, axis=1)
             spanning = length > TOL.rank  # rows are unit within each face, so this is a relative test

@@ -14,7 +14,6 @@ import logging
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
-from graspplan.grasp.grasp_matrix import numerical_rank
 from graspplan.tolerances import TOL
 
 log = logging.getLogger(__name__)
