@@ -195,7 +195,11 @@ class RobotModel:
         rev = tree.joint_revolute[arm]
         J = np.zeros((6, len(arm)))
         lever = T_world_tool[:3, 3] - F[:, :3, 3]
-        J[:3] = np.where(rev[:, None], np.cross(axes, lever), axes).T
+        # row-wise axes x lever, written out: np.cross costs more than the rest of this method
+        moment = np.column_stack([axes[:, 1] * lever[:, 2] - axes[:, 2] * lever[:, 1],
+                                  axes[:, 2] * lever[:, 0] - axes[:, 0] * lever[:, 2],
+                                  axes[:, 0] * lever[:, 1] - axes[:, 1] * lever[:, 0]])
+        J[:3] = np.where(rev[:, None], moment, axes).T
         J[3:] = np.where(rev[:, None], axes, 0.0).T
         J[:, ~self._tool_joint_mask[frame]] = 0.0
         return T_world_tool, J
