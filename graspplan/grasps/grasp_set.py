@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -243,6 +243,23 @@ class GraspSet:
             rejections=tuple((str(k), int(v)) for k, v in meta["rejections"].items()),
             reason=meta["reason"],
             **arrays,
+        )
+
+    def subset(self, index: np.ndarray) -> GraspSet:
+        """The grasps at ``index`` (int array, in that order), contacts re-packed; metadata kept."""
+        index = np.asarray(index, dtype=np.int64)
+        counts = np.diff(self.contact_offsets)[index]
+        rows = np.concatenate(
+            [np.arange(self.contact_offsets[i], self.contact_offsets[i + 1]) for i in index]
+        ).astype(np.int64) if len(index) else np.zeros(0, dtype=np.int64)
+        per_grasp = {name: getattr(self, name)[index] for name in _ARRAY_FIELDS[: _ARRAY_FIELDS.index("contact_offsets")]}
+        return replace(
+            self,
+            **per_grasp,
+            contact_offsets=np.concatenate([[0], np.cumsum(counts)]).astype(np.int64),
+            contact_p_obj=self.contact_p_obj[rows],
+            contact_n_obj=self.contact_n_obj[rows],
+            contact_link=self.contact_link[rows],
         )
 
     def equals(self, other: GraspSet) -> bool:

@@ -38,7 +38,7 @@ class HandObjectChecker:
         self._shapes = [fcl.CollisionObject(fcl_geometry(s), fcl.Transform()) for s in shapes]
         self._cached_u: np.ndarray | None = None
         self._cached_T = np.zeros((0, 4, 4))
-        self.mesh = mesh
+        self._probe = fcl.CollisionObject(fcl.Sphere(1e-9), fcl.Transform())
         self._object = fcl.CollisionObject(bvh_from_mesh(mesh), fcl.Transform())
         hull = mesh.convex_hull
         faces = np.column_stack([np.full(len(hull.faces), 3), hull.faces]).ravel()
@@ -129,9 +129,12 @@ class HandObjectChecker:
             return None
         a, b, d = best
         # python-fcl does not keep the argument order of the nearest points for shape-mesh pairs:
-        # the object's point is the one on the mesh.
-        _, on_mesh, _ = trimesh.proximity.closest_point(self.mesh, np.array([a, b]))
-        return (a, b, d) if on_mesh[1] <= on_mesh[0] else (b, a, d)
+        # the object's point is the one on the mesh (a point probe at it has distance ~0).
+        self._probe.setTranslation(b)
+        on_b = fcl.distance(self._probe, self._object, fcl.DistanceRequest(), fcl.DistanceResult())
+        self._probe.setTranslation(a)
+        on_a = fcl.distance(self._probe, self._object, fcl.DistanceRequest(), fcl.DistanceResult())
+        return (a, b, d) if on_b <= on_a else (b, a, d)
 
     def touching(self, which: np.ndarray | None = None) -> bool:
         """Whether any placed hand shape (or any selected by the bool mask ``which``) hits the object."""

@@ -97,6 +97,8 @@ class RankingParams(StrictModel):
         surface_points: object surface samples for the object-to-obstacle clearance.
         surface_cone_deg: the surface points counted for a grasp are those whose outward normal is
             within this angle of the direction the hand comes from.
+        reachability: "ik" (collision-free IK and manipulability for every grasp) or "reach" (the
+            shoulder-distance pre-check only, no IK: a cheap ordering to test grasps in).
         ik_restarts: random restarts per IK after the seeded attempts.
         reach_margin: slack [m] on the sampled reach radius of the shoulder-distance pre-check.
     """
@@ -108,6 +110,7 @@ class RankingParams(StrictModel):
     approach_samples: int = Field(default=3, ge=1)
     surface_points: int = Field(default=256, ge=1)
     surface_cone_deg: float = Field(default=60.0, gt=0, le=180)
+    reachability: Literal["ik", "reach"] = "ik"
     ik_restarts: int = Field(default=2, ge=0)
     reach_margin: float = Field(default=0.02, ge=0)
 

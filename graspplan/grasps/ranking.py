@@ -23,6 +23,10 @@ Making reachability cheap (inverse kinematics is the expensive part), in this or
    sampled once per robot, plus ``reach_margin``) is unreachable without IK;
 3. IK runs in order of the other scores, each seeded with the solution of the nearest grasp solved
    so far (position and orientation), with few random restarts (``ik_restarts``).
+
+With ``reachability="reach"`` no IK runs at all: a grasp within reach scores 0.5 to 1 by how
+near the shoulder it is, and "ok" then means collision-free hand and within reach (IK unverified),
+the cheap ordering Berenson et al. test grasps in.
 """
 
 from __future__ import annotations
@@ -276,39 +280,24 @@ def rank_grasps(
     status = np.where(hand_clear > 0, "ok", "hand_in_collision").astype(object)
     reach = reach_model(robot)
     p_base_tcp = (np.linalg.inv(robot.T_world_base) @ T_world_tcp)[:, :3, 3]
-    too_far = np.linalg.norm(p_base_tcp - reach.p_base_shoulder, axis=1) > reach.radius + params.reach_margin
+    shoulder_distance = np.linalg.norm(p_base_tcp - reach.p_base_shoulder, axis=1)
+    too_far = shoulder_distance > reach.radius + params.reach_margin
     status[(status == "ok") & too_far] = "out_of_reach"
 
     w = params.weights
-    cheap = (w.quality * quality + w.clearance * clearance) / max(w.quality + w.clearance, 1e-12)
     reachability = np.zeros(n)
     manipulability = np.zeros(n)
-    Q = np.zeros((n, 0)).tolist()
-    rng = np.random.default_rng(params.seed)
-    seeds = _IkSeeds(np.asarray(scene.q_start, float))
+    Q: list[np.ndarray] = [np.zeros(0)] * n
     ik_calls = 0
-    for i in np.lexsort((np.arange(n), -cheap)):
-        if status[i] != "ok":
-            continue
-        q_hand = robot.hand.expand(grasp_set_preshape_u(grasp_set, robot.hand, i))
-        ik_calls += 1
-        try:
-            q = robot.ik(
-                T_world_tcp[i],
-                rng=rng,
-                frame="tcp",
-                q_seed=seeds.nearest(T_world_tcp[i]),
-                q_hand=q_hand,
-                is_valid=lambda q: not scene.collision.in_collision(q),
-                restarts=params.ik_restarts,
-            )
-        except KinematicsError:
-            status[i] = "no_ik"
-            continue
-        seeds.add(T_world_tcp[i], q)
-        Q[i] = q
-        manipulability[i] = robot.manipulability(q)
-        reachability[i] = 0.5 + 0.5 * min(manipulability[i] / reach.manipulability_ref, 1.0)
+    if params.reachability == "ik":
+        cheap = (w.quality * quality + w.clearance * clearance) / max(w.quality + w.clearance, 1e-12)
+        ik_calls = _solve_ik(
+            scene, grasp_set, T_world_tcp, np.lexsort((np.arange(n), -cheap)), status, reach, params,
+            reachability, manipulability, Q,
+        )
+    else:  # "reach": no IK; nearer the shoulder scores higher (a cheap proxy, Berenson-style)
+        ok = status == "ok"
+        reachability[ok] = 0.5 + 0.5 * np.clip(1.0 - shoulder_distance[ok] / reach.radius, 0.0, 1.0)
     t2 = time.perf_counter()
 
     valid = status == "ok"
@@ -327,7 +316,7 @@ def rank_grasps(
             hand_clearance=float(hand_clear[i]),
             surface_clearance=float(surface_clear[i]),
             manipulability=float(manipulability[i]),
-            q=np.asarray(Q[i], float),
+            q=Q[i],
         )
         for r, i in enumerate(order)
     )
@@ -336,6 +325,38 @@ def rank_grasps(
         n, int(valid.sum()), ik_calls, t1 - t0, t2 - t1,
     )
     return Ranking(ranked, w, "", ik_calls, t1 - t0, t2 - t1)
+
+
+def _solve_ik(scene, grasp_set, T_world_tcp, order, status, reach: ReachModel, params: RankingParams,
+              reachability, manipulability, Q) -> int:
+    """Collision-free IK for every grasp still "ok", in ``order``; fills the output arrays in place
+    (status becomes "no_ik" on failure). Returns the number of IK solves."""
+    robot = scene.robot
+    rng = np.random.default_rng(params.seed)
+    seeds = _IkSeeds(np.asarray(scene.q_start, float))
+    calls = 0
+    for i in order:
+        if status[i] != "ok":
+            continue
+        calls += 1
+        try:
+            q = robot.ik(
+                T_world_tcp[i],
+                rng=rng,
+                frame="tcp",
+                q_seed=seeds.nearest(T_world_tcp[i]),
+                q_hand=robot.hand.expand(grasp_set_preshape_u(grasp_set, robot.hand, i)),
+                is_valid=lambda q: not scene.collision.in_collision(q),
+                restarts=params.ik_restarts,
+            )
+        except KinematicsError:
+            status[i] = "no_ik"
+            continue
+        seeds.add(T_world_tcp[i], q)
+        Q[i] = q
+        manipulability[i] = robot.manipulability(q)
+        reachability[i] = 0.5 + 0.5 * min(manipulability[i] / reach.manipulability_ref, 1.0)
+    return calls
 
 
 def grasp_set_preshape_u(grasp_set: GraspSet, hand, index: int) -> np.ndarray:
@@ -377,3 +398,60 @@ def _surface_clearance(scene, T_world_obj, approach_world, params: RankingParams
     count = facing.sum(axis=0)
     total = capped @ facing
     return np.where(count > 0, total / np.maximum(count, 1), params.clearance_scale)
+
+
+@dataclass(frozen=True)
+class GraspCheck:
+    """Full test of one grasp in a scene.
+
+    Attributes:
+        valid: in force closure, hand free of obstacles at the grasp, and a collision-free IK
+            solution exists.
+        status: "ok", "no_force_closure", "hand_in_collision" or "no_ik".
+        q: (n_dof,) the IK solution (pre-shape hand), shape (0,) unless valid.
+    """
+
+    valid: bool
+    status: str
+    q: np.ndarray
+
+
+def check_grasp(
+    grasp_set: GraspSet,
+    index: int,
+    scene,
+    *,
+    rng: np.random.Generator,
+    world=None,
+    restarts: int = 5,
+    T_world_obj: np.ndarray | None = None,
+) -> GraspCheck:
+    """Test grasp ``index`` of the set in ``scene`` completely (what a planner must know before
+    planning to it): force closure, the closed hand against the obstacles, collision-free IK.
+
+    Args:
+        world: an obstacle-only collision world (:func:`obstacle_world`), built if None; pass it
+            when checking many grasps.
+        restarts: IK random restarts after the seeded attempt (seed: the scene's start).
+    """
+    if not grasp_set.force_closure[index]:
+        return GraspCheck(False, "no_force_closure", np.zeros(0))
+    world = obstacle_world(scene) if world is None else world
+    T_world_obj = np.asarray(scene.target.T_world_obj if T_world_obj is None else T_world_obj, float)
+    T_world_palm = T_world_obj @ grasp_set.T_obj_palm[index]
+    if world.hand_in_collision(T_world_palm, grasp_set.u[index]):
+        return GraspCheck(False, "hand_in_collision", np.zeros(0))
+    robot = scene.robot
+    try:
+        q = robot.ik(
+            T_world_palm @ grasp_set.T_palm_tcp,
+            rng=rng,
+            frame="tcp",
+            q_seed=np.asarray(scene.q_start, float),
+            q_hand=robot.hand.expand(grasp_set_preshape_u(grasp_set, robot.hand, index)),
+            is_valid=lambda q: not scene.collision.in_collision(q),
+            restarts=restarts,
+        )
+    except KinematicsError:
+        return GraspCheck(False, "no_ik", np.zeros(0))
+    return GraspCheck(True, "ok", q)

@@ -58,3 +58,14 @@ def test_unreadable_or_foreign_files_are_input_errors(tmp_path, grasp_set):
     np.savez(other, meta=np.array(json.dumps({"format_version": 99})))
     with pytest.raises(InputError):
         GraspSet.load_npz(other)
+
+
+def test_subset_keeps_each_grasp_with_its_own_contacts(grasp_set):
+    sub = grasp_set.subset(np.array([2, 0]))
+    assert len(sub) == 2
+    for new, old in ((0, 2), (1, 0)):
+        a, b = sub.grasp(new), grasp_set.grasp(old)
+        assert np.array_equal(a.T_obj_palm, b.T_obj_palm) and a.preshape == b.preshape
+        assert [c.link for c in a.contacts] == [c.link for c in b.contacts]
+        assert np.array_equal(np.array([c.p_obj for c in a.contacts]), np.array([c.p_obj for c in b.contacts]))
+    assert len(grasp_set.subset(np.array([], dtype=int))) == 0

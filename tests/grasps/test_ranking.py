@@ -128,3 +128,21 @@ def test_an_empty_set_gives_an_empty_ranking_with_the_reason(make_grasp_set, wal
 def test_a_set_for_another_hand_is_refused(make_grasp_set, wall_scene):
     with pytest.raises(PlanningError, match="hand 'hand'"):
         rank_grasps(make_grasp_set(n=2), wall_scene)
+
+
+def test_reach_mode_runs_no_ik_and_flags_the_same_collisions(wall_set, wall_scene, wall_ranking):
+    cheap = rank_grasps(wall_set, wall_scene, RankingParams(reachability="reach"))
+    assert cheap.ik_calls == 0 and all(g.q.shape == (0,) for g in cheap.grasps)
+    in_collision = {g.index for g in wall_ranking.grasps if g.status == "hand_in_collision"}
+    assert {g.index for g in cheap.grasps if g.status == "hand_in_collision"} == in_collision
+
+
+def test_check_grasp_agrees_with_the_ranking(wall_set, wall_scene, wall_ranking):
+    from graspplan.grasps.ranking import check_grasp, obstacle_world
+
+    world = obstacle_world(wall_scene)
+    rng = np.random.default_rng(0)
+    best = wall_ranking.valid[0]
+    assert check_grasp(wall_set, best.index, wall_scene, rng=rng, world=world).valid
+    blocked = next(g for g in wall_ranking.grasps if g.status == "hand_in_collision")
+    assert check_grasp(wall_set, blocked.index, wall_scene, rng=rng, world=world).status == "hand_in_collision"
