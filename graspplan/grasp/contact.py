@@ -33,7 +33,7 @@ MODELS = ("frictionless", "point_friction", "soft_finger")
 
 def _check_vector(value: Any, field: str, lengths: tuple[int, ...], *, nonzero: bool = False) -> np.ndarray:
     """Return ``value`` as a finite float64 vector of one of ``lengths``, or raise ContactError."""
-    what = " or ".join(f"{n}" for n in lengths)
+    what = "- or ".join(str(n) for n in lengths)  # "3" or "2- or 3"
     expected = f"must be a {'non-zero ' if nonzero else ''}finite {what}-vector"
     try:
         vector = np.array(value, dtype=np.float64)
