@@ -65,10 +65,9 @@ class Contact:
         normal: inward normal (direction the finger pushes), same length as ``position``;
             normalised on construction, must be non-zero and finite.
         model: one of :data:`MODELS`.
-        friction: Coulomb coefficient ``mu >= 0`` (unitless); only for ``point_friction`` and
-            ``soft_finger``.
-        torsional_friction: ``gamma >= 0`` in metres (``|m_n| <= gamma f_n``); only for
-            ``soft_finger``, which needs 3D.
+        friction: Coulomb coefficient ``mu >= 0`` (unitless); stored as 0 for ``frictionless``.
+        torsional_friction: ``gamma >= 0`` in metres (``|m_n| <= gamma f_n``); stored as 0 unless
+            the model is ``soft_finger`` (which needs 3D).
 
     Raises:
         ContactError: naming the field (``normal``, ``friction``, ...) and what was expected.
@@ -88,10 +87,11 @@ class Contact:
             raise ContactError(f"unknown model {self.model!r}; expected one of {', '.join(MODELS)}", field="model")
         friction = _check_coefficient(self.friction, "friction")
         torsional = _check_coefficient(self.torsional_friction, "torsional_friction")
-        if self.model == "frictionless" and friction > 0.0:
-            raise ContactError("a frictionless contact takes no friction; use model point_friction", field="friction")
-        if self.model != "soft_finger" and torsional > 0.0:
-            raise ContactError("only a soft_finger contact takes torsional_friction", field="torsional_friction")
+        # callers pass an object's coefficients whatever the model; a model ignores what it cannot use
+        if self.model == "frictionless":
+            friction = 0.0
+        if self.model != "soft_finger":
+            torsional = 0.0
         if self.model == "soft_finger" and position.shape[0] != 3:
             raise ContactError("soft_finger needs a 3D contact (planar grasps have no torsion)", field="model")
         position.setflags(write=False)

@@ -80,6 +80,14 @@ def _optional_tuple(values: list[float] | None) -> tuple[float, ...] | None:
     return None if values is None else tuple(values)
 
 
+def _check_coefficients_used(entry: ContactEntry) -> None:
+    """A coefficient the model ignores is most likely a mistake in a hand-written file."""
+    if entry.model == "frictionless" and entry.friction > 0.0:
+        raise ContactError("a frictionless contact takes no friction; use model point_friction", field="friction")
+    if entry.model in ("frictionless", "point_friction") and entry.torsional_friction > 0.0:
+        raise ContactError("only a soft_finger contact takes torsional_friction", field="torsional_friction")
+
+
 def load_contacts_file(path: str | os.PathLike) -> GraspProblem:
     """Read and validate a contacts file.
 
@@ -91,6 +99,7 @@ def load_contacts_file(path: str | os.PathLike) -> GraspProblem:
     contacts = []
     for index, entry in enumerate(data.contacts):
         try:
+            _check_coefficients_used(entry)
             contacts.append(Contact(**entry.model_dump()))
         except ContactError as exc:
             raise ContactError(exc.message, source=path, field=f"contacts[{index}].{exc.field}") from None

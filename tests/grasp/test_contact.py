@@ -27,8 +27,6 @@ def test_normal_is_normalised_and_arrays_are_read_only():
         (dict(friction=np.nan), r"^friction: must be a finite number >= 0"),
         (dict(friction="high"), r"^friction: must be a number >= 0"),
         (dict(model="sticky"), r"^model: unknown model 'sticky'; expected one of frictionless, point_friction"),
-        (dict(model="frictionless", friction=0.5), r"^friction: a frictionless contact takes no friction"),
-        (dict(torsional_friction=0.01), r"^torsional_friction: only a soft_finger"),
         (dict(model="soft_finger", torsional_friction=-1.0), r"^torsional_friction: must be a finite number"),
     ],
 )
@@ -37,6 +35,15 @@ def test_invalid_contact_names_the_field(kwargs, pattern):
     arguments.update(kwargs)
     with pytest.raises(ContactError, match=pattern):
         Contact(**arguments)
+
+
+def test_models_ignore_coefficients_they_cannot_use():
+    frictionless = Contact(position=[0, 0, 1], normal=[0, 0, -1], model="frictionless", friction=0.5,
+                           torsional_friction=0.01)
+    hard = Contact(position=[0, 0, 1], normal=[0, 0, -1], model="point_friction", friction=0.5,
+                   torsional_friction=0.01)
+    assert (frictionless.friction, frictionless.torsional_friction) == (0.0, 0.0)
+    assert (hard.friction, hard.torsional_friction) == (0.5, 0.0)
 
 
 def test_soft_finger_needs_3d():
