@@ -82,6 +82,7 @@ class KinematicTree:
         self._q_cols = np.array(q_cols, dtype=int)
         self.link_frame = np.array([frame_of_link[n] for n in link_names])
         self.link_offset = np.array([R_frame[frame_of_link[n]].T @ offset_of_link[n] for n in link_names])
+        self._identity_offset = [bool(np.array_equal(T, np.eye(4))) for T in self.link_offset]
         # For the Jacobian: the frame whose z axis and origin are the axis and a point of each joint.
         self.joint_frame = np.empty(self.n_dof, dtype=int)
         self.joint_frame[self._q_cols] = np.arange(1, len(static) + 1)
@@ -99,31 +100,41 @@ class KinematicTree:
         return out
 
     def frames_batch(self, Q: np.ndarray, T_world_root: np.ndarray) -> np.ndarray:
-        """Joint frames (z = joint axis), frame 0 the root: Q (m, n_dof); T_world_root (4, 4) or
-        (m, 4, 4) -> (m, n_movable + 1, 4, 4). ``T_world_link = frames[:, link_frame] @ link_offset``."""
+        """Joint frames (z = joint axis), frame 0 the root, joint-major: Q (m, n_dof); T_world_root
+        (4, 4) or (m, 4, 4) -> (n_movable + 1, m, 4, 4).
+
+        Per joint, the parent frames times the joint's constant offset is one (4m x 4) @ (4 x 4)
+        product, and the joint motion is applied column-wise (Rz turns columns 0 and 1, Tz moves
+        column 3 along column 2): far cheaper than m small 4x4 products."""
         m = Q.shape[0]
         theta = Q[:, self._q_cols]
-        # static @ Rz(theta) turns columns 0 and 1; static @ Tz(d) moves column 3 along column 2.
-        # Revolute joints get d = 0, prismatic ones cos = 1, sin = 0, so one formula serves both.
-        c = np.where(self._revolute, np.cos(theta), 1.0)[..., None]
-        s = np.where(self._revolute, np.sin(theta), 0.0)[..., None]
-        d = np.where(self._revolute, 0.0, theta)[..., None]
-        x, y, z, o = (self._static[..., i] for i in range(4))
-        local = np.empty((m, *self._static.shape))
-        local[..., 0] = c * x + s * y
-        local[..., 1] = c * y - s * x
-        local[..., 2] = z
-        local[..., 3] = o + d * z
-        frames = np.empty((m, len(self._q_cols) + 1, 4, 4))
-        frames[:, 0] = T_world_root
+        cos, sin = np.cos(theta), np.sin(theta)
+        frames = np.empty((len(self._q_cols) + 1, m, 4, 4))
+        frames[0] = T_world_root
         for k, parent in enumerate(self._frame_parent):
-            np.matmul(frames[:, parent], local[:, k], out=frames[:, k + 1])
+            P = (frames[parent].reshape(4 * m, 4) @ self._static[k]).reshape(m, 4, 4)
+            out = frames[k + 1]
+            if self._revolute[k]:
+                c, s = cos[:, k, None], sin[:, k, None]
+                out[..., 0] = c * P[..., 0] + s * P[..., 1]
+                out[..., 1] = c * P[..., 1] - s * P[..., 0]
+                out[..., 2:] = P[..., 2:]
+            else:
+                out[..., :3] = P[..., :3]
+                out[..., 3] = P[..., 3] + theta[:, k, None] * P[..., 2]
         return frames
 
     def link_transforms_batch(self, Q: np.ndarray, T_world_root: np.ndarray) -> np.ndarray:
         """T_world_link of every link. Q (m, n_dof) -> (m, n_links, 4, 4)."""
         frames = self.frames_batch(Q, T_world_root)
-        return frames[:, self.link_frame] @ self.link_offset
+        m = Q.shape[0]
+        out = np.empty((m, len(self.link_names), 4, 4))
+        for i, (frame, offset) in enumerate(zip(self.link_frame, self.link_offset)):
+            if self._identity_offset[i]:
+                out[:, i] = frames[frame]
+            else:
+                out[:, i] = (frames[frame].reshape(4 * m, 4) @ offset).reshape(m, 4, 4)
+        return out
 
     def frames(self, q: np.ndarray, T_world_root: np.ndarray) -> np.ndarray:
         """Joint frames for one q (n_dof,) -> (n_movable + 1, 4, 4), as :meth:`frames_batch`.
@@ -151,8 +162,10 @@ class KinematicTree:
 
 
 def _rotation_z_to(axis: np.ndarray) -> np.ndarray:
-    """A (4, 4) rotation whose z axis is the unit vector ``axis``."""
+    """A (4, 4) rotation whose z axis is the unit vector ``axis`` (the identity for +z)."""
     z = np.asarray(axis, dtype=float)
+    if np.allclose(z, [0.0, 0.0, 1.0], rtol=0.0, atol=1e-12):
+        return np.eye(4)
     helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     x = np.cross(helper, z)
     x /= np.linalg.norm(x)
