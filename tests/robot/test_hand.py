@@ -19,11 +19,11 @@ def pose(xyz, rotvec=(0.0, 0.0, 0.0)):
     return T
 
 
-def link_distance(robot_hand, link, u, T_world_palm, point):
+def link_distance(robot, link, u, T_world_palm, point):
     """Distance (m) from ``point`` (world) to the collision geometry of a hand link."""
-    poses = robot_hand.link_transforms(u, T_world_palm)
-    index = robot_hand.link_names.index(link)
-    shapes = [s for s in robot_hand._shapes if s.link == link]
+    poses = robot.hand.link_transforms(u, T_world_palm)
+    index = robot.hand.link_names.index(link)
+    shapes = [s for s in robot.collision_shapes if s.link == link]
     probe = fcl.CollisionObject(fcl.Sphere(1e-9), fcl.Transform(point))
     return min(fcl.distance(fcl.CollisionObject(fcl_geometry(s), fcl_transform(poses[index] @ s.T_link_shape)), probe,
                             fcl.DistanceRequest(), fcl.DistanceResult()) for s in shapes)
@@ -76,12 +76,12 @@ def test_spherical_spread_puts_fingers_120_degrees_apart(panda_barrett):
         assert np.degrees(np.arccos(directions[a] @ directions[b])) == pytest.approx(120.0, abs=0.01)
 
 
-def check_contacts_on(hand, result, T_world_palm, on_surface, inward_normal, fingers):
+def check_contacts_on(robot, result, T_world_palm, on_surface, inward_normal, fingers):
     assert result.finger_stopped_by_contact == (True,) * len(fingers)
     assert sorted(c.finger for c in result.contacts) == sorted(fingers)
     for c in result.contacts:
         assert on_surface(c.position) < 1e-3  # on the object's surface
-        assert link_distance(hand, c.link, result.u, T_world_palm, c.position) < 1e-3  # and touching the finger
+        assert link_distance(robot, c.link, result.u, T_world_palm, c.position) < 1e-3  # and touching the finger
         assert np.linalg.norm(c.normal) == pytest.approx(1.0)
         assert c.normal @ inward_normal(c.position) > 0.99
 
@@ -106,7 +106,7 @@ def test_barrett_closes_on_a_cylinder_in_force_closure(panda_barrett, T_world_pa
         x, y, _ = local(p)
         return T_world_obj[:3, :3] @ (-np.array([x, y, 0.0]) / np.hypot(x, y))
 
-    check_contacts_on(hand, result, T_world_palm, on_surface, inward, ("f1", "f2", "f3"))
+    check_contacts_on(panda_barrett, result, T_world_palm, on_surface, inward, ("f1", "f2", "f3"))
     grasp = analyze([c.to_grasp_contact(friction=0.5) for c in result.contacts], center_of_mass=T_world_obj[:3, 3])
     assert grasp.force_closure
     np.testing.assert_allclose(result.q_hand, hand.expand(result.u))
@@ -127,7 +127,7 @@ def test_barrett_closes_on_a_box_in_force_closure(panda_barrett):
     def inward(p):  # fingers 1 and 2 push on the +x face, finger 3 on the -x face
         return np.array([-np.sign(p[0] - T_world_obj[0, 3]), 0.0, 0.0])
 
-    check_contacts_on(hand, result, np.eye(4), on_surface, inward, ("f1", "f2", "f3"))
+    check_contacts_on(panda_barrett, result, np.eye(4), on_surface, inward, ("f1", "f2", "f3"))
     assert analyze([c.to_grasp_contact(friction=0.5) for c in result.contacts]).force_closure
     # without friction three contacts cannot hold a box
     assert not analyze([c.to_grasp_contact(model="frictionless") for c in result.contacts]).force_closure
@@ -148,7 +148,7 @@ def test_panda_gripper_closes_on_a_box(panda_gripper):
     assert abs(a.normal @ T_world_palm[:3, 1]) == pytest.approx(1.0)
     assert result.u[0] == pytest.approx(width / 2, abs=3e-4)
     for c in result.contacts:
-        assert link_distance(hand, c.link, result.u, T_world_palm, c.position) < 1e-3
+        assert link_distance(panda_gripper, c.link, result.u, T_world_palm, c.position) < 1e-3
 
 
 def test_fingers_without_an_object_close_to_their_limit(panda_barrett):
