@@ -165,3 +165,46 @@ def test_home_pose_and_preshapes_are_free_of_self_collision(robot):
     hand = robot.hand
     for name, u in hand.preshapes.items():
         assert colliding_pairs(robot, hand.link_transforms(u, np.eye(4)), list(hand.link_names)) == set(), name
+
+
+def test_primitive_shapes_agree_with_pybullet(panda_barrett):
+    """fcl distances from points to the Barrett hand's primitives match pybullet's on the same URDF
+    (capsules exactly; boxes and cylinders within pybullet's collision margin, about 1 mm)."""
+    import pybullet
+
+    robot = panda_barrett
+    rng = np.random.default_rng(6)
+    client = pybullet.connect(pybullet.DIRECT)
+    try:
+        body = pybullet.loadURDF(str(robot.urdf_path), useFixedBase=True, physicsClientId=client)
+        infos = [pybullet.getJointInfo(body, i, physicsClientId=client)
+                 for i in range(pybullet.getNumJoints(body, physicsClientId=client))]
+        link_index = {info[12].decode(): info[0] for info in infos}
+        joint_index = {info[1].decode(): info[0] for info in infos}
+        radius = 1e-4
+        probe = pybullet.createMultiBody(baseCollisionShapeIndex=pybullet.createCollisionShape(
+            pybullet.GEOM_SPHERE, radius=radius, physicsClientId=client), physicsClientId=client)
+        q = rng.uniform(robot.lower, robot.upper)
+        for name, value in zip(robot.joint_names, q):
+            pybullet.resetJointState(body, joint_index[name], value, physicsClientId=client)
+        T_links = robot.link_transforms(q)
+        checked = 0
+        for shape in robot.collision_shapes:
+            if shape.kind == "convex":
+                continue
+            T = T_links[shape.link_index] @ shape.T_link_shape
+            geometry = fcl.CollisionObject(fcl_geometry(shape), fcl.Transform(T[:3, :3], T[:3, 3]))
+            for point in T[:3, 3] + 0.05 * rng.normal(size=(4, 3)):
+                expected = fcl.distance(geometry, fcl.CollisionObject(fcl.Sphere(1e-9), fcl.Transform(point)),
+                                        fcl.DistanceRequest(), fcl.DistanceResult())
+                if expected <= 0:
+                    continue
+                pybullet.resetBasePositionAndOrientation(probe, point, [0, 0, 0, 1], physicsClientId=client)
+                closest = pybullet.getClosestPoints(body, probe, 1.0, linkIndexA=link_index[shape.link],
+                                                    physicsClientId=client)
+                got = min(c[8] for c in closest) + radius
+                assert got == pytest.approx(expected, abs=1e-6 if shape.kind == "capsule" else 1.5e-3)
+                checked += 1
+        assert checked >= 40
+    finally:
+        pybullet.disconnect(client)
