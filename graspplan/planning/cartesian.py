@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from graspplan.planning.problem import PlanningModel
 from graspplan.planning.space import ConfigSpace
@@ -55,17 +56,23 @@ def cartesian_step(
     model: PlanningModel,
     x: np.ndarray,
     p_target: np.ndarray,
-    z_target: np.ndarray | None,
+    orientation: np.ndarray | None,
     limits: StepLimits,
 ) -> np.ndarray:
-    """One step of the tcp toward position p_target (3,) and, if given, approach axis z_target (3,).
+    """One step of the tcp toward position p_target (3,) and, if given, an orientation: an approach
+    axis (3,) (turned onto by the smallest rotation) or a full rotation R_world_tcp (3, 3).
 
     The whole twist is scaled down so that neither its translation nor its rotation exceeds the
     limits; the hand coordinates of x are kept. Returns the new configuration (n,).
     """
     T = model.tcp_pose(x)
     v = p_target - T[:3, 3]
-    w = np.zeros(3) if z_target is None else rotation_between(T[:3, 2], z_target)
+    if orientation is None:
+        w = np.zeros(3)
+    elif np.shape(orientation) == (3, 3):
+        w = Rotation.from_matrix(orientation @ T[:3, :3].T).as_rotvec()
+    else:
+        w = rotation_between(T[:3, 2], orientation)
     scale = 1.0
     nv, nw = float(np.linalg.norm(v)), float(np.linalg.norm(w))
     if nv > limits.max_translation:
@@ -83,14 +90,15 @@ def cartesian_path(
     space: ConfigSpace,
     x0: np.ndarray,
     p_goal: np.ndarray,
-    z_goal: np.ndarray | None,
+    orientation: np.ndarray | None,
     limits: StepLimits,
     *,
     tolerance: float = 1e-3,
     max_steps: int = 200,
 ) -> np.ndarray | None:
-    """Move the tcp from configuration x0 to position p_goal (3,) (and approach axis z_goal (3,) if
-    given) by :func:`cartesian_step` steps, every motion checked in ``space``.
+    """Move the tcp from configuration x0 to position p_goal (3,) (and an orientation as in
+    :func:`cartesian_step`, if given) by :func:`cartesian_step` steps, every motion checked in
+    ``space``.
 
     Returns the configurations from x0 to the end, shape (k, n), or None if a joint limit or a
     collision blocks the way, the distance grows, or ``max_steps`` do not get within ``tolerance`` (m).
@@ -103,7 +111,7 @@ def cartesian_path(
         if dist > previous:
             return None
         previous = dist
-        x_new = cartesian_step(model, x, p_goal, z_goal, limits)
+        x_new = cartesian_step(model, x, p_goal, orientation, limits)
         if not space.within_bounds(x_new) or not space.motion_valid(x, x_new):
             return None
         states.append(x_new)

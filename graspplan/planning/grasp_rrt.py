@@ -53,6 +53,10 @@ class GraspRRTParams:
             the object surface, m.
         approach_depth: the approach aims this far beyond the closest surface point (into the
             object, along the approach), m; a parallel-jaw gripper needs its tcp inside the object.
+        aim: "surface": the hypothesis is the closest surface point (Vahrenkamp et al.); "center":
+            the object centre, so the hand closes around the object.
+        random_roll: turn the hand to a random roll about its approach axis on each hypothesis
+            (False keeps the roll of the tree node the approach starts from).
         position_tolerance: the approach has reached its target within this distance, m.
         direction_bins: number of approach-direction bins on the sphere around the object.
         min_epsilon: smallest epsilon a grasp may have (unit-free, >= 0).
@@ -69,6 +73,8 @@ class GraspRRTParams:
     near_radius: float = 0.35
     grasp_distance: float = 0.02
     approach_depth: float = 0.0
+    aim: str = "surface"
+    random_roll: bool = False
     position_tolerance: float = 1e-3
     direction_bins: int = 32
     min_epsilon: float = 0.0
@@ -88,8 +94,24 @@ class GraspRRTParams:
                 raise ValueError(f"{name}: expected an integer >= 1, got {getattr(self, name)}")
         if not (self.min_epsilon >= 0 and self.lift_height >= 0 and self.approach_depth >= 0):
             raise ValueError("min_epsilon, lift_height and approach_depth: expected values >= 0")
+        if self.aim not in ("surface", "center"):
+            raise ValueError(f"aim: expected 'surface' or 'center', got {self.aim!r}")
         if np.linalg.norm(self.lift_direction) == 0:
             raise ValueError("lift_direction: expected a non-zero vector")
+
+
+def approach_frame(z: np.ndarray, roll_ref: np.ndarray | None):
+    """Target orientation of an approach along unit z (3,): z itself (smallest turn, roll kept) if
+    roll_ref is None, else the frame R_world_tcp (3, 3) whose x axis is roll_ref made normal to z."""
+    if roll_ref is None:
+        return z
+    x_axis = roll_ref - float(np.dot(roll_ref, z)) * z
+    norm = float(np.linalg.norm(x_axis))
+    if norm < 1e-6:  # roll_ref along z: any normal will do
+        x_axis = np.cross(z, [1.0, 0.0, 0.0] if abs(z[0]) < 0.9 else [0.0, 1.0, 0.0])
+        norm = float(np.linalg.norm(x_axis))
+    x_axis = x_axis / norm
+    return np.column_stack([x_axis, np.cross(z, x_axis), z])
 
 
 def sphere_directions(n: int) -> np.ndarray:
@@ -294,9 +316,9 @@ class GraspRRT(ob.Planner):
         self._tried[i] = True
         problem, params = self._problem, self._params
         x = self._tree.X[i].copy()
-        p_surface = problem.target.closest_point(self._tree.p_tcp[i])
-        inward = p_surface - self._tree.p_tcp[i]
-        p_target = p_surface + params.approach_depth * inward / max(float(np.linalg.norm(inward)), 1e-12)
+        p_target = self._hypothesis(self._tree.p_tcp[i])
+        # A random roll about the approach axis (as a reference direction the hand's x axis follows).
+        roll_ref = self._rng.normal(size=3) if params.random_roll else None
         self._hypotheses += 1
         node, previous, touched = i, math.inf, False
         for _ in range(params.approach_steps):
@@ -306,8 +328,10 @@ class GraspRRT(ob.Planner):
                 break  # reached, or the distance grows: trapped
             previous = dist
             # Turn the hand toward the target; near it the direction is ill-defined, keep the axis.
-            z_target = error / dist if dist > 5 * params.position_tolerance else None
-            x_new = cartesian_step(problem.model, x, p_target, z_target, params.limits)
+            orientation = None
+            if dist > 5 * params.position_tolerance:
+                orientation = approach_frame(error / dist, roll_ref)
+            x_new = cartesian_step(problem.model, x, p_target, orientation, params.limits)
             if not self._cspace.within_bounds(x_new):
                 break  # trapped by a joint limit
             if not self._cspace.motion_valid(x, x_new):
@@ -331,6 +355,16 @@ class GraspRRT(ob.Planner):
         log.debug("grasp found at node %d: %d contacts, epsilon %.4f, score %.4f",
                   node, outcome.n_contacts, outcome.epsilon, outcome.score)
         self._candidates.append(_Candidate(node=node, approach_start=i, outcome=outcome, lift=lift))
+
+    def _hypothesis(self, p_tcp: np.ndarray) -> np.ndarray:
+        """The point (3,) the tcp approaches from p_tcp (3,): the closest surface point (pushed
+        ``approach_depth`` further along the approach), or the object centre."""
+        target, params = self._problem.target, self._params
+        if params.aim == "center":
+            return np.array(target.center, dtype=float)
+        p_surface = target.closest_point(p_tcp)
+        inward = p_surface - p_tcp
+        return p_surface + params.approach_depth * inward / max(float(np.linalg.norm(inward)), 1e-12)
 
     def _lift(self, x_closed: np.ndarray) -> np.ndarray | None:
         """Configurations lifting the closed hand by lift_height, (k, n); None if it is blocked."""
