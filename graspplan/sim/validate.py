@@ -245,8 +245,11 @@ def _run(world: BulletWorld, robot, schedule: ReplaySchedule, params: Validation
         reason = "the hand no longer touches the object at the end of the hold"
     else:
         reason = "held"
+    success = reason == "held"
+    if not success and disturbance > params.max_slip_m:
+        reason += f"; the object was pushed {disturbance:.3f} m before the hand closed"
     return PhysicsVerdict(
-        success=reason == "held",
+        success=success,
         reason=reason,
         slip_m=slip,
         lift_height_m=lift,

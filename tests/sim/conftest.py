@@ -38,16 +38,18 @@ R_SIDE = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
 R_TOP = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])
 
 
-def side_grasp_trajectory(scene, *, grasp_offset_m: float = 0.0) -> Trajectory:
+def side_grasp_trajectory(scene, *, grasp_offset_m: float = 0.0, pushes: bool = False) -> Trajectory:
     """The Panda's jaws (closing along world y) grasp the target origin from the side (along +x);
-    ``grasp_offset_m`` moves the grasp back along -x (far enough, and the jaws close on air)."""
+    ``grasp_offset_m`` moves the grasp back along -x (far enough, and the jaws close on air; a
+    negative offset drives the palm into the target, which ``pushes`` must then admit)."""
     T_world_grasp = np.eye(4)
     T_world_grasp[:3, :3] = R_SIDE
     T_world_grasp[:3, 3] = scene.target.T_world_obj[:3, 3] - [grasp_offset_m, 0.0, 0.0]
-    return grasp_trajectory(scene, T_world_grasp)
+    return grasp_trajectory(scene, T_world_grasp, pushes=pushes)
 
 
-def grasp_trajectory(scene, T_world_grasp: np.ndarray, *, u_closed: np.ndarray | None = None) -> Trajectory:
+def grasp_trajectory(scene, T_world_grasp: np.ndarray, *, u_closed: np.ndarray | None = None,
+                     pushes: bool = False) -> Trajectory:
     """transit -> approach -> close -> lift: from q_home to 10 cm back along the approach, in to
     the grasp pose of the tcp, close to the hand values ``u_closed`` (default: the pinch
     pre-shape), then 10 cm straight up. Joint-space straight segments with min-jerk timing."""
@@ -70,7 +72,8 @@ def grasp_trajectory(scene, T_world_grasp: np.ndarray, *, u_closed: np.ndarray |
         min_jerk(q_grasp, q_grasp_closed, 0.3, "close"),
         min_jerk(q_grasp_closed, q_lift, 1.0, "lift"),
     ])
-    assert_target_untouched_until_close(scene, trajectory)
+    if not pushes:
+        assert_target_untouched_until_close(scene, trajectory)
     return trajectory
 
 

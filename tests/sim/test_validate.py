@@ -85,6 +85,14 @@ def test_trajectory_that_never_reaches_the_object_lifts_nothing(box_scene):
     assert verdict.n_contacts == 0
 
 
+def test_approach_through_the_object_is_reported_as_a_push(box_scene):
+    # the grasp point 4 cm beyond the box centre: the hand shoves the box before closing
+    verdict = validate_grasp(box_scene, side_grasp_trajectory(box_scene, grasp_offset_m=-0.04, pushes=True))
+    assert not verdict.success
+    assert verdict.disturbance_m > 0.02
+    assert f"the object was pushed {verdict.disturbance_m:.3f} m before the hand closed" in verdict.reason
+
+
 def test_trajectory_without_a_lift_is_not_judged_held(box_scene, side_grasp):
     end = side_grasp.segment("close").end
     no_lift = Trajectory(
