@@ -21,7 +21,7 @@ import os
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-from graspplan.errors import ContactError, InputError
+from graspplan.errors import ConfigError, ContactError, InputError
 from graspplan.grasp.analysis import GraspAnalysis, analyze
 from graspplan.grasp.contact import Contact
 from graspplan.schema import StrictModel, load_yaml_model
@@ -72,8 +72,9 @@ class GraspProblem:
                 min_normal_force=self.min_normal_force,
                 metrics=metrics,
             )
-        except InputError as exc:
-            raise type(exc)(exc.message, source=self.source, field=exc.field) from None
+        except InputError as exc:  # name the file; a bad parameter in a file is a ConfigError
+            kind = ContactError if isinstance(exc, ContactError) else ConfigError
+            raise kind(exc.message, source=self.source, field=exc.field) from None
 
 
 def _optional_tuple(values: list[float] | None) -> tuple[float, ...] | None:

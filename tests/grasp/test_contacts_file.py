@@ -2,7 +2,7 @@ from pathlib import Path
 
 import pytest
 
-from graspplan.errors import ConfigError, ContactError, InputError
+from graspplan.errors import ConfigError, ContactError
 from graspplan.grasp.contacts_file import load_contacts_file
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "configs" / "contacts"
@@ -62,12 +62,12 @@ GOOD_CONTACT = "{position: [0.05, 0, 0], normal: [-1, 0, 0], model: point_fricti
         (f"contacts:\n  - {GOOD_CONTACT}\n  - {GOOD_CONTACT[:-1]}, torsional_friction: 0.01}}\n",
          ContactError, r"contacts\[1\]\.torsional_friction: only a soft_finger contact"),
         ("contacts: []\n", ContactError, r"contacts: at least one contact is needed"),
-        (f"torque_scale: 0\ncontacts:\n  - {GOOD_CONTACT}\n", InputError, r"torque_scale: must be a finite number > 0"),
-        (f"torque_scale: -0.1\ncontacts:\n  - {GOOD_CONTACT}\n", InputError, r"torque_scale: must be a finite"),
-        (f"center_of_mass: [0, .nan, 0]\ncontacts:\n  - {GOOD_CONTACT}\n", InputError, r"center_of_mass: must be"),
-        (f"external_wrench: [0, -5, 0]\ncontacts:\n  - {GOOD_CONTACT}\n", InputError,
+        (f"torque_scale: 0\ncontacts:\n  - {GOOD_CONTACT}\n", ConfigError, r"torque_scale: must be a finite number > 0"),
+        (f"torque_scale: -0.1\ncontacts:\n  - {GOOD_CONTACT}\n", ConfigError, r"torque_scale: must be a finite"),
+        (f"center_of_mass: [0, .nan, 0]\ncontacts:\n  - {GOOD_CONTACT}\n", ConfigError, r"center_of_mass: must be"),
+        (f"external_wrench: [0, -5, 0]\ncontacts:\n  - {GOOD_CONTACT}\n", ConfigError,
          r"external_wrench: must be 6 finite numbers for a spatial grasp"),
-        (f"cone_edges: 2\ncontacts:\n  - {GOOD_CONTACT}\n", InputError, r"cone_edges: must be an integer >= 3"),
+        (f"cone_edges: 2\ncontacts:\n  - {GOOD_CONTACT}\n", ConfigError, r"cone_edges: must be an integer >= 3"),
         (f"torque_scal: 0.1\ncontacts:\n  - {GOOD_CONTACT}\n", ConfigError, r"torque_scal: unknown key"),
         ("torque_scale: 0.1\n", ConfigError, r"contacts: required key is missing"),
         ("contacts:\n  - {position: [0, 0, 1], normal: [0, 0, x], model: frictionless}\n", ConfigError,
