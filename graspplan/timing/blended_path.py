@@ -6,7 +6,9 @@ straight and replaces only a short stretch of length ``l`` on either side of eac
 by a parabolic blend (a quadratic Bezier curve with the waypoint as control point). The blend is
 tangent to both segments, so the path is C1 and toppra need not stop at the waypoint, and its
 distance from the two segments is at most ``l * sin(theta) / 4`` for a turn by ``theta``; ``l`` is
-chosen so that this bound stays within the requested deviation.
+chosen so that this bound stays within the requested deviation. A blend lies in the triangle of
+its control points, so the path never leaves the convex hull of the waypoints: joint position
+limits that the waypoints respect hold on the whole path.
 
 The path parameter ``s`` (unit: that of the joints, rad/m mixed) is arc length on the straight
 pieces; on a blend ``dq/ds`` turns linearly from one segment direction to the next.

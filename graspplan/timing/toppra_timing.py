@@ -7,9 +7,13 @@ toppra's reachability analysis (TOPP-RA) finds the fastest rest-to-rest path vel
 "interpolation" discretisation: it holds at both ends of every grid interval. Between gridpoints
 the path acceleration is constant (toppra's ``ParametrizeConstAccel`` model), which on this
 piecewise-quadratic path keeps joint accelerations linear within each interval and so within the
-limits. Joint velocities on a blend can bulge slightly between gridpoints, and the duration is
-rounded up to whole control periods, so the result is sampled at the control rate, checked, and
-uniformly slowed down (by the measured excess) until every sample respects every limit.
+limits. Joint velocities are bounded at each gridpoint with the largest tangent of the grid
+intervals on either side, which (the squared path velocity being linear in s on an interval, the
+tangent linear on a blend) keeps them within the limits between gridpoints too; toppra's plain
+JointVelocityConstraint checks gridpoints only, and through a reversing blend, whose tangent
+vanishes at one gridpoint, let speeds several times the limit through between them. Finally the
+duration is rounded up to whole control periods; the result is sampled at the control rate,
+checked, and, should rounding still leave an excess, uniformly slowed down by it.
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import ArrayLike
 from toppra.algorithm import TOPPRA
+from toppra.constants import JVEL_MAXSD
 from toppra.constraint import JointAccelerationConstraint, JointVelocityConstraint
 
 from graspplan.errors import InputError, SolverError
@@ -151,12 +156,33 @@ def _optimal_profile(path: BlendedPath, vel: np.ndarray, acc: np.ndarray, grid_i
     return PathVelocityProfile.from_velocities(gridpoints, np.maximum(sd, 0.0))
 
 
+class IntervalVelocityConstraint(JointVelocityConstraint):
+    """Symmetric joint velocity limits that hold on the grid intervals, not only at the gridpoints.
+
+    At gridpoint i the bound on the squared path velocity x is ``min_j (v_j / T_ij)^2`` with
+    ``T_ij`` the largest |dq_j/ds| at gridpoints i-1, i, i+1. On an interval where x is linear
+    (constant path acceleration) and |dq_j/ds| is at most its value at an end, |qd_j|^2 = x (dq_j/ds)^2
+    is then at most v_j^2 throughout.
+    """
+
+    def compute_constraint_params(self, path, gridpoints):
+        """toppra's LinearConstraint parameters: only ``xbound`` (shape (N+1, 2)) is set."""
+        tangent = np.abs(path(gridpoints, 1))
+        envelope = tangent.copy()
+        envelope[1:] = np.maximum(envelope[1:], tangent[:-1])
+        envelope[:-1] = np.maximum(envelope[:-1], tangent[1:])
+        with np.errstate(divide="ignore"):
+            upper = np.min((self.vlim[:, 1] / envelope) ** 2, axis=1)
+        xbound = np.column_stack([np.zeros(len(gridpoints)), np.minimum(upper, JVEL_MAXSD**2)])
+        return None, None, None, None, None, None, xbound
+
+
 @lru_cache(maxsize=8)
-def _constraints(vel: tuple[float, ...], acc: tuple[float, ...]) -> tuple[JointVelocityConstraint,
-                                                                         JointAccelerationConstraint]:
+def _constraints(vel: tuple[float, ...],
+                 acc: tuple[float, ...]) -> tuple[IntervalVelocityConstraint, JointAccelerationConstraint]:
     """toppra's joint limit constraints, reused across calls: building one formats its limits into
     a description string, which costs more than a short toppra solve. They hold no per-path state."""
-    return JointVelocityConstraint(np.array(vel)), JointAccelerationConstraint(np.array(acc))
+    return IntervalVelocityConstraint(np.array(vel)), JointAccelerationConstraint(np.array(acc))
 
 
 def _sample(path: BlendedPath, profile: PathVelocityProfile, times: np.ndarray, scale: float,

@@ -1,10 +1,12 @@
 import numpy as np
 import pytest
 from toppra import ParametrizeConstAccel
+from toppra.algorithm import TOPPRA
+from toppra.constraint import JointAccelerationConstraint, JointVelocityConstraint
 
 from graspplan.errors import InputError
 from graspplan.timing import BlendedPath, check_limits, limit_ratios, polyline_distance, time_optimal
-from graspplan.timing.toppra_timing import _optimal_profile, _sample
+from graspplan.timing.toppra_timing import IntervalVelocityConstraint, PathVelocityProfile, _optimal_profile, _sample
 
 from .conftest import PANDA_ACC, PANDA_VEL, SLACK, random_path
 
@@ -136,3 +138,28 @@ def test_tiny_deviation_stops_at_the_corner():
     # Blends of 4e-13 rad: the motion all but stops at the corner, two 1 rad legs of 2 s each.
     trajectory = time_optimal([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]], [1.0, 1.0], [1.0, 1.0], max_deviation=1e-13)
     assert 4.0 <= trajectory.duration <= 4.0 * 1.005 + 1e-3
+
+
+def test_motion_stays_within_the_waypoints_joint_range():
+    # Corners pressed against joint limits: blends cut inside, never beyond a limit the waypoints respect.
+    rng = np.random.default_rng(12)
+    waypoints = np.clip(random_path(rng, 20, step=0.6), -1.0, 1.0)
+    trajectory = time_optimal(waypoints, PANDA_VEL, PANDA_ACC, max_deviation=0.05)
+    assert np.all(trajectory.q >= waypoints.min(axis=0) - 1e-12)
+    assert np.all(trajectory.q <= waypoints.max(axis=0) + 1e-12)
+
+
+@pytest.mark.parametrize(("velocity_constraint", "holds"), [(IntervalVelocityConstraint, True),
+                                                            (JointVelocityConstraint, False)])
+def test_velocity_limit_holds_between_gridpoints_through_a_reversal(velocity_constraint, holds):
+    # One joint reversing twice: on each blend the tangent falls to zero at the middle gridpoint,
+    # where toppra's plain constraint then allows any speed, and the joint overshoots its limit
+    # between gridpoints. The interval constraint bounds each gridpoint by its neighbours' tangents.
+    path = BlendedPath(np.array([[0.0], [1.0], [0.2], [1.0]]), max_deviation=0.05)
+    gridpoints = path.gridpoints(100)
+    constraints = [velocity_constraint(np.array([1.0])), JointAccelerationConstraint(np.array([200.0]))]
+    _, sd, _ = TOPPRA(constraints, path, gridpoints=gridpoints, solver_wrapper="seidel").compute_parameterization(0, 0)
+    profile = PathVelocityProfile.from_velocities(gridpoints, np.maximum(sd, 0.0))
+    dense = _sample(path, profile, np.linspace(0.0, profile.duration, 20001), 1.0, "motion")
+    velocity = limit_ratios(dense, [1.0], [200.0]).velocity
+    assert (velocity <= 1.0 + 1e-9) if holds else (velocity > 1.01)
