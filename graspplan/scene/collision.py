@@ -29,11 +29,19 @@ from graspplan.scene.acm import AllowedCollisionMatrix, acm_for, shape_pairs
 from graspplan.robot.geometry import fcl_transform
 from graspplan.scene.geometry import fcl_object_geometry
 from graspplan.scene.objects import SceneObject
-from graspplan.scene.shapes import SPHERE_PAD_M, RobotShapes, set_pose
+from graspplan.scene.shapes import (
+    SPHERE_PAD_M,
+    RobotShapes,
+    enclosing_capsule,
+    enclosing_sphere,
+    segment_distances,
+    set_pose,
+)
 
 log = logging.getLogger(__name__)
 
 _POINT_RADIUS_M = 1e-9  # a point as an fcl sphere
+CAPSULE_KINDS = ("sphere", "capsule")  # shapes that are exactly their bounding capsule
 
 
 @dataclass(frozen=True, eq=False)
@@ -71,9 +79,11 @@ class _StaticSet:
 
     def box_distance(self, points_world: np.ndarray) -> np.ndarray:
         """Distance [m] from points (..., 3) to each bounding box, shape (..., n); 0 inside."""
-        p_obj = np.einsum("nij,...j->...ni", self.R_obj_world, points_world) + self.t_obj_world
-        outside = np.maximum(np.abs(p_obj - self.box_centre) - self.box_half, 0.0)
-        return np.linalg.norm(outside, axis=-1)
+        n = len(self.objects)
+        # one BLAS product for all objects: rows of the stacked (3n, 3) rotation
+        p_obj = (points_world @ self.R_obj_world.reshape(3 * n, 3).T).reshape(*points_world.shape[:-1], n, 3)
+        outside = np.maximum(np.abs(p_obj + (self.t_obj_world - self.box_centre)) - self.box_half, 0.0)
+        return np.sqrt(np.sum(outside * outside, axis=-1))
 
 
 @dataclass(frozen=True, eq=False)
@@ -84,7 +94,10 @@ class _MovingSet:
         names: (k,) link name of each shape (the attached object's name for it).
         link_index: (k,) row in the robot's link transforms.
         T_link_shape: (k, 4, 4).
-        centre_shape: (k, 3), radius: (k,) bounding spheres.
+        centre_shape: (k, 3), radius: (k,) bounding spheres (for the scene pairs).
+        capsule_a, capsule_b: (k, 3), capsule_radius: (k,) bounding capsules (for the self pairs).
+        capsule_exact: (k,) True where the shape is its capsule (spheres, capsules): a pair of two
+            such shapes is decided by the capsule test alone.
         fcl_objects: (k,).
         env_mask: (k, n_static) which shape/static-object pairs are checked.
         self_pairs: (p, 2) moving-set index pairs that are checked.
@@ -95,6 +108,10 @@ class _MovingSet:
     T_link_shape: np.ndarray
     centre_shape: np.ndarray
     radius: np.ndarray
+    capsule_a: np.ndarray
+    capsule_b: np.ndarray
+    capsule_radius: np.ndarray
+    capsule_exact: np.ndarray
     fcl_objects: tuple[fcl.CollisionObject, ...]
     env_mask: np.ndarray
     self_pairs: np.ndarray
@@ -209,6 +226,8 @@ class CollisionWorld:
         T_link_shape = list(shapes.T_link_shape)
         centres = list(shapes.centre_shape)
         radii = list(shapes.radius)
+        capsules = list(zip(shapes.capsule_a, shapes.capsule_b, shapes.capsule_radius))
+        exact = [shape.kind in CAPSULE_KINDS for shape in self.robot.collision_shapes]
         fcl_objects = list(shapes.objects)
         env_mask = np.ones((len(shapes), len(statics)), dtype=bool)
         if self._closing and self._T_palm_attached is None:
@@ -216,14 +235,18 @@ class CollisionWorld:
                 env_mask[i, -1] = link not in self._finger_links
         self_pairs = [tuple(p) for p in self._robot_pairs]
         if self._T_palm_attached is not None:
-            vertices = np.asarray(self.target.mesh.vertices)
-            centre = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))
+            target = self.target
+            kind, params = (target.primitive.kind, target.primitive.params) if target.primitive else ("mesh", ())
+            centre, radius = enclosing_sphere(kind, params, target.mesh.vertices)
+            cap_a, cap_b, cap_r = enclosing_capsule(kind, params, target.mesh.vertices)
             a = len(names)
-            names.append(self.target.name)
+            names.append(target.name)
             link_index.append(self._palm_index)
             T_link_shape.append(self._T_palm_attached)
             centres.append(centre)
-            radii.append(float(np.max(np.linalg.norm(vertices - centre, axis=1))) + SPHERE_PAD_M)
+            radii.append(radius + SPHERE_PAD_M)
+            capsules.append((cap_a, cap_b, cap_r + SPHERE_PAD_M))
+            exact.append(kind in CAPSULE_KINDS)
             fcl_objects.append(self._target_attached)
             env_mask = np.vstack([env_mask, np.ones((1, len(statics)), dtype=bool)])
             self_pairs += [(i, a) for i, link in enumerate(shapes.links) if link not in self._hand_links]
@@ -233,6 +256,10 @@ class CollisionWorld:
             T_link_shape=np.array(T_link_shape, dtype=float),
             centre_shape=np.array(centres, dtype=float),
             radius=np.array(radii, dtype=float),
+            capsule_a=np.array([c[0] for c in capsules], dtype=float),
+            capsule_b=np.array([c[1] for c in capsules], dtype=float),
+            capsule_radius=np.array([c[2] for c in capsules], dtype=float),
+            capsule_exact=np.array(exact, dtype=bool),
             fcl_objects=tuple(fcl_objects),
             env_mask=env_mask,
             self_pairs=np.array(self_pairs, dtype=int).reshape(-1, 2),
@@ -253,20 +280,44 @@ class CollisionWorld:
         return T_world_links[:, mv.link_index] @ mv.T_link_shape
 
     def _candidates(self, T_shapes: np.ndarray, rows: np.ndarray, self_pairs: np.ndarray):
-        """Pairs whose bounds overlap: env (m, len(rows), n_static) and self (m, p) bool masks."""
+        """The broad phase.
+
+        Returns:
+            env (m, len(rows), n_static): scene pairs whose bounds overlap; own (m, p): self pairs
+            whose bounds overlap and need fcl; decided (m, p): self pairs of two capsule-exact
+            shapes that collide; a, b (p,): positions of the self pairs' shapes in ``rows``.
+        """
         mv = self._moving
-        centres = np.einsum("mkij,kj->mki", T_shapes[..., :3, :3], mv.centre_shape[rows]) + T_shapes[..., :3, 3]
+        # bounding-sphere centres and capsule ends in the world, one batched product
+        local = np.stack([mv.centre_shape[rows], mv.capsule_a[rows], mv.capsule_b[rows]], axis=-1)
+        world = T_shapes[..., :3, :3] @ local + T_shapes[..., :3, 3:]  # (m, k, 3, 3): columns
+        centres = world[..., 0]
         env = (self._static.box_distance(centres) <= mv.radius[rows, None]) & mv.env_mask[rows]
         if len(self_pairs):
             position = {r: n for n, r in enumerate(rows)}
             a = np.array([position[i] for i in self_pairs[:, 0]], dtype=int)
             b = np.array([position[j] for j in self_pairs[:, 1]], dtype=int)
-            gap = np.linalg.norm(centres[:, a] - centres[:, b], axis=-1)
-            own = gap <= mv.radius[self_pairs[:, 0]] + mv.radius[self_pairs[:, 1]]
+            # spheres first (cheap), then capsules only where the spheres overlap
+            ca, cb = centres[:, a], centres[:, b]
+            d2 = np.sum((ca - cb) ** 2, axis=-1)
+            near_c, near_p = np.nonzero(d2 <= (mv.radius[self_pairs[:, 0]] + mv.radius[self_pairs[:, 1]]) ** 2)
+            ends_a, ends_b = world[..., 1], world[..., 2]
+            ia, ib = a[near_p], b[near_p]
+            gap = segment_distances(
+                ends_a[near_c, ia], ends_b[near_c, ia], ends_a[near_c, ib], ends_b[near_c, ib]
+            )
+            reach = mv.capsule_radius[self_pairs[near_p, 0]] + mv.capsule_radius[self_pairs[near_p, 1]]
+            exact = mv.capsule_exact[self_pairs[near_p, 0]] & mv.capsule_exact[self_pairs[near_p, 1]]
+            m, n_pairs = len(T_shapes), len(self_pairs)
+            own = np.zeros((m, n_pairs), dtype=bool)
+            decided = np.zeros((m, n_pairs), dtype=bool)
+            overlap = gap <= reach
+            own[near_c, near_p] = overlap & ~exact
+            decided[near_c, near_p] = overlap & exact & (gap <= reach - 2 * SPHERE_PAD_M)
         else:
             a = b = np.zeros(0, dtype=int)
-            own = np.zeros((len(T_shapes), 0), dtype=bool)
-        return env, own, a, b
+            own = decided = np.zeros((len(T_shapes), 0), dtype=bool)
+        return env, own, decided, a, b
 
     def _place(self, row: int, T: np.ndarray) -> fcl.CollisionObject:
         return set_pose(self._moving.fcl_objects[row], T)
@@ -277,12 +328,13 @@ class CollisionWorld:
         Returns:
             (hit (m,) bool, pairs: list of (config, name_a, name_b)).
         """
-        env, own, a, b = self._candidates(T_shapes, rows, self_pairs)
-        m = len(T_shapes)
-        hit = np.zeros(m, dtype=bool)
-        found: list[tuple[int, str, str]] = []
-        request = fcl.CollisionRequest()
+        env, own, decided, a, b = self._candidates(T_shapes, rows, self_pairs)
+        hit = decided.any(axis=1)
         names = self._moving.names
+        found: list[tuple[int, str, str]] = [
+            (int(c), names[self_pairs[p, 0]], names[self_pairs[p, 1]]) for c, p in zip(*np.nonzero(decided))
+        ]
+        request = fcl.CollisionRequest()
         static = self._static
         for c, s, e in zip(*np.nonzero(env)):
             if first_only and hit[c]:

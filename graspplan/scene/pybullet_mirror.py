@@ -75,7 +75,8 @@ class PybulletMirror:
                 kind, params = (target.primitive.kind, target.primitive.params) if target.primitive else ("convex", ())
                 mesh = target.mesh
             shape = _collision_shape(pybullet, self.client, kind, params, mesh, static=False)
-            self._moving_ids.append(pybullet.createMultiBody(0.0, shape, -1, physicsClientId=self.client))
+            # mass 1: Bullet's own collision pass skips static-static pairs (nothing is ever stepped)
+            self._moving_ids.append(pybullet.createMultiBody(1.0, shape, -1, physicsClientId=self.client))
         for body in self._static_ids + self._moving_ids:
             # pybullet inflates convex hulls by a 1 mm collision margin; fcl's geometry has none
             pybullet.changeDynamics(body, -1, collisionMargin=0.0, physicsClientId=self.client)
@@ -88,6 +89,14 @@ class PybulletMirror:
         self._static_aabbs = np.array(
             [np.ravel(pybullet.getAABB(b, physicsClientId=self.client)) for b in self._static_ids]
         ).reshape(-1, 6)
+        # Bullet's own pass must see exactly the checked pairs
+        checked = {frozenset(map(int, pair)) for pair in np.vstack([self._env_pairs, self._self_pairs])}
+        for a in range(n_moving):
+            for b in range(a + 1, len(self._bodies)):
+                if frozenset((a, b)) not in checked:
+                    pybullet.setCollisionFilterPair(
+                        self._bodies[a], self._bodies[b], -1, -1, 0, physicsClientId=self.client
+                    )
 
     def close(self) -> None:
         """Disconnect the pybullet client."""
@@ -129,6 +138,14 @@ class PybulletMirror:
             if any(point[8] < 0.0 for point in points):
                 return True
         return False
+
+    def in_collision_engine(self, q: np.ndarray) -> bool:
+        """pybullet's verdict at q from Bullet's own broad and narrow phase (performCollisionDetection)
+        over the same pairs: any contact at negative distance. One call for all pairs, so this is
+        the fast way to ask pybullet; :meth:`in_collision` asks pair by pair."""
+        self._place(self._shape_poses(q))
+        self._p.performCollisionDetection(physicsClientId=self.client)
+        return any(point[8] < 0.0 for point in self._p.getContactPoints(physicsClientId=self.client))
 
     def min_distance(self, q: np.ndarray, max_distance: float, *, include_self: bool = True) -> float:
         """Smallest signed distance [m] over the checked pairs at q (robot-scene, and robot-self

@@ -23,9 +23,13 @@ def set_pose(obj: fcl.CollisionObject, T: np.ndarray) -> fcl.CollisionObject:
     return obj
 
 
-def _enclosing_sphere(shape) -> tuple[np.ndarray, float]:
-    """Centre (3,) in the shape frame and radius [m] of a sphere enclosing the shape."""
-    kind, p = shape.kind, shape.params
+def enclosing_sphere(kind: str, p: tuple[float, ...], vertices: np.ndarray) -> tuple[np.ndarray, float]:
+    """Centre (3,) in the shape frame and radius [m] of a sphere enclosing a shape.
+
+    Args:
+        kind, p: "box" | "sphere" | "cylinder" | "capsule" with LinkShape params, or any other kind
+            for the hull of ``vertices`` (n, 3).
+    """
     if kind == "box":
         return np.zeros(3), 0.5 * float(np.linalg.norm(p))
     if kind == "sphere":
@@ -34,9 +38,72 @@ def _enclosing_sphere(shape) -> tuple[np.ndarray, float]:
         return np.zeros(3), float(np.hypot(p[0], 0.5 * p[1]))
     if kind == "capsule":
         return np.zeros(3), float(p[0] + 0.5 * p[1])
-    vertices = np.asarray(shape.mesh.vertices, dtype=float)
+    vertices = np.asarray(vertices, dtype=float)
     centre = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))
     return centre, float(np.max(np.linalg.norm(vertices - centre, axis=1)))
+
+
+def point_segment_distance(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance [m] from points (n, 3) to the segment a-b (3,)."""
+    ab = b - a
+    t = np.clip((points - a) @ ab / max(float(ab @ ab), 1e-300), 0.0, 1.0)
+    return np.linalg.norm(points - (a + t[:, None] * ab), axis=1)
+
+
+def enclosing_capsule(kind: str, p: tuple[float, ...], vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """Segment ends (3,), (3,) in the shape frame and radius [m] of a capsule enclosing a shape
+    (arguments as :func:`enclosing_sphere`).
+
+    Primitives are bounded exactly; a convex shape is the hull of its vertices, so a capsule (a
+    convex set) holding every vertex holds the shape. Its axis is the vertices' principal axis and
+    its length is chosen, among a few, to give the smallest capsule.
+    """
+    if kind == "sphere":
+        return np.zeros(3), np.zeros(3), float(p[0])
+    if kind in ("cylinder", "capsule"):
+        half = np.array([0.0, 0.0, 0.5 * p[1]])
+        return -half, half, float(p[0])
+    if kind == "box":
+        vertices = 0.5 * np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T * np.asarray(p)
+    vertices = np.asarray(vertices, dtype=float)
+    centre = vertices.mean(axis=0)
+    axis = np.linalg.svd(vertices - centre, full_matrices=False)[2][0]
+    t = (vertices - centre) @ axis
+    best = None
+    for shrink in np.linspace(0.0, 0.5, 11):
+        cut = shrink * (t.max() - t.min())
+        a, b = centre + (t.min() + cut) * axis, centre + (t.max() - cut) * axis
+        r = float(np.max(point_segment_distance(vertices, a, b)))
+        volume = np.pi * r**2 * np.linalg.norm(b - a) + 4.0 / 3.0 * np.pi * r**3
+        if best is None or volume < best[0]:
+            best = (volume, a, b, r)
+    return best[1], best[2], best[3]
+
+
+def segment_distances(a0: np.ndarray, a1: np.ndarray, b0: np.ndarray, b1: np.ndarray) -> np.ndarray:
+    """Distances [m] between segments a0-a1 and b0-b1, all (..., 3); result (...,).
+
+    Closest points of two segments (Ericson, Real-Time Collision Detection, 5.1.9), vectorised;
+    degenerate segments (points) are handled by the clamping.
+    """
+    d1, d2, r = a1 - a0, b1 - b0, a0 - b0
+    a = np.einsum("...i,...i->...", d1, d1)
+    e = np.einsum("...i,...i->...", d2, d2)
+    f = np.einsum("...i,...i->...", d2, r)
+    c = np.einsum("...i,...i->...", d1, r)
+    b = np.einsum("...i,...i->...", d1, d2)
+    tiny = 1e-18
+    denom = a * e - b * b
+    s_on_a = np.where(a > tiny, np.clip(-c / np.maximum(a, tiny), 0.0, 1.0), 0.0)  # nearest to b0
+    s = np.where(denom > tiny, np.clip((b * f - c * e) / np.maximum(denom, tiny), 0.0, 1.0), 0.0)
+    s = np.where(e > tiny, s, s_on_a)  # second segment a point: t = 0
+    t = np.where(e > tiny, (b * s + f) / np.maximum(e, tiny), 0.0)
+    # t outside [0, 1]: clamp it and recompute s for the clamped t
+    s = np.where(t < 0.0, s_on_a, s)
+    s = np.where(t > 1.0, np.where(a > tiny, np.clip((b - c) / np.maximum(a, tiny), 0.0, 1.0), 0.0), s)
+    t = np.clip(t, 0.0, 1.0)
+    gap = (a0 + s[..., None] * d1) - (b0 + t[..., None] * d2)
+    return np.linalg.norm(gap, axis=-1)
 
 
 @dataclass(frozen=True, eq=False)
@@ -49,6 +116,8 @@ class RobotShapes:
         T_link_shape: (k, 4, 4).
         centre_shape: (k, 3) bounding-sphere centre in the shape frame [m].
         radius: (k,) bounding-sphere radius [m] (padded).
+        capsule_a, capsule_b: (k, 3) enclosing-capsule segment ends in the shape frame [m].
+        capsule_radius: (k,) enclosing-capsule radius [m] (padded).
         objects: k fcl collision objects; their transforms are set per query.
     """
 
@@ -57,6 +126,9 @@ class RobotShapes:
     T_link_shape: np.ndarray
     centre_shape: np.ndarray
     radius: np.ndarray
+    capsule_a: np.ndarray
+    capsule_b: np.ndarray
+    capsule_radius: np.ndarray
     objects: tuple[fcl.CollisionObject, ...]
 
     @classmethod
@@ -64,13 +136,17 @@ class RobotShapes:
         from graspplan.robot.geometry import fcl_geometry
 
         shapes = robot.collision_shapes
-        spheres = [_enclosing_sphere(s) for s in shapes]
+        spheres = [enclosing_sphere(s.kind, s.params, s.mesh.vertices) for s in shapes]
+        capsules = [enclosing_capsule(s.kind, s.params, s.mesh.vertices) for s in shapes]
         return cls(
             links=tuple(s.link for s in shapes),
             link_index=np.array([s.link_index for s in shapes], dtype=int),
             T_link_shape=np.array([s.T_link_shape for s in shapes], dtype=float).reshape(-1, 4, 4),
             centre_shape=np.array([c for c, _ in spheres], dtype=float).reshape(-1, 3),
             radius=np.array([r for _, r in spheres], dtype=float) + SPHERE_PAD_M,
+            capsule_a=np.array([a for a, _, _ in capsules], dtype=float).reshape(-1, 3),
+            capsule_b=np.array([b for _, b, _ in capsules], dtype=float).reshape(-1, 3),
+            capsule_radius=np.array([r for _, _, r in capsules], dtype=float) + SPHERE_PAD_M,
             objects=tuple(fcl.CollisionObject(fcl_geometry(s)) for s in shapes),
         )
 
