@@ -81,11 +81,12 @@ class BlendedPath(AbstractGeometricPath):
             points must remain.
         max_deviation: largest allowed distance (joint-space Euclidean, rad/m) of the path from the
             straight segments, > 0.
-        blend_fraction: largest share of a segment one blend may take, in (0, 0.5]; 0.5 lets the
-            blends at both ends of a segment meet in its middle.
+
+    A blend takes at most half of each adjacent segment, so the blends at both ends of a segment
+    may meet in its middle but never overlap.
     """
 
-    def __init__(self, waypoints: np.ndarray, max_deviation: float, blend_fraction: float = 0.5):
+    def __init__(self, waypoints: np.ndarray, max_deviation: float):
         points = merge_duplicates(np.asarray(waypoints, dtype=np.float64))
         if len(points) < 2:
             raise InputError("all waypoints coincide; a blended path needs two distinct points",
@@ -96,9 +97,10 @@ class BlendedPath(AbstractGeometricPath):
         incoming, outgoing = directions[:-1], directions[1:]
         cos_turn = np.einsum("ij,ij->i", incoming, outgoing)
         sin_turn = np.linalg.norm(outgoing - cos_turn[:, None] * incoming, axis=1)
-        half = np.minimum(blend_fraction * lengths[:-1], blend_fraction * lengths[1:])
+        half = 0.5 * np.minimum(lengths[:-1], lengths[1:])
         with np.errstate(divide="ignore"):
-            # Straight-through corners (sin_turn == 0) take the largest blend, which is a no-op.
+            # Corners with sin_turn == 0 (straight on, or reversing) keep to the line whatever the
+            # blend, so they take the largest.
             blend = np.minimum(half, np.where(sin_turn > 0.0, 4.0 * max_deviation / sin_turn, np.inf))
         self._waypoints = points
         self._deviation_bound = float(np.max(blend * sin_turn / 4.0, initial=0.0))
@@ -164,9 +166,9 @@ def _pieces(points: np.ndarray, directions: np.ndarray, lengths: np.ndarray,
             blend: np.ndarray) -> tuple[PPoly, np.ndarray]:
     """Alternate straight and blend pieces as one vector-valued quadratic PPoly in s.
 
-    Pieces are straight, blend, straight, ..., blend, straight, except that a straight piece left at
-    zero length by two meeting blends is omitted. Returns the PPoly and, per piece, whether it is a
-    blend (shape (P,), bool).
+    Pieces are straight, blend, straight, ..., blend, straight, except that a straight piece that
+    two meeting blends leave at zero length (up to ``_MIN_STRAIGHT``) is omitted. Returns the PPoly
+    and, per piece, whether it is a blend (shape (P,), bool).
     """
     n = points.shape[1]
     lead_in = np.concatenate([[0.0], blend])   # blend length taken at the start of segment i

@@ -11,7 +11,7 @@ limits. Joint velocities are bounded at each gridpoint with the largest tangent 
 intervals on either side, which (the squared path velocity being linear in s on an interval, the
 tangent linear on a blend) keeps them within the limits between gridpoints too; toppra's plain
 JointVelocityConstraint checks gridpoints only, and through a reversing blend, whose tangent
-vanishes at one gridpoint, let speeds several times the limit through between them. Finally the
+vanishes at one gridpoint, lets speeds beyond the limit through between them. Finally the
 duration is rounded up to whole control periods; the result is sampled at the control rate,
 checked, and, should rounding still leave an excess, uniformly slowed down by it.
 """

@@ -16,6 +16,7 @@ from scipy.interpolate import CubicHermiteSpline
 
 from graspplan.atomic import atomic_path
 from graspplan.errors import InputError
+from graspplan.timing.validation import as_float_array
 
 CSV_MAGIC = "# graspplan trajectory v1"
 _LABEL_FORBIDDEN = set(",;:\n\r#")
@@ -229,10 +230,7 @@ class Trajectory:
 
 
 def _frozen_array(value: Any, name: str, source: str) -> np.ndarray:
-    try:
-        array = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise InputError("expected an array of numbers", source=source, field=name) from None
+    array = as_float_array(value, name, source)
     array.flags.writeable = False
     return array
 

@@ -16,7 +16,7 @@ from graspplan.errors import InputError
 
 def check_joint_path(value: ArrayLike, name: str, source: str) -> np.ndarray:
     """Return ``value`` as a finite float64 array of shape (N, n) with N >= 1 and n >= 1."""
-    array = _as_float_array(value, name, source)
+    array = as_float_array(value, name, source)
     if array.ndim != 2 or array.shape[0] < 1 or array.shape[1] < 1:
         raise InputError(
             f"expected shape (N, n) with N >= 1 points of n >= 1 joints, got shape {array.shape}",
@@ -29,7 +29,7 @@ def check_joint_path(value: ArrayLike, name: str, source: str) -> np.ndarray:
 
 def check_configuration(value: ArrayLike, name: str, source: str) -> np.ndarray:
     """Return ``value`` as a finite float64 array of shape (n,) with n >= 1."""
-    array = _as_float_array(value, name, source)
+    array = as_float_array(value, name, source)
     if array.ndim != 1 or array.size < 1:
         raise InputError(f"expected shape (n,) with n >= 1 joints, got shape {array.shape}", source=source,
                          field=name)
@@ -39,7 +39,7 @@ def check_configuration(value: ArrayLike, name: str, source: str) -> np.ndarray:
 
 def check_joint_vector(value: ArrayLike, n: int, name: str, source: str) -> np.ndarray:
     """Return ``value`` as a finite float64 array of shape (n,)."""
-    array = _as_float_array(value, name, source)
+    array = as_float_array(value, name, source)
     if array.shape != (n,):
         raise InputError(f"expected shape ({n},), got shape {array.shape}", source=source, field=name)
     _check_finite(array, name, source)
@@ -68,7 +68,8 @@ def check_positive(value: float, name: str, source: str) -> float:
     return number
 
 
-def _as_float_array(value: ArrayLike, name: str, source: str) -> np.ndarray:
+def as_float_array(value: ArrayLike, name: str, source: str) -> np.ndarray:
+    """Return ``value`` as a new float64 array of any shape; InputError if it is not numeric."""
     try:
         return np.array(value, dtype=np.float64)
     except (TypeError, ValueError):
