@@ -39,7 +39,7 @@ arm_home: [0.0, -0.785398, 0.0, -2.356194, 0.0, 1.570796, 0.785398]
 home_preshape: open
 tool_frames:
   # in front of the palm (palm_link +x is the palm normal), z = approach direction = palm normal
-  tcp: {link: palm_link, xyz: [0.06, 0.0, 0.03], rpy: [0.0, 1.570796, 0.0]}
+  tcp: {link: palm_link, xyz: [0.05, 0.0, 0.0], rpy: [0.0, 1.570796, 0.0]}
   flange: {link: panda_link8}
 hand:
   name: allegro_right

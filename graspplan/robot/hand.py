@@ -258,7 +258,8 @@ class Hand:
         for group in self._finger_groups():
             direction = self.fingers[group[0]].closing_direction
             shapes = [i for i, s in enumerate(self._shapes) if any(s.link in self.fingers[k].link_names for k in group)]
-            t, touching = self._close_group(T_world_palm, u0, direction, shapes, obj, max_steps, resolution)
+            t, touching = self._close_group(T_world_palm, u0, direction, shapes, obj, obj_mesh, T_world_obj,
+                                            max_steps, resolution)
             u_final = u_final + t * direction
             for k in group:
                 for link in self.fingers[k].link_names:
@@ -269,7 +270,7 @@ class Hand:
                                                       T_world_obj, link, self.fingers[k].name))
         return ClosingResult(u_final, self.coupling @ u_final, tuple(contacts), tuple(stopped))
 
-    def _close_group(self, T_world_palm, u0, direction, shapes, obj, max_steps, resolution):
+    def _close_group(self, T_world_palm, u0, direction, shapes, obj, obj_mesh, T_world_obj, max_steps, resolution):
         """Advance u = u0 + t * direction from t = 0 until a shape's gap to the object is below
         ``resolution`` or t reaches the actuator limits. Returns t and, per touching shape, (shape
         index, gap, object point (3,) world, approach direction (3,) world)."""
@@ -294,7 +295,7 @@ class Hand:
                     depth, p_object = _penetration_point(o, obj, shape, T_world_link)
                     touching.append((i, depth, p_object, np.zeros(3)))
                 elif gaps[k] <= resolution:
-                    p_link, p_object = (np.asarray(p, dtype=float) for p in result.nearest_points)
+                    p_link, p_object = _nearest_points(result, shape, T_world_link, obj_mesh, T_world_obj)
                     touching.append((i, float(gaps[k]), p_object, p_object - p_link))
             if touching:
                 return t, touching
@@ -316,6 +317,22 @@ class Hand:
         n_obj = inward[np.argmax(inward @ (R_world_obj.T @ approach))]
         position = R_world_obj @ closest[0] + p_world_obj
         return HandContact(position, R_world_obj @ n_obj, link, finger)
+
+
+def _nearest_points(result: fcl.DistanceResult, shape: LinkShape, T_world_link: np.ndarray,
+                    obj_mesh: trimesh.Trimesh, T_world_obj: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """World points (link, object) closest to each other. fcl's sphere-vs-mesh distance returns its
+    nearest points in the objects' local frames (and swapped), so for a sphere they are recomputed:
+    the object point is the mesh point closest to the sphere's centre."""
+    if shape.kind != "sphere":
+        return tuple(np.asarray(p, dtype=float) for p in result.nearest_points)
+    T_world_shape = T_world_link @ shape.T_link_shape
+    centre = T_world_shape[:3, 3]
+    R_world_obj, p_world_obj = T_world_obj[:3, :3], T_world_obj[:3, 3]
+    closest, _, _ = trimesh.proximity.closest_point(obj_mesh, (R_world_obj.T @ (centre - p_world_obj))[None, :])
+    p_object = R_world_obj @ closest[0] + p_world_obj
+    towards = p_object - centre
+    return centre + shape.params[0] * towards / np.linalg.norm(towards), p_object
 
 
 def _penetration_point(link_obj: fcl.CollisionObject, obj: fcl.CollisionObject, shape: LinkShape,

@@ -180,3 +180,23 @@ def test_gripper_does_not_pass_through_a_thin_plate(panda_gripper):
     result = hand.close_until_contact(np.eye(4), hand.preshapes["wide"], plate, T_world_obj)
     assert result.finger_stopped_by_contact == (True, True)
     assert result.u[0] == pytest.approx(0.0005, abs=2e-4)
+
+
+def test_allegro_power_grasp_of_a_ball_at_the_tcp():
+    from graspplan.robot import load_robot
+
+    robot = load_robot("panda_allegro")
+    hand = robot.hand
+    radius = 0.03
+    ball = trimesh.creation.icosphere(radius=radius, subdivisions=3)
+    T_world_palm = pose([0.2, 0.1, 0.4], [0.3, 0.2, -0.5])
+    T_world_obj = T_world_palm @ hand.T_palm_tcp
+    result = hand.close_until_contact(T_world_palm, hand.preshapes["open"], ball, T_world_obj)
+    assert sum(result.finger_stopped_by_contact) >= 3
+    for c in result.contacts:
+        offset = c.position - T_world_obj[:3, 3]
+        assert abs(np.linalg.norm(offset) - radius) < 1e-3
+        assert c.normal @ (-offset / np.linalg.norm(offset)) > 0.99
+        assert link_distance(robot, c.link, result.u, T_world_palm, c.position) < 1e-3
+    grasp = analyze([c.to_grasp_contact(friction=0.5) for c in result.contacts], center_of_mass=T_world_obj[:3, 3])
+    assert grasp.force_closure
