@@ -111,7 +111,10 @@ def test_schedule_resamples_dwells_and_squeezes(box_scene, side_grasp):
     schedule = build_schedule(robot, side_grasp, params)
     close = side_grasp.segment("close")
     t_close_end, duration = side_grasp.t[close.end], side_grasp.duration
-    n = lambda seconds: int(round(seconds / dt))  # noqa: E731
+
+    def n(seconds):
+        return int(round(seconds / dt))
+
     assert schedule.start_step == n(params.settle_s)
     assert schedule.grasp_step == n(params.settle_s) + int(np.ceil(t_close_end / dt - 1e-9)) + n(params.grip_dwell_s) - 1
     assert schedule.q_target.shape == (
