@@ -30,7 +30,8 @@ from toppra.constants import JVEL_MAXSD
 from toppra.constraint import JointAccelerationConstraint, JointVelocityConstraint
 
 from graspplan.errors import InputError, SolverError
-from graspplan.timing.blended_path import BlendedPath, merge_duplicates
+from graspplan.timing.blended_path import BlendedPath
+from graspplan.timing.polyline import merge_duplicates
 from graspplan.timing.limits import limit_ratios
 from graspplan.timing.sampling import periods_to_cover, time_grid
 from graspplan.timing.trajectory import Segment, Trajectory

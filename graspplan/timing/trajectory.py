@@ -12,7 +12,6 @@ from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.interpolate import CubicHermiteSpline
 
 from graspplan.atomic import atomic_path
 from graspplan.errors import InputError
@@ -135,7 +134,10 @@ class Trajectory:
         return q_spline(times), qd_spline(times), qdd
 
     @cached_property
-    def _splines(self) -> tuple[CubicHermiteSpline, CubicHermiteSpline]:
+    def _splines(self):
+        # Imported here: scipy.interpolate takes about a second to import, and only sampling needs it.
+        from scipy.interpolate import CubicHermiteSpline
+
         return CubicHermiteSpline(self.t, self.q, self.qd), CubicHermiteSpline(self.t, self.qd, self.qdd)
 
     def to_dict(self) -> dict[str, Any]:

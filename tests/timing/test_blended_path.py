@@ -3,7 +3,6 @@ import pytest
 
 from graspplan.errors import InputError
 from graspplan.timing import BlendedPath, polyline_distance
-from graspplan.timing.blended_path import merge_duplicates
 
 from .conftest import random_path
 
@@ -59,20 +58,6 @@ def test_gridpoints_straddle_each_piece_boundary(rng):
         index = np.searchsorted(grid, boundary)
         assert grid[index - 1] < boundary < grid[index]
         assert grid[index] - grid[index - 1] < 1e-4 * (path.breakpoints[-1])
-
-
-def test_merge_duplicates_keeps_the_last_point_exactly():
-    waypoints = np.array([[0.0, 0.0], [0.0, 0.0], [1.0, 0.0], [1.0, 1e-12]])
-    merged = merge_duplicates(waypoints)
-    np.testing.assert_array_equal(merged, [[0.0, 0.0], [1.0, 1e-12]])
-    np.testing.assert_array_equal(merge_duplicates(np.zeros((3, 2))), np.zeros((1, 2)))
-
-
-def test_polyline_distance_worked_example():
-    waypoints = np.array([[0.0, 0.0], [1.0, 0.0]])
-    q = np.array([[0.5, 1.0], [2.0, 0.0], [-3.0, 4.0]])
-    np.testing.assert_allclose(polyline_distance(q, waypoints), [1.0, 1.0, 5.0])
-    np.testing.assert_allclose(polyline_distance(q, waypoints[:1]), [np.hypot(0.5, 1.0), 2.0, 5.0])
 
 
 def test_coincident_waypoints_cannot_be_blended():
