@@ -126,6 +126,8 @@ class KinematicTree:
 
     def link_transforms_batch(self, Q: np.ndarray, T_world_root: np.ndarray) -> np.ndarray:
         """T_world_link of every link. Q (m, n_dof) -> (m, n_links, 4, 4)."""
+        if Q.shape[0] == 1 and np.ndim(T_world_root) == 2:  # the one-configuration path is cheaper
+            return self.link_transforms(Q[0], T_world_root)[None]
         frames = self.frames_batch(Q, T_world_root)
         m = Q.shape[0]
         out = np.empty((m, len(self.link_names), 4, 4))
