@@ -12,6 +12,8 @@ from typing import Any
 
 import numpy as np
 
+from graspplan.timing.trajectory import Trajectory
+
 
 class PlanStatus(str, enum.Enum):
     """Outcome of a planning query (the value is what ``to_dict`` writes)."""
@@ -187,6 +189,8 @@ class PlanResult:
         stats: planning statistics.
         seed: the seed the query ran with.
         message: a human-readable reason for an unsolved status ('' when solved).
+        trajectory: the path timed over ``joint_names`` (segments labelled like ``segments``), or
+            None when it has not been time-parameterised.
     """
 
     status: PlanStatus
@@ -197,6 +201,7 @@ class PlanResult:
     stats: PlanStats = field(default_factory=PlanStats)
     seed: int | None = None
     message: str = ""
+    trajectory: Trajectory | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "status", PlanStatus(self.status))
@@ -242,6 +247,7 @@ class PlanResult:
             "stats": self.stats.to_dict(),
             "seed": self.seed,
             "message": self.message,
+            "trajectory": None if self.trajectory is None else self.trajectory.to_dict(),
         }
 
     @classmethod
@@ -255,4 +261,5 @@ class PlanResult:
             stats=PlanStats.from_dict(data["stats"]),
             seed=data["seed"],
             message=data["message"],
+            trajectory=None if data.get("trajectory") is None else Trajectory.from_dict(data["trajectory"]),
         )
