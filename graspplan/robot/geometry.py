@@ -71,7 +71,8 @@ def primitive_mesh(kind: str, params: tuple[float, ...]) -> trimesh.Trimesh:
 def load_mesh(path: Path, scale: np.ndarray) -> trimesh.Trimesh:
     """Load a mesh file as one Trimesh (scenes are concatenated), scaled. RobotError if unreadable."""
     try:
-        mesh = trimesh.load(path, force="mesh", process=False)
+        # geometry only: colours come from the URDF, textures are never used
+        mesh = trimesh.load(path, force="mesh", process=False, skip_materials=True)
     except Exception as exc:  # trimesh raises many types for broken files
         raise RobotError(f"cannot read mesh: {exc}", source=path) from None
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.vertices) == 0:
