@@ -163,3 +163,16 @@ def test_velocity_limit_holds_between_gridpoints_through_a_reversal(velocity_con
     dense = _sample(path, profile, np.linspace(0.0, profile.duration, 20001), 1.0, "motion")
     velocity = limit_ratios(dense, [1.0], [200.0]).velocity
     assert (velocity <= 1.0 + 1e-9) if holds else (velocity > 1.01)
+
+
+@pytest.mark.parametrize("seed", [0, 5])
+def test_duration_agrees_with_toppra_on_a_fine_uniform_grid(seed):
+    # The same path timed by plain toppra on 3000 equal steps: within a percent of our ~150 points.
+    waypoints = random_path(np.random.default_rng(seed), 15)
+    path = BlendedPath(waypoints, 0.01)
+    gridpoints = np.linspace(*path.path_interval, 3001)
+    constraints = [JointVelocityConstraint(PANDA_VEL), JointAccelerationConstraint(PANDA_ACC)]
+    _, sd, _ = TOPPRA(constraints, path, gridpoints=gridpoints, solver_wrapper="seidel").compute_parameterization(0, 0)
+    fine = PathVelocityProfile.from_velocities(gridpoints, np.maximum(sd, 0.0)).duration
+    ours = time_optimal(waypoints, PANDA_VEL, PANDA_ACC, max_deviation=0.01).duration
+    assert ours == pytest.approx(fine, rel=0.01)
