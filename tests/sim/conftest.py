@@ -8,11 +8,12 @@ import numpy as np
 import pytest
 
 from graspplan.scene import load_scene
-from graspplan.timing import Segment, Trajectory, concatenate
+from graspplan.timing import Trajectory, concatenate, time_optimal
 
 BOX_SCENE = Path(__file__).with_name("box_on_table.yaml")
 CONTROL_RATE_HZ = 100.0
 LIFT_M = 0.10
+SPEED = 1.0  # fraction of the joint velocity and acceleration limits the test motions use
 
 
 @pytest.fixture(scope="session")
@@ -52,7 +53,8 @@ def grasp_trajectory(scene, T_world_grasp: np.ndarray, *, u_closed: np.ndarray |
                      pushes: bool = False) -> Trajectory:
     """transit -> approach -> close -> lift: from q_home to 10 cm back along the approach, in to
     the grasp pose of the tcp, close to the hand values ``u_closed`` (default: the pinch
-    pre-shape), then 10 cm straight up. Joint-space straight segments with min-jerk timing."""
+    pre-shape), then 10 cm straight up. Joint-space straight segments, each timed
+    time-optimally (toppra) within SPEED times the joint limits."""
     robot, hand = scene.robot, scene.robot.hand
     rng = np.random.default_rng(0)
     T_world_pre = T_world_grasp.copy()
@@ -66,26 +68,17 @@ def grasp_trajectory(scene, T_world_grasp: np.ndarray, *, u_closed: np.ndarray |
     q_grasp_closed = q_grasp.copy()
     q_grasp_closed[robot.hand_indices] = q_closed
     q_lift = robot.ik(T_world_lift, rng=rng, q_seed=q_grasp_closed, q_hand=q_closed)
+    v, a = robot.velocity_limits, robot.acceleration_limits
+
+    def timed(q_from, q_to, label):
+        return time_optimal([q_from, q_to], SPEED * v, SPEED * a, control_rate_hz=CONTROL_RATE_HZ, label=label)
+
     trajectory = concatenate([
-        min_jerk(robot.q_home, q_pre, 2.0, "transit"),
-        min_jerk(q_pre, q_grasp, 1.0, "approach"),
-        min_jerk(q_grasp, q_grasp_closed, 0.3, "close"),
-        min_jerk(q_grasp_closed, q_lift, 1.0, "lift"),
+        timed(robot.q_home, q_pre, "transit"),
+        timed(q_pre, q_grasp, "approach"),
+        timed(q_grasp, q_grasp_closed, "close"),
+        timed(q_grasp_closed, q_lift, "lift"),
     ])
     if not pushes:
         assert_target_untouched_until_close(scene, trajectory)
     return trajectory
-
-
-def min_jerk(q_from, q_to, duration_s: float, label: str) -> Trajectory:
-    """A rest-to-rest straight joint-space motion with the minimum-jerk time law, at CONTROL_RATE_HZ."""
-    t = np.linspace(0.0, duration_s, int(round(duration_s * CONTROL_RATE_HZ)) + 1)
-    s = t / duration_s
-    r = 10 * s**3 - 15 * s**4 + 6 * s**5
-    rd = (30 * s**2 - 60 * s**3 + 30 * s**4) / duration_s
-    rdd = (60 * s - 180 * s**2 + 120 * s**3) / duration_s**2
-    dq = np.asarray(q_to) - np.asarray(q_from)
-    return Trajectory(
-        t=t, q=q_from + np.outer(r, dq), qd=np.outer(rd, dq), qdd=np.outer(rdd, dq),
-        segments=(Segment(label, 0, t.size - 1),),
-    )
