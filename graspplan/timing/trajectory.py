@@ -8,7 +8,7 @@ import os
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -16,6 +16,9 @@ from numpy.typing import ArrayLike
 from graspplan.atomic import atomic_path
 from graspplan.errors import InputError
 from graspplan.timing.validation import as_float_array
+
+if TYPE_CHECKING:
+    from scipy.interpolate import CubicHermiteSpline
 
 CSV_MAGIC = "# graspplan trajectory v1"
 _LABEL_FORBIDDEN = set(",;:\n\r#")
@@ -134,7 +137,7 @@ class Trajectory:
         return q_spline(times), qd_spline(times), qdd
 
     @cached_property
-    def _splines(self):
+    def _splines(self) -> tuple[CubicHermiteSpline, CubicHermiteSpline]:
         # Imported here: scipy.interpolate takes about a second to import, and only sampling needs it.
         from scipy.interpolate import CubicHermiteSpline
 
