@@ -15,9 +15,9 @@ if TYPE_CHECKING:
 
 DAMPING = 0.02
 """Damping lambda of the least-squares step (m or rad): bounds the step near singularities."""
-MAX_STEP = 0.3
+MAX_STEP = 0.6
 """Largest change of any joint in one iteration (rad or m), so steps stay in the linear regime."""
-STALL_ITERATIONS = 25
+STALL_ITERATIONS = 15
 """Give up on a start when the error has not dropped by 1% over this many iterations."""
 
 
