@@ -4,8 +4,10 @@ Scores, each in [0, 1]:
 
 * quality: the grasp's epsilon_l1 over the best epsilon_l1 of the set (0 without force closure);
 * clearance: the mean of a hand term and an object term. The hand term is the smallest distance
-  from the hand to an obstacle at the grasp (closed fingers) and at ``approach_samples`` poses
-  back along the approach (pre-shape), over ``clearance_scale``, capped at 1. The object term is
+  from the hand to an obstacle at the grasp (closed fingers) and at the pre-grasp pose
+  ``approach_distance`` back along the approach (pre-shape), over ``clearance_scale``, capped at
+  1; a hand colliding at the grasp or at any of ``approach_samples`` poses along the approach
+  marks the grasp "hand_in_collision". The object term is
   the mean capped clearance of the object's surface points that face the side the hand comes from
   (outward normal within ``surface_cone_deg`` of the reversed approach direction): a grasp whose
   side of the object is crowded by obstacles scores low even if the hand itself fits;
@@ -61,8 +63,8 @@ class RankedGrasp:
         status: one of :data:`STATUSES` ("ok" = collision-free and reachable).
         T_world_tcp: (4, 4) the grasp centre in the world (z axis = approach direction).
         T_world_palm: (4, 4) the palm pose in the world.
-        hand_clearance: smallest hand-obstacle distance at the grasp and along the approach [m]
-            (<= 0 in collision).
+        hand_clearance: smallest hand-obstacle distance at the grasp and at the pre-grasp [m]
+            (0 when the hand collides at the grasp or anywhere along the approach).
         surface_clearance: mean clearance of the object surface points facing the hand [m].
         manipulability: Yoshikawa's measure at the IK solution (0 when unreachable).
         q: (n_dof,) arm + hand (pre-shape) configuration at the grasp; shape (0,) when unreachable.
@@ -219,12 +221,14 @@ class _IkSeeds:
         self.q.append(q)
 
 
+@functools.lru_cache(maxsize=4)
 def obstacle_world(scene):
     """A collision world over the scene's obstacles only (for hand-obstacle distances).
 
     The scene's own world counts the target as an obstacle, which makes every hand touching it
     look like a collision. Until the world offers distances without the target, the target is
-    moved far out of the way in a second world built from the same robot and obstacles.
+    moved far out of the way in a second world built from the same robot and obstacles (built
+    once per scene object and kept).
     """
     from graspplan.scene.collision import CollisionWorld
 
@@ -365,20 +369,25 @@ def grasp_set_preshape_u(grasp_set: GraspSet, hand, index: int) -> np.ndarray:
 
 
 def _hand_clearance(grasp_set, world, T_world_palm, approach_world, params: RankingParams) -> np.ndarray:
-    """Smallest hand-obstacle distance [m] at the grasp (closed) and along the approach (pre-shape)."""
+    """Smallest hand-obstacle distance [m] at the grasp (closed) and at the pre-grasp (pre-shape,
+    ``approach_distance`` back), 0 when the hand collides there or at any approach sample between.
+
+    Collision verdicts are a third of the cost of distances, and in clutter most grasps collide,
+    so each grasp is first checked for collision (at the grasp, then along the approach) and only
+    a free one gets the two distance queries.
+    """
     hand = world.hand
     steps = np.linspace(0.0, params.approach_distance, params.approach_samples + 1)[1:]
-    out = np.empty(len(grasp_set))
+    out = np.zeros(len(grasp_set))
     for i in range(len(grasp_set)):
-        d = world.hand_distance(T_world_palm[i], grasp_set.u[i])
+        if world.hand_in_collision(T_world_palm[i], grasp_set.u[i]):
+            continue
         u_pre = grasp_set_preshape_u(grasp_set, hand, i)
-        for s in steps:
-            if d <= 0:
-                break
-            T = T_world_palm[i].copy()
-            T[:3, 3] -= s * approach_world[i]
-            d = min(d, world.hand_distance(T, u_pre))
-        out[i] = d
+        poses = np.repeat(T_world_palm[i][None], len(steps), axis=0)
+        poses[:, :3, 3] -= steps[:, None] * approach_world[i]
+        if any(world.hand_in_collision(T, u_pre) for T in poses):
+            continue
+        out[i] = min(world.hand_distance(T_world_palm[i], grasp_set.u[i]), world.hand_distance(poses[-1], u_pre))
     return out
 
 

@@ -1,0 +1,177 @@
+"""Benchmark grasp-set synthesis and show that ranking pays off in clutter (Berenson et al. 2007).
+
+1. Synthesis speed, three-finger hand on the mug of the tabletop scene: hypotheses evaluated per
+   second on one core (in-process, CPU time, so other load on the machine does not count), and the
+   wall time of a fresh 1,000-hypothesis grasp set on 2 worker processes.
+2. Ranking time: the full ranking (quality, clearance, collision-free IK and manipulability) of
+   that set in the scene (median of repeats after a warm-up), also given per 1,000 grasps (linear
+   in the number of grasps).
+3. Tests to the first valid grasp, on the cluttered scenes (tabletop clutter, shelf, narrow bin):
+   per seed a random half of the scene's grasp set is taken, then grasps are tested completely
+   (force closure, closed hand against the obstacles, collision-free IK: ``check_grasp``) one by
+   one until one is valid, in ranked order (the cheap ranking without IK, its time included) and
+   in random order. Medians over scenes x seeds of the number of tests and the time.
+
+Last stdout line: one JSON object with ``ranked_tests_to_first_valid``,
+``random_tests_to_first_valid``, ``hypotheses_per_s``, ``grasp_set_build_s``, ``ranking_s`` and
+more; details go to experiments/results/bench_ranking.json.
+
+    python experiments/bench_ranking.py --quick
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from graspplan.grasps import ObjectModel, RankingParams, SynthesisParams, build_grasp_set, get_grasp_set, rank_grasps
+from graspplan.grasps.ranking import check_grasp, obstacle_world
+from graspplan.grasps.synthesis import HypothesisEvaluator, make_hypotheses
+from graspplan.scene import load_scene
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = Path(__file__).resolve().parent / "results"
+SCENES = ("tabletop_clutter", "shelf", "narrow_bin")
+SYNTHESIS_ROBOT = "panda_barrett"  # the three-finger hand the synthesis speed target is about
+RANKING_ROBOT = "panda_gripper"  # its compact jaws find valid grasps in all three scenes' clutter
+RANKING_REPEATS = 3
+
+
+def synthesis_rate(scene, count: int, chunk: int = 50) -> tuple[float, float]:
+    """Median hypotheses per CPU second and per wall second over chunks of ``chunk``, one core."""
+    obj = ObjectModel.from_scene_object(scene.target)
+    params = SynthesisParams(seed=1, max_hypotheses=count)
+    hyps = make_hypotheses(obj.mesh, scene.hand, params)
+    evaluator = HypothesisEvaluator(scene.robot, obj, params)
+    cpu_rates, wall_rates = [], []
+    for start in range(0, len(hyps), chunk):
+        part = hyps.take(slice(start, start + chunk))
+        wall, cpu = time.perf_counter(), time.process_time()
+        evaluator.evaluate(part)
+        cpu_rates.append(len(part) / (time.process_time() - cpu))
+        wall_rates.append(len(part) / (time.perf_counter() - wall))
+    return statistics.median(cpu_rates), statistics.median(wall_rates)
+
+
+def first_valid(order, grasp_set, scene, world, rng) -> tuple[int, bool]:
+    """Tests until the first valid grasp in ``order`` (all of them if none is valid)."""
+    for k, i in enumerate(order, start=1):
+        if check_grasp(grasp_set, int(i), scene, rng=rng, world=world).valid:
+            return k, True
+    return len(order), False
+
+
+def compare_orders(scene, grasp_set, seeds: int) -> list[dict]:
+    """Per seed: tests and seconds to the first valid grasp, ranked vs random order."""
+    world = obstacle_world(scene)
+    rows = []
+    for seed in range(seeds):
+        rng = np.random.default_rng(seed)
+        half = np.sort(rng.choice(len(grasp_set), size=max(1, len(grasp_set) // 2), replace=False))
+        subset = grasp_set.subset(half)
+
+        t0 = time.perf_counter()
+        ranking = rank_grasps(subset, scene, RankingParams(seed=seed, reachability="reach"))
+        ranked_tests, ranked_found = first_valid(
+            [g.index for g in ranking.grasps], subset, scene, world, np.random.default_rng(seed)
+        )
+        t1 = time.perf_counter()
+        random_tests, random_found = first_valid(
+            rng.permutation(len(subset)), subset, scene, world, np.random.default_rng(seed)
+        )
+        t2 = time.perf_counter()
+        rows.append({
+            "scene": scene.name, "seed": seed, "grasps": len(subset),
+            "ranked_tests": ranked_tests, "ranked_found": ranked_found, "ranked_s": t1 - t0,
+            "random_tests": random_tests, "random_found": random_found, "random_s": t2 - t1,
+        })
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="smaller sets, 20 seeds (under a minute)")
+    parser.add_argument("--seeds", type=int, default=None, help="seeds per scene (default 20 quick, 30 full)")
+    parser.add_argument(
+        "--cache-dir", default=str(RESULTS / "cache"),
+        help="grasp-set cache for the cluttered scenes (the timed 1,000-hypothesis set is always built fresh)",
+    )
+    args = parser.parse_args(argv)
+    seeds = args.seeds or (20 if args.quick else 30)
+    rate_count = 100 if args.quick else 400
+    set_size = 1000
+    scene_hypotheses = 600 if args.quick else 2000
+
+    scenes = {name: load_scene(ROOT / "envs" / "scenes" / f"{name}.yaml", robot=RANKING_ROBOT) for name in SCENES}
+    mug_scene = load_scene(ROOT / "envs" / "scenes" / "tabletop_clutter.yaml", robot=SYNTHESIS_ROBOT)
+    per_core, per_core_wall = synthesis_rate(mug_scene, rate_count)
+
+    t0 = time.perf_counter()
+    mug_set = build_grasp_set(
+        mug_scene.robot, ObjectModel.from_scene_object(mug_scene.target),
+        SynthesisParams(seed=0, n_normal=120, box_step=0.02, max_hypotheses=set_size), workers=2,
+    )
+    build_s = time.perf_counter() - t0
+
+    rank_grasps(mug_set, mug_scene, RankingParams(seed=0))  # warm-up: reach model, obstacle world
+    times = []
+    for _ in range(RANKING_REPEATS):
+        t0 = time.perf_counter()
+        full = rank_grasps(mug_set, mug_scene, RankingParams(seed=0))
+        times.append(time.perf_counter() - t0)
+    ranking_s = statistics.median(times)
+
+    rows = []
+    for name, scene in scenes.items():
+        cached = get_grasp_set(
+            scene.robot, ObjectModel.from_scene_object(scene.target),
+            SynthesisParams(seed=0, max_hypotheses=scene_hypotheses), cache_dir=args.cache_dir, workers=2,
+        )
+        if len(cached.grasp_set) == 0:
+            print(f"{name}: empty grasp set ({cached.grasp_set.reason})", file=sys.stderr)
+            continue
+        rows += compare_orders(scene, cached.grasp_set, seeds)
+    per_scene = {
+        name: {
+            "ranked_tests": statistics.median(r["ranked_tests"] for r in rows if r["scene"] == name),
+            "random_tests": statistics.median(r["random_tests"] for r in rows if r["scene"] == name),
+            "found_fraction": statistics.mean(r["ranked_found"] for r in rows if r["scene"] == name),
+        }
+        for name in sorted({r["scene"] for r in rows})
+    }
+
+    figures = {
+        "ranked_tests_to_first_valid": statistics.median(r["ranked_tests"] for r in rows),
+        "random_tests_to_first_valid": statistics.median(r["random_tests"] for r in rows),
+        "hypotheses_per_s": round(per_core, 1),
+        "grasp_set_build_s": round(build_s, 3),
+        "ranking_s": round(ranking_s, 3),
+        "ranked_time_to_first_valid_s": round(statistics.median(r["ranked_s"] for r in rows), 4),
+        "random_time_to_first_valid_s": round(statistics.median(r["random_s"] for r in rows), 4),
+        "ranked_found_fraction": sum(r["ranked_found"] for r in rows) / len(rows),
+        "random_found_fraction": sum(r["random_found"] for r in rows) / len(rows),
+        "hypotheses_per_wall_s_one_process": round(per_core_wall, 1),
+        "grasp_set_size": len(mug_set),
+        "grasp_set_hypotheses": mug_set.n_hypotheses,
+        "ranking_grasps": len(full),
+        "ranking_ik_calls": full.ik_calls,
+        "ranking_s_per_1000_grasps": round(ranking_s * 1000 / max(len(full), 1), 3),
+        "runs": len(rows),
+        "per_scene": per_scene,
+        "synthesis_robot": SYNTHESIS_ROBOT,
+        "ranking_robot": RANKING_ROBOT,
+    }
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    (RESULTS / "bench_ranking.json").write_text(json.dumps({"figures": figures, "runs": rows}, indent=1))
+    print(json.dumps(figures))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
