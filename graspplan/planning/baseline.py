@@ -155,7 +155,7 @@ def plan_ranked_rrtconnect(problem: GraspProblem, goals: Iterable[GraspGoal], *,
     except ValueError as exc:
         return unsolved(PlanStatus.INVALID_INPUT, str(exc))
     cspace = ConfigSpace(model.coordinate_names, model.lower, model.upper, problem.is_valid,
-                         resolution=params.resolution)
+                         resolution=params.resolution, is_valid_batch=problem.is_valid_batch)
     if not cspace.is_valid(x_start):
         return unsolved(PlanStatus.START_INVALID, "start configuration is outside the limits or in collision")
     held = HeldChecks(cspace, problem)

@@ -455,7 +455,7 @@ def plan_grasp_rrt(problem: GraspProblem, *, time_limit: float, seed: int,
         return PlanResult(status=PlanStatus.INVALID_INPUT, planner="grasp_rrt", joint_names=names, seed=seed,
                           message=str(exc))
     cspace = ConfigSpace(model.coordinate_names, model.lower, model.upper, problem.is_valid,
-                         resolution=params.resolution)
+                         resolution=params.resolution, is_valid_batch=problem.is_valid_batch)
     seed_ompl(seed)
     planner = GraspRRT(cspace, problem, params, np.random.default_rng(seed))
     pdef = ob.ProblemDefinition(cspace.si)

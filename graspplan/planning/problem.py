@@ -14,7 +14,7 @@ from typing import Protocol
 
 import numpy as np
 
-from graspplan.planning.space import ValidityFn
+from graspplan.planning.space import BatchValidityFn, ValidityFn
 
 
 class PlanningModel(Protocol):
@@ -100,6 +100,7 @@ class GraspProblem:
         evaluator: closes the hand and scores the grasp.
         x_start: start configuration, shape (n,); its hand coordinates are the pre-shape the arm
             moves with until the hand closes.
+        is_valid_batch: ``is_valid`` for many configurations at once, (m, n) -> bool (m,), or None.
         touches_target: True if a configuration collides with nothing but the target, and only
             with the hand: an approach that runs into it has arrived (Vahrenkamp et al. close the
             hand there). None: an approach arrives only within ``grasp_distance`` of the surface.
@@ -115,3 +116,4 @@ class GraspProblem:
     x_start: np.ndarray
     held_validity: Callable[[np.ndarray], ValidityFn] | None = None
     touches_target: ValidityFn | None = None
+    is_valid_batch: BatchValidityFn | None = None

@@ -46,6 +46,13 @@ class RobotPlanningModel:
         q[self.hand_indices] = self.hand.expand(x[self.n_arm :])
         return q
 
+    def full_q_batch(self, X: np.ndarray) -> np.ndarray:
+        """Full joint vectors (m, n_dof) of planning configurations X (m, n)."""
+        Q = np.tile(self._q_template, (len(X), 1))
+        Q[:, self.arm_indices] = X[:, : self.n_arm]
+        Q[:, self.hand_indices] = X[:, self.n_arm :] @ self.hand.coupling.T
+        return Q
+
     def x_of(self, q: np.ndarray) -> np.ndarray:
         """Planning coordinates (n,) of a full joint vector (hand coordinates by least squares)."""
         q = np.asarray(q, dtype=float)
@@ -196,6 +203,7 @@ def problem_from_scene(scene, *, preshape: str | None = None, lift: bool = True,
     return GraspProblem(
         model=model,
         is_valid=lambda x: not world.in_collision(full_q(x)),
+        is_valid_batch=lambda X: ~world.in_collision_batch(model.full_q_batch(X)),
         target=MeshTarget(scene.target),
         evaluator=HandGraspEvaluator(scene, model, **evaluator_options),
         x_start=x_start,

@@ -18,6 +18,9 @@ from ompl import base as ob
 ValidityFn = Callable[[np.ndarray], bool]
 """is_valid(x) -> bool for a planning configuration x of shape (n,): True if collision-free."""
 
+BatchValidityFn = Callable[[np.ndarray], np.ndarray]
+"""is_valid_batch(X) -> bool array (m,) for configurations X of shape (m, n)."""
+
 
 def check_configuration(x, n: int, what: str = "configuration") -> np.ndarray:
     """Return ``x`` as a finite float64 array of shape (n,), or raise ValueError naming ``what``."""
@@ -29,22 +32,55 @@ def check_configuration(x, n: int, what: str = "configuration") -> np.ndarray:
     return out
 
 
+def interpolate(x0: np.ndarray, x1: np.ndarray, step: float) -> np.ndarray:
+    """States from x0 (excluded) to x1 (included) at most ``step`` apart, shape (k, n)."""
+    k = max(1, math.ceil(float(np.linalg.norm(x1 - x0)) / step))
+    t = np.arange(1, k + 1)[:, None] / k
+    return x0 + t * (x1 - x0)
+
+
 class _CountingChecker:
     """The callable OMPL calls; holds no reference to OMPL objects, so no cycle through C++."""
 
-    __slots__ = ("is_valid", "dim", "count")
+    __slots__ = ("is_valid", "is_valid_batch", "dim", "count", "lower", "upper")
 
-    def __init__(self, is_valid: ValidityFn, dim: int):
+    def __init__(self, is_valid: ValidityFn, is_valid_batch: BatchValidityFn | None, dim: int,
+                 lower: np.ndarray, upper: np.ndarray):
         self.is_valid = is_valid
+        self.is_valid_batch = is_valid_batch
         self.dim = dim
         self.count = 0
+        self.lower, self.upper = lower, upper
 
     def check(self, x: np.ndarray) -> bool:
         self.count += 1
         return bool(self.is_valid(x))
 
+    def check_all(self, X: np.ndarray) -> bool:
+        """Whether every configuration of X (m, n) is within bounds and valid (batched if possible)."""
+        if not (np.all(X >= self.lower) and np.all(X <= self.upper)):
+            return False
+        if self.is_valid_batch is None:
+            return all(self.check(x) for x in X)
+        self.count += len(X)
+        return bool(np.all(self.is_valid_batch(X)))
+
     def __call__(self, state: ob.State) -> bool:
         return self.check(np.array(state[0 : self.dim]))
+
+
+class _BatchMotionValidator(ob.MotionValidator):
+    """Checks a motion's intermediate states in one batch (like OMPL's discrete validator, which
+    checks them one by one); holds the checker, not the space, so no cycle through C++."""
+
+    def __init__(self, si: ob.SpaceInformation, checker: _CountingChecker, resolution: float):
+        super().__init__(si)
+        self._checker, self._resolution = checker, resolution
+
+    def checkMotion(self, s1: ob.State, s2: ob.State) -> bool:  # noqa: N802 (OMPL's name)
+        dim = self._checker.dim
+        x0, x1 = np.array(s1[0:dim]), np.array(s2[0:dim])
+        return self._checker.check_all(interpolate(x0, x1, self._resolution))
 
 
 class ConfigSpace:
@@ -56,9 +92,12 @@ class ConfigSpace:
         is_valid: collision test of one configuration (bounds are checked here, not by it).
         resolution: largest joint-space step (Euclidean norm over all coordinates, rad) between two
             validity checks along a motion, > 0.
+        is_valid_batch: the same test for many configurations at once (faster per configuration);
+            if given, motions are checked with it, by OMPL and by :meth:`motion_valid` alike.
     """
 
-    def __init__(self, names: Sequence[str], lower, upper, is_valid: ValidityFn, *, resolution: float):
+    def __init__(self, names: Sequence[str], lower, upper, is_valid: ValidityFn, *, resolution: float,
+                 is_valid_batch: BatchValidityFn | None = None):
         self.names = tuple(names)
         n = len(self.names)
         if n == 0:
@@ -82,10 +121,12 @@ class ConfigSpace:
             self.space.setDimensionName(i, self.names[i])
         self.space.setBounds(bounds)
         self.si = ob.SpaceInformation(self.space)
-        self._checker = _CountingChecker(is_valid, n)
+        self._checker = _CountingChecker(is_valid, is_valid_batch, n, self.lower, self.upper)
         self.si.setStateValidityChecker(self._checker)
         # OMPL's resolution is a fraction of the space's maximum extent.
         self.si.setStateValidityCheckingResolution(min(1.0, self.resolution / self.space.getMaximumExtent()))
+        if is_valid_batch is not None:
+            self.si.setMotionValidator(_BatchMotionValidator(self.si, self._checker, self.resolution))
         self.si.setup()
 
     @property
@@ -121,14 +162,11 @@ class ConfigSpace:
 
     def interpolate(self, x0: np.ndarray, x1: np.ndarray, resolution: float | None = None) -> np.ndarray:
         """States from x0 (excluded) to x1 (included) at most ``resolution`` apart, shape (k, n)."""
-        step = self.resolution if resolution is None else resolution
-        k = max(1, math.ceil(float(np.linalg.norm(x1 - x0)) / step))
-        t = np.arange(1, k + 1)[:, None] / k
-        return x0 + t * (x1 - x0)
+        return interpolate(x0, x1, self.resolution if resolution is None else resolution)
 
     def motion_valid(self, x0: np.ndarray, x1: np.ndarray, resolution: float | None = None) -> bool:
         """Whether the straight joint-space motion x0 -> x1 is valid; x0 itself is not re-checked."""
-        return all(self.is_valid(x) for x in self.interpolate(x0, x1, resolution))
+        return self._checker.check_all(self.interpolate(x0, x1, resolution))
 
     def path_valid(self, waypoints: np.ndarray, resolution: float | None = None) -> bool:
         """Whether every waypoint (m, n) and every straight motion between them is valid."""

@@ -191,3 +191,31 @@ def test_params_are_validated():
         GraspRRTParams(p_grasp=1.5)
     with pytest.raises(ValueError, match="step_size: expected a finite value > 0"):
         GraspRRTParams(step_size=0.0)
+
+
+FRESH_PROCESS = """
+import json
+from graspplan.planning.grasp_rrt import GraspRRTParams, plan_grasp_rrt
+from tests.planning.planar_toy import make_problem
+
+def main():
+    params = GraspRRTParams(lift_direction=(0.0, 1.0, 0.0), lift_height=0.08)
+    result = plan_grasp_rrt(make_problem(), time_limit=10.0, seed=4, params=params)
+    print(json.dumps(result.path.tolist()))
+
+main()
+"""
+
+
+def test_same_seed_same_result_in_a_fresh_process_without_leak_warnings():
+    import json
+    import subprocess
+    import sys
+
+    _, here = solve(seed=4)
+    root = __file__.rsplit("/tests/", 1)[0]
+    done = subprocess.run([sys.executable, "-c", FRESH_PROCESS], capture_output=True, text=True, cwd=root,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    np.testing.assert_array_equal(np.array(json.loads(done.stdout.strip().splitlines()[-1])), here.path)
+    assert "leaked" not in done.stderr

@@ -74,3 +74,20 @@ def test_bad_construction_names_the_field(kwargs, message):
     args.update(kwargs)
     with pytest.raises(ValueError, match=message):
         ConfigSpace(**args)
+
+
+def test_batched_motion_checks_agree_with_single_checks_in_numpy_and_ompl():
+    def wall_batch(X):
+        return ~((np.abs(X[:, 0]) < 0.02) & (X[:, 1] > -0.5))
+
+    single = make_space()
+    batched = ConfigSpace(("a", "b"), [-1.0, -1.0], [1.0, 1.0], wall, resolution=0.01, is_valid_batch=wall_batch)
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        a, b = rng.uniform(-1, 1, 2), rng.uniform(-1, 1, 2)
+        expected = single.motion_valid(a, b)
+        assert batched.motion_valid(a, b) == expected
+        assert batched.si.checkMotion(batched.to_state(a), batched.to_state(b)) == expected
+    before = batched.checks
+    batched.motion_valid(np.array([-0.5, -0.9]), np.array([0.5, -0.9]))
+    assert batched.checks - before == 100  # one per interpolated state

@@ -1,0 +1,107 @@
+"""The planners' Protocols on a real robot in a shipped scene (tabletop clutter, three-finger hand)."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import graspplan
+from graspplan.planning.motion import plan_motion
+from graspplan.planning.result import PlanStatus
+from graspplan.planning.scene_problem import problem_from_scene, required_contacts
+from graspplan.planning.space import ConfigSpace
+
+SCENE = Path(__file__).resolve().parents[2] / "envs" / "scenes" / "tabletop_clutter.yaml"
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return graspplan.load_scene(SCENE, robot="panda_barrett")
+
+
+@pytest.fixture(scope="module")
+def problem(scene):
+    return problem_from_scene(scene, preshape="spherical")
+
+
+def test_planning_coordinates_expand_to_the_full_joint_vector_and_back(scene, problem):
+    model = problem.model
+    assert model.coordinate_names[: model.n_arm] == tuple(scene.robot.joint_names[i] for i in scene.robot.arm_indices)
+    assert len(model.coordinate_names) == model.n_arm + scene.hand.n_actuated
+    rng = np.random.default_rng(0)
+    x = rng.uniform(model.lower, model.upper)
+    q = model.full_q(x)
+    assert q.shape == (scene.robot.n_dof,)
+    np.testing.assert_allclose(model.x_of(q), x, atol=1e-9)
+    np.testing.assert_allclose(q[scene.robot.hand_indices], scene.hand.expand(x[model.n_arm :]))
+    np.testing.assert_allclose(model.tcp_pose(x), scene.robot.tool_pose(q, frame="tcp"))
+
+
+def test_tcp_jacobian_matches_finite_differences(problem):
+    model = problem.model
+    x = problem.x_start + 0.1
+    J = model.tcp_jacobian(x)
+    eps = 1e-6
+    for i in range(model.n_arm):
+        dx = np.zeros_like(x)
+        dx[i] = eps
+        dp = (model.tcp_pose(x + dx)[:3, 3] - model.tcp_pose(x - dx)[:3, 3]) / (2 * eps)
+        np.testing.assert_allclose(J[:3, i], dp, atol=1e-6)
+
+
+def test_target_closest_point_is_on_the_mesh_and_nearer_than_its_vertices(scene, problem):
+    p = problem.target.center + np.array([0.0, 0.0, 0.3])
+    c = problem.target.closest_point(p)
+    mesh = scene.target.mesh_world
+    assert np.linalg.norm(c - p) <= np.min(np.linalg.norm(mesh.vertices - p, axis=1)) + 1e-9
+    assert abs(mesh.nearest.signed_distance(c[None])[0]) < 1e-6
+
+
+def test_start_is_valid_and_the_preshape_is_applied(scene, problem):
+    assert problem.is_valid(problem.x_start)
+    np.testing.assert_allclose(problem.x_start[problem.model.n_arm :], scene.hand.preshapes["spherical"])
+    assert problem.evaluator.required_contacts == required_contacts(scene.hand) == 3
+
+
+def test_touching_the_target_only_with_the_hand_counts_as_arrival(scene, problem):
+    model = problem.model
+    # Put the tcp on the object's centre, hand open: the hand overlaps the target (and maybe more).
+    T = np.eye(4)
+    T[:3, :3] = np.diag([1.0, -1.0, -1.0])  # approach straight down
+    T[:3, 3] = problem.target.center + np.array([0.0, 0.0, 0.06])
+    rng = np.random.default_rng(1)
+    q = scene.robot.ik(T, rng=rng, q_seed=scene.q_start, q_hand=scene.hand.expand(scene.hand.preshapes["open"]))
+    x = model.x_of(q)
+    pairs = scene.collision.colliding_pairs(q)
+    only_hand_on_target = bool(pairs) and all(
+        "mug" in p and (set(p) - {"mug"}) <= set(scene.hand.link_names) for p in pairs)
+    assert problem.touches_target(x) == only_hand_on_target
+    assert not problem.touches_target(problem.x_start)  # collision-free: nothing touched
+
+
+def test_rrtconnect_motion_on_the_real_scene_is_densely_collision_free(scene, problem):
+    model = problem.model
+    space = ConfigSpace(model.coordinate_names, model.lower, model.upper, problem.is_valid, resolution=0.05)
+    goal = problem.x_start.copy()
+    goal[0] += 1.2  # swing the arm to the side, past the clutter
+    goal[1] += 0.5
+    assert problem.is_valid(goal)
+    plan = plan_motion(space, problem.x_start, goal, time_limit=20.0, seed=0)
+    assert plan.status is PlanStatus.SOLVED, plan.message
+    np.testing.assert_allclose(plan.waypoints[-1], goal, atol=1e-9)
+    world = scene.collision
+    for a, b in zip(plan.waypoints[:-1], plan.waypoints[1:]):
+        k = max(2, int(np.ceil(np.linalg.norm(b - a) / 0.005)))
+        for t in np.linspace(0.0, 1.0, k):
+            assert not world.in_collision(model.full_q(a + t * (b - a)))
+
+
+def test_batched_validity_agrees_with_single_checks(problem):
+    model = problem.model
+    rng = np.random.default_rng(2)
+    X = problem.x_start + rng.normal(scale=0.6, size=(40, len(problem.x_start)))
+    X = np.clip(X, model.lower, model.upper)
+    np.testing.assert_allclose(model.full_q_batch(X), [model.full_q(x) for x in X])
+    single = np.array([problem.is_valid(x) for x in X])
+    assert 0 < single.sum() < len(X)  # both outcomes occur
+    np.testing.assert_array_equal(problem.is_valid_batch(X), single)
