@@ -11,7 +11,9 @@ divided by a bound on how fast the finger's points move, so it cannot pass throu
 and needs few steps (a dozen, typically). The contact is read from fcl's nearest points, projected
 onto the object mesh (trimesh) for the point and the face normal. Fingers that share an actuator
 (the two jaws of a parallel gripper) close together and stop when the first of them touches.
-A finger stops as a whole at its first contact (no breakaway of distal joints).
+When a link touches, the actuators that move it stop and the finger's other closing actuators go
+on (a fully actuated finger wraps its distal links around the object); coupled joints stay coupled,
+so a Barrett finger stops as a whole (no breakaway).
 """
 
 from __future__ import annotations
@@ -158,6 +160,8 @@ class Hand:
         self._shapes = tuple(s for s in robot.collision_shapes if s.link in self._link_index)
         self._fcl = tuple(fcl_geometry(s) for s in self._shapes)
         self._reach = self._reach_bounds(urdf)
+        # (n_shapes, n_actuated): which actuators move each shape
+        self._moved_by = (self._reach > 0).astype(float) @ (self.coupling != 0) > 0
 
     def _reach_bounds(self, urdf: UrdfRobot) -> np.ndarray:
         """(n_shapes, n_hand_joints): for each shape and each joint that moves it, a bound on the
@@ -256,11 +260,10 @@ class Hand:
         stopped = [False] * len(self.fingers)
         contacts: list[HandContact] = []
         for group in self._finger_groups():
-            direction = self.fingers[group[0]].closing_direction
             shapes = [i for i, s in enumerate(self._shapes) if any(s.link in self.fingers[k].link_names for k in group)]
-            t, touching = self._close_group(T_world_palm, u0, direction, shapes, obj, obj_mesh, T_world_obj,
-                                            max_steps, resolution)
-            u_final = u_final + t * direction
+            u_end, touching = self._close_group(T_world_palm, u0, self.fingers[group[0]].closing_direction, shapes,
+                                                obj, obj_mesh, T_world_obj, max_steps, resolution)
+            u_final += u_end - u0  # groups move disjoint actuators
             for k in group:
                 for link in self.fingers[k].link_names:
                     on_link = [touch for touch in touching if self._shapes[touch[0]].link == link]
@@ -271,9 +274,26 @@ class Hand:
         return ClosingResult(u_final, self.coupling @ u_final, tuple(contacts), tuple(stopped))
 
     def _close_group(self, T_world_palm, u0, direction, shapes, obj, obj_mesh, T_world_obj, max_steps, resolution):
-        """Advance u = u0 + t * direction from t = 0 until a shape's gap to the object is below
-        ``resolution`` or t reaches the actuator limits. Returns t and, per touching shape, (shape
-        index, gap, object point (3,) world, approach direction (3,) world)."""
+        """Close one finger group from u0 (GraspIt!'s auto-grasp): advance along ``direction``; when
+        links touch, stop the actuators that move them and go on with the others (the distal joints
+        of a fully actuated finger keep curling), until nothing moves. Returns the final u and the
+        touching shapes as (shape index, gap, object point (3,) world, approach (3,) world)."""
+        u, touching = u0, []
+        while True:
+            u, touched = self._advance(T_world_palm, u, direction, shapes, obj, obj_mesh, T_world_obj,
+                                       max_steps, resolution)
+            touching += touched
+            if not touched:
+                return u, touching
+            frozen = self._moved_by[[i for i, *_ in touched]].any(axis=0)
+            direction = np.where(frozen, 0.0, direction)
+            shapes = [i for i in shapes if np.any(self._moved_by[i] & (direction != 0))]
+            if not shapes:
+                return u, touching
+
+    def _advance(self, T_world_palm, u0, direction, shapes, obj, obj_mesh, T_world_obj, max_steps, resolution):
+        """Move u = u0 + t * direction from t = 0 until a shape's gap to the object is below
+        ``resolution`` or t reaches the actuator limits. Returns u there and the touching shapes."""
         moving = direction != 0
         room = np.where(direction[moving] > 0, self.u_upper[moving] - u0[moving], self.u_lower[moving] - u0[moving])
         t_max = max(float(np.min(room / direction[moving])), 0.0)
@@ -298,12 +318,12 @@ class Hand:
                     p_link, p_object = _nearest_points(result, shape, T_world_link, obj_mesh, T_world_obj)
                     touching.append((i, float(gaps[k]), p_object, p_object - p_link))
             if touching:
-                return t, touching
+                return u0 + t * direction, touching
             if t >= t_max:
-                return t_max, []
+                return u0 + t_max * direction, []
             t = min(t + float(np.min(gaps / speed)), t_max)
         log.debug("closing stopped after %d steps without contact (gap %.2g m)", max_steps, float(np.min(gaps)))
-        return t, []
+        return u0 + t * direction, []
 
     def _contact(self, touch, obj_mesh, T_world_obj, link: str, finger: str) -> HandContact:
         """Contact of one link from (shape, gap, object point, approach): the point projected onto

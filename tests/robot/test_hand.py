@@ -200,3 +200,19 @@ def test_allegro_power_grasp_of_a_ball_at_the_tcp():
         assert link_distance(robot, c.link, result.u, T_world_palm, c.position) < 1e-3
     grasp = analyze([c.to_grasp_contact(friction=0.5) for c in result.contacts], center_of_mass=T_world_obj[:3, 3])
     assert grasp.force_closure
+
+
+def test_allegro_finger_wraps_after_its_proximal_link_touches():
+    """GraspIt!-style closing: the actuator moving a touching link stops, the distal ones go on."""
+    from graspplan.robot import load_robot
+
+    hand = load_robot("panda_allegro").hand
+    rod = trimesh.creation.cylinder(radius=0.008, height=0.2, sections=32)
+    T_world_rod = pose([0.03, 0.0, 0.045], [np.pi / 2, 0.0, 0.0])  # across the fingers, near the knuckles
+    result = hand.close_until_contact(np.eye(4), hand.preshapes["open"], rod, T_world_rod)
+    flex1, flex2, flex3 = (hand.actuated_names.index(f"index_flex{k}") for k in (1, 2, 3))
+    index_links = {c.link for c in result.contacts if c.finger == "index"}
+    assert "link_1.0" in index_links and len(index_links) >= 2
+    # the proximal joint stopped early, the middle one went on until its link touched too
+    assert result.u[flex1] < 0.5 < result.u[flex2]
+    assert result.u[flex3] == pytest.approx(hand.u_upper[flex3])  # nothing stopped the last joint
