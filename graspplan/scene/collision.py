@@ -117,6 +117,45 @@ class _MovingSet:
     self_pairs: np.ndarray
 
 
+@dataclass(frozen=True, eq=False)
+class _Query:
+    """What one kind of query checks: some moving shapes, their scene pairs and self pairs.
+
+    Attributes:
+        rows: (r,) moving-set indices of the shapes taking part.
+        env_mask: (r, n_static) scene pairs checked.
+        pairs: (p, 2) moving-set indices of the self pairs checked; a, b: (p,) their positions in rows.
+        sphere_reach2: (p,) squared sum of the pair's bounding-sphere radii [m^2].
+        capsule_reach: (p,) sum of the pair's capsule radii [m]; exact: (p,) both capsule-exact.
+    """
+
+    rows: np.ndarray
+    env_mask: np.ndarray
+    pairs: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
+    sphere_reach2: np.ndarray
+    capsule_reach: np.ndarray
+    exact: np.ndarray
+
+    @classmethod
+    def build(cls, moving: _MovingSet, rows, pairs) -> _Query:
+        rows = np.asarray(rows, dtype=int)
+        pairs = np.asarray(pairs, dtype=int).reshape(-1, 2)
+        position = {int(r): n for n, r in enumerate(rows)}
+        i, j = pairs[:, 0], pairs[:, 1]
+        return cls(
+            rows=rows,
+            env_mask=moving.env_mask[rows],
+            pairs=pairs,
+            a=np.array([position[int(x)] for x in i], dtype=int),
+            b=np.array([position[int(x)] for x in j], dtype=int),
+            sphere_reach2=(moving.radius[i] + moving.radius[j]) ** 2,
+            capsule_reach=moving.capsule_radius[i] + moving.capsule_radius[j],
+            exact=moving.capsule_exact[i] & moving.capsule_exact[j],
+        )
+
+
 class CollisionWorld:
     """Collision and distance queries of a robot in a scene.
 
@@ -264,13 +303,12 @@ class CollisionWorld:
             env_mask=env_mask,
             self_pairs=np.array(self_pairs, dtype=int).reshape(-1, 2),
         )
+        self._robot_query = _Query.build(self._moving, np.arange(len(names)), self._moving.self_pairs)
         hand_rows = [i for i, n in enumerate(shapes.links) if n in self._hand_links]
-        self._hand_rows = np.array(hand_rows, dtype=int)
         self._hand_link_row = np.array([self.hand.link_names.index(shapes.links[i]) for i in hand_rows], dtype=int)
         hand_set = set(hand_rows)
-        self._hand_self_pairs = np.array(
-            [p for p in self._robot_pairs if p[0] in hand_set and p[1] in hand_set], dtype=int
-        ).reshape(-1, 2)
+        hand_pairs = [p for p in self._robot_pairs if p[0] in hand_set and p[1] in hand_set]
+        self._hand_query = _Query.build(self._moving, hand_rows, hand_pairs)
 
     # ----- core: candidate pairs and narrow phase -----
 
@@ -279,56 +317,49 @@ class CollisionWorld:
         mv = self._moving
         return T_world_links[:, mv.link_index] @ mv.T_link_shape
 
-    def _candidates(self, T_shapes: np.ndarray, rows: np.ndarray, self_pairs: np.ndarray):
-        """The broad phase.
+    def _candidates(self, T_shapes: np.ndarray, query: _Query):
+        """The broad phase for shapes at T_shapes (m, r, 4, 4), in the order of ``query.rows``.
 
         Returns:
-            env (m, len(rows), n_static): scene pairs whose bounds overlap; own (m, p): self pairs
-            whose bounds overlap and need fcl; decided (m, p): self pairs of two capsule-exact
-            shapes that collide; a, b (p,): positions of the self pairs' shapes in ``rows``.
+            env (m, r, n_static): scene pairs whose bounds overlap; own (m, p): self pairs whose
+            bounds overlap and need fcl; decided (m, p): self pairs of two capsule-exact shapes
+            that collide.
         """
-        mv = self._moving
+        mv, rows = self._moving, query.rows
         # bounding-sphere centres and capsule ends in the world, one batched product
         local = np.stack([mv.centre_shape[rows], mv.capsule_a[rows], mv.capsule_b[rows]], axis=-1)
-        world = T_shapes[..., :3, :3] @ local + T_shapes[..., :3, 3:]  # (m, k, 3, 3): columns
+        world = T_shapes[..., :3, :3] @ local + T_shapes[..., :3, 3:]  # (m, r, 3, 3): columns
         centres = world[..., 0]
-        env = (self._static.box_distance(centres) <= mv.radius[rows, None]) & mv.env_mask[rows]
-        if len(self_pairs):
-            position = {r: n for n, r in enumerate(rows)}
-            a = np.array([position[i] for i in self_pairs[:, 0]], dtype=int)
-            b = np.array([position[j] for j in self_pairs[:, 1]], dtype=int)
+        env = (self._static.box_distance(centres) <= mv.radius[rows, None]) & query.env_mask
+        m, n_pairs = len(T_shapes), len(query.pairs)
+        own = np.zeros((m, n_pairs), dtype=bool)
+        decided = np.zeros((m, n_pairs), dtype=bool)
+        if n_pairs:
             # spheres first (cheap), then capsules only where the spheres overlap
-            ca, cb = centres[:, a], centres[:, b]
-            d2 = np.sum((ca - cb) ** 2, axis=-1)
-            near_c, near_p = np.nonzero(d2 <= (mv.radius[self_pairs[:, 0]] + mv.radius[self_pairs[:, 1]]) ** 2)
-            ends_a, ends_b = world[..., 1], world[..., 2]
+            a, b = query.a, query.b
+            d2 = np.sum((centres[:, a] - centres[:, b]) ** 2, axis=-1)
+            near_c, near_p = np.nonzero(d2 <= query.sphere_reach2)
             ia, ib = a[near_p], b[near_p]
             gap = segment_distances(
-                ends_a[near_c, ia], ends_b[near_c, ia], ends_a[near_c, ib], ends_b[near_c, ib]
+                world[near_c, ia, :, 1], world[near_c, ia, :, 2], world[near_c, ib, :, 1], world[near_c, ib, :, 2]
             )
-            reach = mv.capsule_radius[self_pairs[near_p, 0]] + mv.capsule_radius[self_pairs[near_p, 1]]
-            exact = mv.capsule_exact[self_pairs[near_p, 0]] & mv.capsule_exact[self_pairs[near_p, 1]]
-            m, n_pairs = len(T_shapes), len(self_pairs)
-            own = np.zeros((m, n_pairs), dtype=bool)
-            decided = np.zeros((m, n_pairs), dtype=bool)
+            reach, exact = query.capsule_reach[near_p], query.exact[near_p]
             overlap = gap <= reach
             own[near_c, near_p] = overlap & ~exact
             decided[near_c, near_p] = overlap & exact & (gap <= reach - 2 * SPHERE_PAD_M)
-        else:
-            a = b = np.zeros(0, dtype=int)
-            own = decided = np.zeros((len(T_shapes), 0), dtype=bool)
-        return env, own, decided, a, b
+        return env, own, decided
 
     def _place(self, row: int, T: np.ndarray) -> fcl.CollisionObject:
         return set_pose(self._moving.fcl_objects[row], T)
 
-    def _narrow(self, T_shapes, rows, self_pairs, *, first_only: bool):
+    def _narrow(self, T_shapes: np.ndarray, query: _Query, *, first_only: bool):
         """Run fcl on candidate pairs.
 
         Returns:
             (hit (m,) bool, pairs: list of (config, name_a, name_b)).
         """
-        env, own, decided, a, b = self._candidates(T_shapes, rows, self_pairs)
+        env, own, decided = self._candidates(T_shapes, query)
+        rows, self_pairs, a, b = query.rows, query.pairs, query.a, query.b
         hit = decided.any(axis=1)
         names = self._moving.names
         found: list[tuple[int, str, str]] = [
@@ -365,8 +396,7 @@ class CollisionWorld:
         """Collision verdicts (m,) bool for configurations Q (m, n_dof): environment + self."""
         T_shapes = self._robot_shape_poses(Q)
         self.collision_checks += len(T_shapes)
-        rows = np.arange(len(self._moving.names))
-        return self._narrow(T_shapes, rows, self._moving.self_pairs, first_only=True)[0]
+        return self._narrow(T_shapes, self._robot_query, first_only=True)[0]
 
     def in_collision(self, q: np.ndarray) -> bool:
         """Whether configuration q (n_dof,) touches the scene, the target or itself."""
@@ -375,19 +405,19 @@ class CollisionWorld:
     def colliding_pairs(self, q: np.ndarray) -> tuple[tuple[str, str], ...]:
         """Every colliding (link or attached object, object or link) pair at q, sorted, unique."""
         T_shapes = self._robot_shape_poses(np.asarray(q, dtype=float)[None])
-        rows = np.arange(len(self._moving.names))
-        _, found = self._narrow(T_shapes, rows, self._moving.self_pairs, first_only=False)
+        _, found = self._narrow(T_shapes, self._robot_query, first_only=False)
         return tuple(sorted({(x, y) for _, x, y in found}))
 
-    def _min_distance(self, T_shapes: np.ndarray, rows: np.ndarray) -> float:
-        """Minimum distance [m] of the given moving shapes (one configuration) to the static set.
+    def _min_distance(self, T_shapes: np.ndarray, query: _Query) -> float:
+        """Minimum distance [m] of the query's shapes at T_shapes (r, 4, 4) to the static set.
 
-        Negative (minus the deepest fcl penetration) or 0 when in collision.
+        Negative (minus the deepest fcl penetration) or 0 when in collision. Pairs are visited in
+        order of their bound-based lower bound and the search stops once that exceeds the best.
         """
-        mv, static = self._moving, self._static
+        mv, static, rows = self._moving, self._static, query.rows
         centres = np.einsum("kij,kj->ki", T_shapes[:, :3, :3], mv.centre_shape[rows]) + T_shapes[:, :3, 3]
         lower = self._static.box_distance(centres) - mv.radius[rows, None]
-        lower = np.where(mv.env_mask[rows], lower, np.inf)
+        lower = np.where(query.env_mask, lower, np.inf)
         best = np.inf
         request = fcl.DistanceRequest(enable_signed_distance=True)
         collide_request = fcl.CollisionRequest(num_max_contacts=16, enable_contact=True)
@@ -416,7 +446,7 @@ class CollisionWorld:
         included. In collision the value is minus the deepest penetration fcl reports (or 0).
         """
         T_shapes = self._robot_shape_poses(np.asarray(q, dtype=float)[None])[0]
-        return self._min_distance(T_shapes, np.arange(len(self._moving.names)))
+        return self._min_distance(T_shapes, self._robot_query)
 
     def clearance(self, points_world: np.ndarray) -> np.ndarray:
         """Distance [m] from each point (m, 3) to the nearest obstacle (the target excluded); 0 inside."""
@@ -448,21 +478,21 @@ class CollisionWorld:
 
     def _hand_shape_poses(self, T_world_palm: np.ndarray, u_hand: np.ndarray) -> np.ndarray:
         T_links = self.hand.link_transforms(np.asarray(u_hand, dtype=float), np.asarray(T_world_palm, dtype=float))
-        return T_links[self._hand_link_row] @ self._moving.T_link_shape[self._hand_rows]
+        return T_links[self._hand_link_row] @ self._moving.T_link_shape[self._hand_query.rows]
 
     def hand_in_collision(self, T_world_palm: np.ndarray, u_hand: np.ndarray) -> bool:
         """Whether the hand alone, palm at T_world_palm (4, 4) with hand coordinates u_hand
         (n_actuated,), touches the scene (the target too, except fingers while closing) or itself."""
         T_shapes = self._hand_shape_poses(T_world_palm, u_hand)[None]
         self.collision_checks += 1
-        return bool(self._narrow(T_shapes, self._hand_rows, self._hand_self_pairs, first_only=True)[0][0])
+        return bool(self._narrow(T_shapes, self._hand_query, first_only=True)[0][0])
 
     def hand_colliding_pairs(self, T_world_palm: np.ndarray, u_hand: np.ndarray) -> tuple[tuple[str, str], ...]:
         """Every colliding pair of the floating hand (see :meth:`hand_in_collision`)."""
         T_shapes = self._hand_shape_poses(T_world_palm, u_hand)[None]
-        _, found = self._narrow(T_shapes, self._hand_rows, self._hand_self_pairs, first_only=False)
+        _, found = self._narrow(T_shapes, self._hand_query, first_only=False)
         return tuple(sorted({(x, y) for _, x, y in found}))
 
     def hand_distance(self, T_world_palm: np.ndarray, u_hand: np.ndarray) -> float:
         """Minimum distance [m] of the floating hand to the scene (as :meth:`distance`)."""
-        return self._min_distance(self._hand_shape_poses(T_world_palm, u_hand), self._hand_rows)
+        return self._min_distance(self._hand_shape_poses(T_world_palm, u_hand), self._hand_query)
