@@ -33,7 +33,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from rich.console import Console
-    from rich.progress import Progress
     from rich.table import Table
 
     from graspplan.errors import InputError
@@ -44,14 +43,7 @@ def run(args: argparse.Namespace) -> int:
     job = load_job(args.file, robot=args.robot, workers=args.workers)
     show_progress = sys.stderr.isatty() if args.progress is None else args.progress
     if show_progress:
-        # auto_refresh off: no refresh thread while worker processes are forked
-        with Progress(console=Console(stderr=True), auto_refresh=False, transient=True) as bar:
-            task = bar.add_task("grasp hypotheses", total=None)
-
-            def progress(done: int, total: int) -> None:
-                bar.update(task, completed=done, total=total, refresh=True)
-
-            outcome = run_grasps_job(job, cache_dir=args.cache_dir, progress=progress)
+        outcome = _run_with_progress_bar(job, args.cache_dir, run_grasps_job)
     else:
         outcome = run_grasps_job(job, cache_dir=args.cache_dir)
     json_path, csv_path = write_outputs(outcome, args.out)
@@ -75,3 +67,26 @@ def run(args: argparse.Namespace) -> int:
         console.print(table)
     console.print(f"wrote {json_path} and {csv_path}")
     return 0
+
+
+def _run_with_progress_bar(job, cache_dir, run_grasps_job):
+    """Run the job with a progress bar on stderr, started on the first report: worker processes are
+    forked before it, so they inherit no live display (and no refresh thread, auto-refresh is off)."""
+    from rich.console import Console
+    from rich.progress import Progress
+
+    bar = Progress(console=Console(stderr=True), auto_refresh=False, transient=True)
+    task = None
+
+    def progress(done: int, total: int) -> None:
+        nonlocal task
+        if task is None:
+            bar.start()
+            task = bar.add_task("grasp hypotheses", total=total)
+        bar.update(task, completed=done, refresh=True)
+
+    try:
+        return run_grasps_job(job, cache_dir=cache_dir, progress=progress)
+    finally:
+        if task is not None:
+            bar.stop()
