@@ -4,7 +4,7 @@ import pytest
 from graspplan.errors import InputError
 from graspplan.timing import BlendedPath, polyline_distance
 
-from .conftest import random_path
+from .common import random_path
 
 
 def test_right_angle_corner_worked_example():

@@ -4,7 +4,7 @@ import pytest
 from graspplan.errors import InputError
 from graspplan.timing import Segment, Trajectory, check_limits, concatenate, jerk_limited, time_optimal
 
-from .conftest import PANDA_ACC, PANDA_JERK, PANDA_VEL, SLACK, random_path
+from .common import PANDA_ACC, PANDA_JERK, PANDA_VEL, SLACK, random_path
 
 
 def grasp_motion():

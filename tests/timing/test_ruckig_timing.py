@@ -7,7 +7,7 @@ import ruckig
 from graspplan.errors import InputError
 from graspplan.timing import check_limits, jerk_limited, limit_ratios, polyline_distance, stop
 
-from .conftest import PANDA_ACC, PANDA_JERK, PANDA_VEL, SLACK
+from .common import PANDA_ACC, PANDA_JERK, PANDA_VEL, SLACK
 
 
 def distance_from_line(q, start, goal):

@@ -8,7 +8,7 @@ from graspplan.errors import InputError
 from graspplan.timing import BlendedPath, check_limits, limit_ratios, polyline_distance, time_optimal
 from graspplan.timing.toppra_timing import IntervalVelocityConstraint, PathVelocityProfile, _optimal_profile, _sample
 
-from .conftest import PANDA_ACC, PANDA_VEL, SLACK, random_path
+from .common import PANDA_ACC, PANDA_VEL, SLACK, random_path
 
 
 def test_one_joint_trapezoid_worked_example():
