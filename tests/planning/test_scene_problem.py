@@ -105,3 +105,27 @@ def test_batched_validity_agrees_with_single_checks(problem):
     single = np.array([problem.is_valid(x) for x in X])
     assert 0 < single.sum() < len(X)  # both outcomes occur
     np.testing.assert_array_equal(problem.is_valid_batch(X), single)
+
+
+def test_grasp_rrt_grasps_the_mug_with_a_densely_collision_free_plan(scene, problem):
+    from graspplan.planning.grasp_rrt import GraspRRTParams, plan_grasp_rrt
+
+    params = GraspRRTParams(aim="center", random_roll=True, grasp_distance=0.06, resolution=0.04)
+    result = plan_grasp_rrt(problem, time_limit=20.0, seed=2, params=params)
+    assert result.status is PlanStatus.SOLVED, result.message
+    assert [s.name for s in result.segments] == ["transit", "approach", "close", "lift"]
+    grasp = result.grasp
+    assert grasp.force_closure and grasp.n_contacts >= 3 and grasp.epsilon > 0
+    world = scene.collision
+    for name in ("transit", "approach"):
+        waypoints = result.segment(name).waypoints
+        for a, b in zip(waypoints[:-1], waypoints[1:]):
+            k = max(2, int(np.ceil(np.linalg.norm(b - a) / 0.005)))
+            assert not world.in_collision_batch(a + np.linspace(0.0, 1.0, k)[:, None] * (b - a)).any()
+    # The lift, re-checked with the mug attached where the closed hand holds it.
+    held = problem.held_validity(problem.model.x_of(grasp.q_closed))
+    lift = result.segment("lift").waypoints
+    assert all(held(problem.model.x_of(q)) for q in lift)
+    p0 = scene.robot.tool_pose(lift[0])[:3, 3]
+    p1 = scene.robot.tool_pose(lift[-1])[:3, 3]
+    np.testing.assert_allclose(p1 - p0, [0.0, 0.0, params.lift_height], atol=2e-3)
