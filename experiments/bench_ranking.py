@@ -3,9 +3,9 @@
 1. Synthesis speed, three-finger hand on the mug of the tabletop scene: hypotheses evaluated per
    second on one core (in-process, CPU time, so other load on the machine does not count), and the
    wall time of a fresh 1,000-hypothesis grasp set on 2 worker processes.
-2. Ranking time: the full ranking (quality, clearance, collision-free IK and manipulability) of
-   that set in the scene (median of repeats after a warm-up), also given per 1,000 grasps (linear
-   in the number of grasps).
+2. Ranking time: the full ranking (quality, clearance, collision-free IK and manipulability) in
+   the scene (median of repeats after a warm-up): of that set with --quick (also scaled to 1,000
+   grasps, linear in the number of grasps), of 1,000 grasps of a larger set otherwise.
 3. Tests to the first valid grasp, on the cluttered scenes (tabletop clutter, shelf, narrow bin):
    per seed a random half of the scene's grasp set is taken, then grasps are tested completely
    (force closure, closed hand against the obstacles, collision-free IK: ``check_grasp``) one by
@@ -119,11 +119,20 @@ def main(argv: list[str] | None = None) -> int:
     )
     build_s = time.perf_counter() - t0
 
-    rank_grasps(mug_set, mug_scene, RankingParams(seed=0))  # warm-up: reach model, obstacle world
+    ranking_set = mug_set
+    if not args.quick:
+        # time the ranking on 1,000 real grasps: a larger set that keeps non-closure grasps too
+        big = get_grasp_set(
+            mug_scene.robot, ObjectModel.from_scene_object(mug_scene.target),
+            SynthesisParams(seed=2, n_normal=400, require_force_closure=False, max_hypotheses=5000),
+            cache_dir=args.cache_dir, workers=2,
+        ).grasp_set
+        ranking_set = big.subset(np.arange(min(1000, len(big))))
+    rank_grasps(ranking_set, mug_scene, RankingParams(seed=0))  # warm-up: reach model, obstacle world
     times = []
     for _ in range(RANKING_REPEATS):
         t0 = time.perf_counter()
-        full = rank_grasps(mug_set, mug_scene, RankingParams(seed=0))
+        full = rank_grasps(ranking_set, mug_scene, RankingParams(seed=0))
         times.append(time.perf_counter() - t0)
     ranking_s = statistics.median(times)
 

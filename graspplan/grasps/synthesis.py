@@ -4,12 +4,18 @@ For each hypothesis (see :mod:`graspplan.grasps.hypotheses`), in the object fram
 
 1. place the hand in its pre-shape well behind the aimed-at surface point and move it along the
    approach direction until it touches the object (conservative advancement: a translation no
-   longer than the current distance cannot penetrate), then back off by the standoff;
-2. close every finger until contact (``Hand.close_until_contact``);
-3. reject the grasp if the palm touches the object, if opening the fingers by ``relax`` does not
-   clear the object (the fingers penetrate rather than touch) or if the hand hits itself;
+   longer than the current distance cannot penetrate; the distance to the object's convex hull,
+   a cheap lower bound, drives the steps until the hull is reached), then back off by the standoff;
+2. close every finger until contact (``Hand.close_until_contact``); a coupled parallel-jaw hand is
+   first centred on the object like a compliant wrist, and a finger that touched nothing is left at
+   its pre-shape;
+3. reject the grasp if the palm touches the object, if the hand hits itself, or if opening the
+   fingers by ``relax`` does not clear the object (the fingers penetrate rather than touch);
 4. turn the contacts into grasp-analysis contacts with the object's friction and evaluate them
-   (force closure, epsilon_l1, volume, smallest singular value, isotropy).
+   (force closure, epsilon_l1, volume, smallest singular value, isotropy), one torque scale for
+   the whole set. Contact normals come from the separation of the slightly opened finger and the
+   object, so edge and vertex contacts get the normal a finger can push along; two-finger hands
+   use soft-finger contacts at the centroid of each pad's contact patch (:mod:`.pads`).
 
 Everything is geometric (python-fcl), no physics. Hypotheses are generated once in the calling
 process from the seed; workers only evaluate them, in chunks whose results are reassembled in

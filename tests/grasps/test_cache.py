@@ -1,4 +1,3 @@
-import numpy as np
 import trimesh
 
 from graspplan.grasps.cache import CACHE_ENV, content_key, load_or_build, mesh_digest, resolve_cache_dir
