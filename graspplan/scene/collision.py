@@ -1,10 +1,16 @@
 """The collision world: the robot (and an attached object) against the scene and itself, on fcl.
 
-Every query runs in two phases. A numpy broad phase, vectorised over configurations, bounds each
-robot shape by a sphere and each scene object by its oriented box and drops every pair whose
-bounds are apart (exact-conservative: a dropped pair cannot touch). fcl's narrow phase then
-decides the remaining pairs, stopping at the first contact when only a verdict is asked. An fcl
-broadphase manager over the static scene answers point-clearance queries.
+Every query runs in two phases. A numpy broad phase, vectorised over configurations, drops every
+pair whose bounds are apart (exact-conservative: a dropped pair cannot touch): robot shapes are
+bounded by spheres against the oriented bounding boxes of scene objects, and by spheres, then
+capsules, against each other (two shapes that are exactly capsules or spheres are decided right
+there). fcl's narrow phase then decides the remaining pairs, stopping at a configuration's first
+contact when only a verdict is asked. An fcl broadphase manager (dynamic AABB tree) over the
+obstacles answers point-clearance queries.
+
+Mesh objects are fcl BVH surfaces, as pybullet's static triangle meshes are: a robot shape lying
+wholly inside a mesh object, touching none of its triangles, is not reported. Primitives and
+robot shapes are solids.
 
 The moving set is the robot's collision shapes plus, while an object is attached, that object
 (rigidly fixed to the palm). Pairs that are checked:
@@ -17,7 +23,6 @@ The moving set is the robot's collision shapes plus, while an object is attached
 
 from __future__ import annotations
 
-import logging
 from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from typing import Iterator
@@ -25,8 +30,9 @@ from typing import Iterator
 import fcl
 import numpy as np
 
-from graspplan.scene.acm import AllowedCollisionMatrix, acm_for, shape_pairs
+from graspplan.errors import SceneError
 from graspplan.robot.geometry import fcl_transform
+from graspplan.scene.acm import AllowedCollisionMatrix, acm_for, shape_pairs
 from graspplan.scene.geometry import fcl_object_geometry
 from graspplan.scene.objects import SceneObject
 from graspplan.scene.shapes import (
@@ -37,8 +43,6 @@ from graspplan.scene.shapes import (
     segment_distances,
     set_pose,
 )
-
-log = logging.getLogger(__name__)
 
 _POINT_RADIUS_M = 1e-9  # a point as an fcl sphere
 CAPSULE_KINDS = ("sphere", "capsule")  # shapes that are exactly their bounding capsule
@@ -233,15 +237,15 @@ class CollisionWorld:
         The attached target is checked against the obstacles and the arm links, not the hand's.
         """
         T = np.asarray(T_palm_obj, dtype=float)
-        if T.shape != (4, 4):
-            raise ValueError(f"T_palm_obj must be (4, 4), got {T.shape}")
+        if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+            raise SceneError(f"expected a finite (4, 4) transform, got shape {T.shape}", field="T_palm_obj")
         self._T_palm_attached = T.copy()
         self._rebuild()
 
     def detach(self, q: np.ndarray | None = None) -> None:
         """Release the target: placed where the palm holds it at ``q``, or back at its start pose."""
         if self._T_palm_attached is None:
-            raise ValueError("no object is attached")
+            raise SceneError("no object is attached", field="detach")
         if q is not None:
             T_world_palm = self.robot.link_transforms(np.asarray(q, dtype=float))[self._palm_index]
             self._T_world_target = T_world_palm @ self._T_palm_attached
@@ -387,7 +391,7 @@ class CollisionWorld:
     def _robot_shape_poses(self, Q: np.ndarray) -> np.ndarray:
         Q = np.asarray(Q, dtype=float)
         if Q.ndim != 2 or Q.shape[1] != self.robot.n_dof:
-            raise ValueError(f"expected configurations of shape (m, {self.robot.n_dof}), got {Q.shape}")
+            raise SceneError(f"expected configurations of shape (m, {self.robot.n_dof}), got {Q.shape}", field="q")
         return self._moving_poses(self.robot.link_transforms_batch(Q))
 
     # ----- robot queries -----

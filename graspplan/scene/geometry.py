@@ -9,7 +9,7 @@ import trimesh
 from graspplan.robot.geometry import fcl_transform
 from graspplan.scene.objects import SceneObject
 
-_OVERLAP_SAMPLES = 2000
+_OVERLAP_SAMPLES = 600
 
 
 def fcl_object_geometry(obj: SceneObject) -> fcl.CollisionGeometry:

@@ -6,6 +6,7 @@ import logging
 import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -15,6 +16,9 @@ from graspplan.scene.collision import CollisionWorld
 from graspplan.scene.objects import SceneObject, build_object, transform_from_pose
 from graspplan.scene.geometry import penetration_depth
 from graspplan.scene.schema import SceneSpec
+
+if TYPE_CHECKING:
+    from graspplan.robot import Hand, RobotModel
 
 log = logging.getLogger(__name__)
 
@@ -39,8 +43,8 @@ class Scene:
 
     name: str
     path: Path
-    robot: object
-    hand: object
+    robot: RobotModel
+    hand: Hand
     target: SceneObject
     obstacles: tuple[SceneObject, ...]
     collision: CollisionWorld
@@ -90,7 +94,9 @@ def load_scene(path: str | os.PathLike, robot: str | None = None) -> Scene:
     try:
         robot_model = load_robot(robot_name, T_world_base=transform_from_pose(spec.base))
     except RobotError as exc:
-        raise RobotError(exc.message, source=path, field="robot" if robot is None else None) from None
+        # keep the robot's own file and field (e.g. a missing URDF named in the robot spec)
+        detail = str(exc) if exc.source else exc.message
+        raise RobotError(detail, source=path, field="robot" if robot is None else None) from None
     q_start = _check_q_start(spec.q_start, robot_model, path)
     world = CollisionWorld(robot_model, obstacles, target)
     if world.in_collision(q_start):

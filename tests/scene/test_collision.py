@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 import trimesh
 
+from graspplan.errors import SceneError
 from graspplan.scene.acm import pair_collisions, random_configurations, shape_pairs
 from graspplan.scene.pybullet_mirror import PybulletMirror
 
@@ -179,9 +180,15 @@ def test_attached_object_moves_with_the_palm(tabletop):
     assert not world.in_collision(tabletop.q_start)
 
 
-def test_detach_without_attach_is_an_error(tabletop):
-    with pytest.raises(ValueError, match="no object is attached"):
-        tabletop.collision.detach()
+def test_bad_calls_are_scene_errors(tabletop):
+    world = tabletop.collision
+    with pytest.raises(SceneError, match="detach: no object is attached"):
+        world.detach()
+    with pytest.raises(SceneError, match=r"T_palm_obj: expected a finite \(4, 4\) transform"):
+        world.attach(np.eye(3))
+    with pytest.raises(SceneError, match=r"q: expected configurations of shape \(m, 9\)"):
+        world.in_collision(np.zeros(7))
+    assert not world.attached
 
 
 def test_acm(shipped_scene, robot_name):

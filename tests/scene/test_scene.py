@@ -20,6 +20,12 @@ MINIMAL = {
 }
 
 
+def _robot_spec(name):
+    from graspplan.robot.registry import spec_path_of
+
+    return spec_path_of(name)
+
+
 def _write(tmp_path, data, name="scene.yaml"):
     path = tmp_path / name
     path.write_text(yaml.safe_dump(data))
@@ -79,6 +85,16 @@ def test_base_pose_places_the_robot(tmp_path):
 def test_unknown_robot_names_file_field_and_choices(tmp_path):
     path = _write(tmp_path, _variant(robot="ur5_magic"))
     with pytest.raises(RobotError, match=r"scene\.yaml: robot: unknown robot 'ur5_magic'; available robots: .*panda_gripper"):
+        graspplan.load_scene(path)
+
+
+def test_missing_urdf_names_scene_robot_spec_and_field(tmp_path):
+    spec = yaml.safe_load(_robot_spec("panda_gripper").read_text())
+    spec["urdf"] = {"file": "missing/panda.urdf"}
+    robot_path = tmp_path / "my_panda.yaml"
+    robot_path.write_text(yaml.safe_dump(spec))
+    path = _write(tmp_path, _variant(robot=str(robot_path)))
+    with pytest.raises(RobotError, match=r"scene\.yaml: robot: .*my_panda\.yaml: urdf.*panda\.urdf"):
         graspplan.load_scene(path)
 
 
