@@ -56,7 +56,12 @@ class GraspRRTParams:
         aim: "surface": the hypothesis is the closest surface point (Vahrenkamp et al.); "center":
             the object centre, so the hand closes around the object.
         random_roll: turn the hand to a random roll about its approach axis on each hypothesis
-            (False keeps the roll of the tree node the approach starts from).
+            (False keeps the roll of the tree node the approach starts from; a planar arm, which
+            cannot roll, needs False).
+
+    The defaults (aim at the centre, random roll, closing within 6 cm, 0.04 rad resolution) are
+    the ones that worked for the Panda with the three-finger hand in the spherical pre-shape on the
+    tabletop scene (9 of 10 seeds within 5 s, median 0.4 s, measured on a shared 2-core machine).
         position_tolerance: the approach has reached its target within this distance, m.
         direction_bins: number of approach-direction bins on the sphere around the object.
         min_epsilon: smallest epsilon a grasp may have (unit-free, >= 0).
@@ -67,14 +72,14 @@ class GraspRRTParams:
 
     p_grasp: float = 0.1
     step_size: float = 0.3
-    resolution: float = 0.02
+    resolution: float = 0.04
     limits: StepLimits = StepLimits()
     approach_steps: int = 150
     near_radius: float = 0.35
-    grasp_distance: float = 0.02
+    grasp_distance: float = 0.06
     approach_depth: float = 0.0
-    aim: str = "surface"
-    random_roll: bool = False
+    aim: str = "center"
+    random_roll: bool = True
     position_tolerance: float = 1e-3
     direction_bins: int = 32
     min_epsilon: float = 0.0

@@ -10,7 +10,10 @@ from graspplan.planning.space import ConfigSpace
 
 from .planar_toy import TARGET, make_problem
 
-PARAMS = GraspRRTParams(lift_direction=(0.0, 1.0, 0.0), lift_height=0.08)
+# The planar arm cannot roll, and its toy hand closes on the disc from the surface (Vahrenkamp's
+# closest-point hypothesis).
+PARAMS = GraspRRTParams(lift_direction=(0.0, 1.0, 0.0), lift_height=0.08, aim="surface", random_roll=False,
+                        grasp_distance=0.02, resolution=0.02)
 
 
 def solve(seed=0, **changes):
@@ -199,8 +202,8 @@ from graspplan.planning.grasp_rrt import GraspRRTParams, plan_grasp_rrt
 from tests.planning.planar_toy import make_problem
 
 def main():
-    params = GraspRRTParams(lift_direction=(0.0, 1.0, 0.0), lift_height=0.08)
-    result = plan_grasp_rrt(make_problem(), time_limit=10.0, seed=4, params=params)
+    from tests.planning.test_grasp_rrt import PARAMS
+    result = plan_grasp_rrt(make_problem(), time_limit=10.0, seed=4, params=PARAMS)
     print(json.dumps(result.path.tolist()))
 
 main()
@@ -219,3 +222,24 @@ def test_same_seed_same_result_in_a_fresh_process_without_leak_warnings():
     assert done.returncode == 0, done.stderr
     np.testing.assert_array_equal(np.array(json.loads(done.stdout.strip().splitlines()[-1])), here.path)
     assert "leaked" not in done.stderr
+
+
+def test_approach_frame_is_a_rotation_with_the_approach_axis_and_the_roll_reference():
+    from graspplan.planning.grasp_rrt import approach_frame
+
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        z = rng.normal(size=3)
+        z /= np.linalg.norm(z)
+        ref = rng.normal(size=3)
+        R = approach_frame(z, ref)
+        np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-12)
+        assert np.linalg.det(R) == pytest.approx(1.0)
+        np.testing.assert_allclose(R[:, 2], z)
+        assert np.dot(R[:, 0], ref) > 0 and abs(np.dot(np.cross(z, ref), R[:, 0])) < 1e-12
+    np.testing.assert_array_equal(approach_frame(np.array([0.0, 0.0, 1.0]), None), [0.0, 0.0, 1.0])
+
+
+def test_unknown_aim_is_rejected():
+    with pytest.raises(ValueError, match="aim: expected 'surface' or 'center'"):
+        GraspRRTParams(aim="middle")
