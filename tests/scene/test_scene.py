@@ -160,3 +160,34 @@ def test_duplicate_names_are_rejected(tmp_path):
 
 def test_shipped_files_are_the_ones_tested(scenes_dir):
     assert sorted(p.stem for p in scenes_dir.glob("*.yaml")) == sorted(["narrow_bin", "shelf", "tabletop_clutter"])
+
+
+APPROACH = {"tabletop_clutter": [0.0, 0.0, -1.0], "shelf": [1.0, 0.0, 0.0], "narrow_bin": [0.0, 0.0, -1.0]}
+
+
+def _tcp_pose_before(p_world, approach, standoff):
+    """Tool pose with its z axis along ``approach``, ``standoff`` metres before point p_world."""
+    z = np.asarray(approach, dtype=float)
+    x = np.cross([0.0, 0.0, 1.0], z) if abs(z[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    x /= np.linalg.norm(x)
+    T = np.eye(4)
+    T[:3, :3] = np.column_stack([x, np.cross(z, x), z])
+    T[:3, 3] = np.asarray(p_world) - standoff * z
+    return T
+
+
+def test_target_is_reachable_collision_free(shipped_scene, scene_name, robot_name):
+    """A pre-grasp 10 cm before the target's centre (from above, or from the shelf's open front)
+    has a collision-free IK solution with the hand open: the scene can be planned in."""
+    scene = shipped_scene(scene_name, robot_name)
+    robot, world = scene.robot, scene.collision
+    centre = scene.target.mesh_world.bounds.mean(axis=0)
+    T = _tcp_pose_before(centre, APPROACH[scene_name], 0.10)
+    q = robot.ik(
+        T,
+        rng=np.random.default_rng(0),
+        q_hand=scene.hand.expand(scene.hand.preshapes["open"]),
+        is_valid=lambda q: not world.in_collision(q),
+    )
+    assert not world.in_collision(q)
+    np.testing.assert_allclose(robot.tool_pose(q)[:3, 3], T[:3, 3], atol=1e-3)
