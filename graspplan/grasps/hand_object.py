@@ -79,8 +79,8 @@ class HandObjectChecker:
         return self._cached_T
 
     def distance_lower_bound(self, which: np.ndarray | None = None) -> float:
-        """A lower bound [m] on :meth:`distance`: the distance to the object's convex hull (cheap,
-        convex against convex), which contains the object."""
+        """A lower bound [m] on :meth:`distance` (to fcl's GJK tolerance, ~1e-6 m): the distance to
+        the object's convex hull (cheap, convex against convex), which contains the object."""
         return float(min(self._hull_distances(which), default=np.inf))
 
     def distance(self, which: np.ndarray | None = None) -> float:

@@ -48,8 +48,12 @@ log = logging.getLogger(__name__)
 DEFAULT_FRICTION = 0.5
 DEFAULT_TORSIONAL_FRICTION = 0.005  # [m], a soft pad's contact patch radius times mu, roughly
 MAX_WORKERS = 2
+# Part of the cache key: bump it whenever a change here changes the grasps a set would hold,
+# so stale cached sets are rebuilt rather than served.
+SYNTHESIS_VERSION = 1
 # Conservative advancement stops after this many steps (grazing approaches converge slowly).
 _MAX_ADVANCE_STEPS = 60
+_GJK_TOL = 1e-6  # [m] accuracy of fcl distances (GJK)
 
 ProgressCallback = Callable[[int, int], None]
 
@@ -280,7 +284,7 @@ class HypothesisEvaluator:
                 d = self.checker.distance()
             if d < self.params.approach_tol:
                 return travel
-            travel += d
+            travel += d - _GJK_TOL  # the distances hold to the GJK tolerance: never overshoot
             if travel > limit:
                 return None
         return travel  # still approaching slowly (grazing): close from here
@@ -505,6 +509,7 @@ def get_grasp_set(
     resolved = _with_param_friction(obj, params)
     key_params = {
         **params.cache_dict(),
+        "synthesis_version": SYNTHESIS_VERSION,
         "friction": resolved.friction,
         "torsional_friction": resolved.torsional_friction,
         "center_of_mass": np.asarray(resolved.center_of_mass, float).round(12).tolist(),

@@ -1,0 +1,61 @@
+import numpy as np
+import pytest
+import trimesh
+
+from graspplan.grasps.hand_object import HandObjectChecker
+
+from conftest import hand_points_obj  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def checker(barrett, box_mesh):
+    return HandObjectChecker(barrett, box_mesh)
+
+
+def _palm_above(height):
+    """Palm frame looking down (-z) at the box from ``height`` above its centre."""
+    T = np.eye(4)
+    T[:3, :3] = np.diag([1.0, -1.0, -1.0])
+    T[2, 3] = height
+    return T
+
+
+def test_distance_agrees_with_sampled_hand_points_and_bounds_it(checker, barrett, box_mesh):
+    u = barrett.hand.preshapes["wide"]
+    for height in (0.35, 0.3, 0.28):
+        T = _palm_above(height)
+        checker.place(u, T)
+        d = checker.distance()
+        # independent: closest distance of dense hand surface samples to the box (a sample can
+        # only be farther than the true closest point, by at most the sample spacing)
+        _, sampled, _ = trimesh.proximity.closest_point(box_mesh, hand_points_obj(barrett, u, T, samples=2000))
+        assert d <= sampled.min() + 1e-9 and sampled.min() - d < 3e-3
+        # a lower bound to fcl's GJK tolerance, and equal here since the box is its own hull
+        assert checker.distance_lower_bound() == pytest.approx(d, abs=1e-6)
+
+
+def test_touching_and_distance_zero_once_the_hand_overlaps(checker, barrett):
+    u = barrett.hand.preshapes["wide"]
+    checker.place(u, _palm_above(0.1))  # the palm cylinder reaches 7 cm down, past the top at 6 cm
+    assert checker.touching() and checker.distance() == 0.0
+
+
+def test_separation_gives_the_normal_a_finger_pushes_along_at_an_edge(barrett):
+    # a capsule finger link beside a box's vertical edge, off both faces: the push direction is
+    # diagonal (from the link towards the edge), not the normal of either face
+    box = trimesh.creation.box(extents=(0.04, 0.04, 0.12))
+    checker = HandObjectChecker(barrett, box)
+    hand = barrett.hand
+    u = hand.preshapes["wide"]
+    T = np.eye(4)
+    T_palm_link = hand.link_transforms(u, np.eye(4))[hand.link_names.index("bh_f3_prox")]
+    # put the f3 proximal link's axis 1 cm out from the (+x, +y) edge along the diagonal
+    target = np.array([0.02, 0.02, 0.0]) + 0.01 * np.array([1.0, 1.0, 0.0]) / np.sqrt(2) + np.array(
+        [0.0095, 0.0095, 0.0]) / np.sqrt(2)
+    T[:3, 3] = target - (T_palm_link[:3, 3] + 0.035 * T_palm_link[:3, 2])
+    checker.place(u, T)
+    p_link, p_obj, gap = checker.separation("bh_f3_prox")
+    assert np.allclose(p_obj[:2], [0.02, 0.02], atol=1e-6)  # the object point is on the edge
+    normal = (p_obj - p_link) / gap
+    assert np.allclose(normal, [-1 / np.sqrt(2), -1 / np.sqrt(2), 0.0], atol=2e-2)  # not a face normal
+    assert gap == pytest.approx(0.01, abs=1e-4)
