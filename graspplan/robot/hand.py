@@ -297,32 +297,45 @@ class Hand:
         moving = direction != 0
         room = np.where(direction[moving] > 0, self.u_upper[moving] - u0[moving], self.u_lower[moving] - u0[moving])
         t_max = max(float(np.min(room / direction[moving])), 0.0)
-        # Bound on how fast (m per unit t) any point of each shape moves along the closing motion.
+        # Bound on how fast (m per unit t) any point of each shape moves along the closing motion;
+        # shapes this motion does not move cannot come into contact.
         speed = self._reach[shapes] @ np.abs(self.coupling @ direction)
+        shapes, speed = [i for i, v in zip(shapes, speed) if v > 0], speed[speed > 0]
+        if not shapes:
+            return u0, []
         objects = [fcl.CollisionObject(self._fcl[i], fcl.Transform()) for i in shapes]
         request = fcl.DistanceRequest(enable_nearest_points=True)
+        # Lower bounds on each shape's gap: exact where fcl was asked, else the last exact gap less
+        # the most the shape can have moved since. Only shapes that may decide the next step (or
+        # may touch) are asked again, which saves most distance queries.
+        bound = np.zeros(len(shapes))
         t = 0.0
         for _ in range(max_steps):
             poses = self.link_transforms(u0 + t * direction, T_world_palm)
-            gaps, touching = np.empty(len(shapes)), []
-            for k, (i, o) in enumerate(zip(shapes, objects)):
+            horizon = bound / speed
+            ask = (bound <= resolution) | (horizon <= 2.0 * np.min(horizon))
+            touching = []
+            for k in np.flatnonzero(ask):
+                i, o = shapes[k], objects[k]
                 shape = self._shapes[i]
                 T_world_link = poses[self._link_index[shape.link]]
                 o.setTransform(fcl_transform(T_world_link @ shape.T_link_shape))
                 result = fcl.DistanceResult()
-                gaps[k] = fcl.distance(o, obj, request, result)
-                if gaps[k] <= 0:  # overlapping (only possible at the pre-shape)
+                bound[k] = fcl.distance(o, obj, request, result)
+                if bound[k] <= 0:  # overlapping (only possible at the pre-shape)
                     depth, p_object = _penetration_point(o, obj, shape, T_world_link)
                     touching.append((i, depth, p_object, np.zeros(3)))
-                elif gaps[k] <= resolution:
+                elif bound[k] <= resolution:
                     p_link, p_object = _nearest_points(result, shape, T_world_link, obj_mesh, T_world_obj)
-                    touching.append((i, float(gaps[k]), p_object, p_object - p_link))
+                    touching.append((i, float(bound[k]), p_object, p_object - p_link))
             if touching:
                 return u0 + t * direction, touching
             if t >= t_max:
                 return u0 + t_max * direction, []
-            t = min(t + float(np.min(gaps / speed)), t_max)
-        log.debug("closing stopped after %d steps without contact (gap %.2g m)", max_steps, float(np.min(gaps)))
+            step = min(float(np.min(bound / speed)), t_max - t)
+            bound -= speed * step
+            t += step
+        log.debug("closing stopped after %d steps without contact (gap >= %.2g m)", max_steps, float(np.min(bound)))
         return u0 + t * direction, []
 
     def _contact(self, touch, obj_mesh, T_world_obj, link: str, finger: str) -> HandContact:
