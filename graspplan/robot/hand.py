@@ -99,7 +99,18 @@ class ClosingResult:
 
 
 class Hand:
-    """The hand of a RobotModel (``robot.hand``); see the module docstring."""
+    """The hand of a RobotModel (``robot.hand``); see the module docstring.
+
+    Attributes:
+        name, palm_link: the hand's name and the link its fingers hang from.
+        joint_names: the hand joints, in the order of ``q[robot.hand_indices]``.
+        link_names: the palm and every link below it (rows of :meth:`link_transforms`).
+        actuated_names, n_actuated, u_lower, u_upper: the actuated coordinates u and their limits.
+        coupling: (len(joint_names), n_actuated) with q_hand = coupling @ u.
+        fingers: the fingers, each with its links and closing direction in u.
+        preshapes: name -> u (n_actuated,), at least "open", "wide" and "pinch".
+        T_palm_tcp: (4, 4) the grasp centre frame in the palm frame (z = approach direction).
+    """
 
     def __init__(self, spec: HandSpec, spec_path: Path, urdf: UrdfRobot, robot: RobotModel, T_palm_tcp: np.ndarray):
         self.name = spec.name
