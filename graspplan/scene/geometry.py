@@ -6,24 +6,30 @@ import fcl
 import numpy as np
 import trimesh
 
-from graspplan.robot.geometry import fcl_transform
+from graspplan.robot.geometry import LinkShape, fcl_geometry, fcl_transform
 from graspplan.scene.objects import SceneObject
 
 _OVERLAP_SAMPLES = 600
 
 
-def fcl_object_geometry(obj: SceneObject) -> fcl.CollisionGeometry:
-    """The object's fcl geometry: the exact primitive if it is one, else a BVH over its mesh."""
+def object_shape(obj: SceneObject) -> tuple[str, tuple[float, ...]]:
+    """How an object is modelled for collision: (kind, params).
+
+    kind is the primitive's kind, "convex" for a convex mesh (a solid), or "mesh" for any other
+    mesh (a BVH surface). fcl and the pybullet mirror both follow this.
+    """
     if obj.primitive is not None:
-        kind, p = obj.primitive.kind, obj.primitive.params
-        if kind == "box":
-            return fcl.Box(*p)
-        if kind == "sphere":
-            return fcl.Sphere(p[0])
-        if kind == "cylinder":
-            return fcl.Cylinder(p[0], p[1])
-        return fcl.Capsule(p[0], p[1])
-    return bvh_from_mesh(obj.mesh)
+        return obj.primitive.kind, obj.primitive.params
+    return ("convex" if obj.mesh.is_convex else "mesh"), ()
+
+
+def fcl_object_geometry(obj: SceneObject) -> fcl.CollisionGeometry:
+    """The object's fcl geometry in its frame: primitives and convex meshes as the robot's shapes
+    are (:func:`graspplan.robot.geometry.fcl_geometry`), other meshes as a BVH."""
+    kind, params = object_shape(obj)
+    if kind == "mesh":
+        return bvh_from_mesh(obj.mesh)
+    return fcl_geometry(LinkShape(obj.name, -1, kind, params, obj.mesh, np.eye(4)))
 
 
 def bvh_from_mesh(mesh: trimesh.Trimesh) -> fcl.BVHModel:

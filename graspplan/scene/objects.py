@@ -17,6 +17,7 @@ import numpy as np
 import trimesh
 
 from graspplan.errors import SceneError
+from graspplan.robot.geometry import primitive_mesh
 from graspplan.scene.schema import BoxSpec, CapsuleSpec, CylinderSpec, MeshSpec, ObjectSpec, PoseSpec, SphereSpec
 
 log = logging.getLogger(__name__)
@@ -100,20 +101,6 @@ def resolve_mesh_path(path: str, base_dir: str | os.PathLike | None) -> Path:
     return resolved
 
 
-def primitive_mesh(primitive: Primitive) -> trimesh.Trimesh:
-    """The primitive as a watertight triangle mesh in its own frame."""
-    kind, p = primitive.kind, primitive.params
-    if kind == "box":
-        return trimesh.creation.box(extents=p)
-    if kind == "sphere":
-        return trimesh.creation.icosphere(subdivisions=3, radius=p[0])
-    if kind == "cylinder":
-        return trimesh.creation.cylinder(radius=p[0], height=p[1], sections=32)
-    if kind == "capsule":
-        return trimesh.creation.capsule(radius=p[0], height=p[1], count=[32, 32])
-    raise ValueError(f"unknown primitive kind {kind!r}")
-
-
 def primitive_from_spec(spec: BoxSpec | SphereSpec | CylinderSpec | CapsuleSpec) -> Primitive:
     if isinstance(spec, BoxSpec):
         return Primitive("box", tuple(float(e) for e in spec.extents))
@@ -186,7 +173,7 @@ def build_object(spec: ObjectSpec, *, base_dir=None, source=None, field: str = "
         mesh, description = load_mesh(spec.mesh, base_dir=base_dir, source=source, field=f"{field}.mesh")
     else:
         primitive = primitive_from_spec(spec.primitive)
-        mesh = primitive_mesh(primitive)
+        mesh = primitive_mesh(primitive.kind, primitive.params)
         description = f"primitive {primitive.kind} {list(primitive.params)}"
     center_of_mass = np.asarray(mesh.center_mass, dtype=float) if primitive is None else np.zeros(3)
     return SceneObject(

@@ -13,11 +13,14 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from graspplan.scene.geometry import object_shape
+
 # pybullet reports a contact distance for pairs closer than this query threshold [m].
 _QUERY_DISTANCE_M = 0.0
 
 
-def _collision_shape(pybullet, client: int, kind: str, params, mesh, *, static: bool) -> int:
+def _collision_shape(pybullet, client: int, kind: str, params, mesh) -> int:
+    """A pybullet collision shape: a primitive, a convex hull ("convex") or a static triangle mesh."""
     if kind == "box":
         return pybullet.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[0.5 * e for e in params], physicsClientId=client)
     if kind == "sphere":
@@ -31,7 +34,7 @@ def _collision_shape(pybullet, client: int, kind: str, params, mesh, *, static: 
             pybullet.GEOM_CAPSULE, radius=params[0], height=params[1], physicsClientId=client
         )
     vertices = np.asarray(mesh.vertices, dtype=float).tolist()
-    if static:
+    if kind == "mesh":
         # a concave triangle mesh (pybullet allows it for static bodies only)
         indices = np.asarray(mesh.faces, dtype=int).ravel().tolist()
         return pybullet.createCollisionShape(
@@ -57,8 +60,8 @@ class PybulletMirror:
         static = world._static
         self._static_ids = []
         for obj in static.objects:
-            kind, params = (obj.primitive.kind, obj.primitive.params) if obj.primitive else ("mesh", ())
-            shape = _collision_shape(pybullet, self.client, kind, params, obj.mesh, static=True)
+            kind, params = object_shape(obj)
+            shape = _collision_shape(pybullet, self.client, kind, params, obj.mesh)
             position, orientation = _pose(obj.T_world_obj)
             self._static_ids.append(
                 pybullet.createMultiBody(0.0, shape, -1, position, orientation, physicsClientId=self.client)
@@ -71,10 +74,10 @@ class PybulletMirror:
                 s = robot_shapes[i]
                 kind, params, mesh = s.kind, s.params, s.mesh
             else:  # the attached target: a convex hull of it, as a moving body must be convex
-                target = world.target
-                kind, params = (target.primitive.kind, target.primitive.params) if target.primitive else ("convex", ())
-                mesh = target.mesh
-            shape = _collision_shape(pybullet, self.client, kind, params, mesh, static=False)
+                kind, params = object_shape(world.target)
+                kind = "convex" if kind == "mesh" else kind
+                mesh = world.target.mesh
+            shape = _collision_shape(pybullet, self.client, kind, params, mesh)
             # mass 1: Bullet's own collision pass skips static-static pairs (nothing is ever stepped)
             self._moving_ids.append(pybullet.createMultiBody(1.0, shape, -1, physicsClientId=self.client))
         for body in self._static_ids + self._moving_ids:
