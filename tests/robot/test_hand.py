@@ -216,3 +216,18 @@ def test_allegro_finger_wraps_after_its_proximal_link_touches():
     # the proximal joint stopped early, the middle one went on until its link touched too
     assert result.u[flex1] < 0.5 < result.u[flex2]
     assert result.u[flex3] == pytest.approx(hand.u_upper[flex3])  # nothing stopped the last joint
+
+
+def test_closing_rejects_bad_input(panda_barrett):
+    from graspplan.errors import RobotError
+
+    hand = panda_barrett.hand
+    ball = trimesh.creation.icosphere(radius=0.02)
+    with pytest.raises(RobotError, match="u_preshape: pre-shape outside the actuator limits"):
+        hand.close_until_contact(np.eye(4), [0.0, 3.0, 0.0, 0.0], ball, np.eye(4))
+    with pytest.raises(RobotError, match=r"u_preshape: expected 4 finite values \(spread, f1_flex, f2_flex, f3_flex\)"):
+        hand.close_until_contact(np.eye(4), [0.0, 0.0], ball, np.eye(4))
+    with pytest.raises(RobotError, match="T_world_obj: not a rigid transform"):
+        hand.close_until_contact(np.eye(4), hand.preshapes["open"], ball, 2.0 * np.eye(4))
+    with pytest.raises(RobotError, match="obj_mesh: expected a non-empty trimesh.Trimesh"):
+        hand.close_until_contact(np.eye(4), hand.preshapes["open"], ball.vertices, np.eye(4))
