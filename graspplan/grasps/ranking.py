@@ -250,7 +250,9 @@ def rank_grasps(
         grasp_set: grasps of the scene's target (object frame).
         scene: a :class:`graspplan.scene.Scene` whose robot carries the set's hand.
         params: ranking parameters (defaults if None).
-        T_world_obj: (4, 4) the target's pose; default the scene's.
+        T_world_obj: (4, 4) the target's pose; default the scene's. The clearances use it; the
+            arm's IK collision check uses the scene's collision world, whose target stays where
+            the scene puts it, so pass another pose only for what-if checks away from it.
 
     Returns:
         The ranking; empty, with the reason, for an empty grasp set.
