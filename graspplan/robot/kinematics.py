@@ -76,7 +76,8 @@ class KinematicTree:
         # then only rotates about / slides along z, which costs a few multiply-adds per query.
         R_axis = np.array([_rotation_z_to(a) for a in axes]).reshape(-1, 4, 4)
         R_frame = np.concatenate([np.eye(4)[None], R_axis])  # frame 0 is the root itself
-        self._static = np.array([R_frame[p].T @ T @ R for p, T, R in zip(frame_parent, static, R_axis)]).reshape(-1, 4, 4)
+        self._static = np.array([R_frame[p].T @ T @ R
+                                 for p, T, R in zip(frame_parent, static, R_axis)]).reshape(-1, 4, 4)
         self._frame_parent = tuple(frame_parent)
         self._revolute = np.array([k != "prismatic" for k in kinds], dtype=bool)
         self._q_cols = np.array(q_cols, dtype=int)

@@ -83,7 +83,7 @@ class UrdfRobot:
         for link in self.links:
             if link.name == name:
                 return link
-        raise RobotError(f"no link '{name}'; links: {', '.join(l.name for l in self.links)}", source=self.path)
+        raise RobotError(f"no link '{name}'; links: {', '.join(link.name for link in self.links)}", source=self.path)
 
 
 def transform_from_xyz_rpy(xyz: np.ndarray, rpy: np.ndarray) -> np.ndarray:

@@ -9,7 +9,8 @@ from graspplan.robot.ik import rotation_error
 
 
 def pose_error(T_a, T_b):
-    return np.linalg.norm(T_a[:3, 3] - T_b[:3, 3]), np.linalg.norm(Rotation.from_matrix(T_a[:3, :3] @ T_b[:3, :3].T).as_rotvec())
+    rotation = Rotation.from_matrix(T_a[:3, :3] @ T_b[:3, :3].T)
+    return np.linalg.norm(T_a[:3, 3] - T_b[:3, 3]), np.linalg.norm(rotation.as_rotvec())
 
 
 def test_rotation_error_matches_scipy():

@@ -88,7 +88,8 @@ def test_spec_with_bad_hand(tmp_path):
     hand = {**GRIPPER_SPEC["hand"], "preshapes": {"open": [0.04], "wide": [0.04], "pinch": [0.5]}}
     with pytest.raises(RobotError, match=r"hand.preshapes.pinch: expected 1 values \(opening\) within"):
         load_robot(write_spec(tmp_path, {**GRIPPER_SPEC, "hand": hand}))
-    hand = {**GRIPPER_SPEC["hand"], "fingers": [{"name": "left", "links": ["panda_link3"], "closing": {"opening": -1.0}}]}
+    finger = {"name": "left", "links": ["panda_link3"], "closing": {"opening": -1.0}}
+    hand = {**GRIPPER_SPEC["hand"], "fingers": [finger]}
     with pytest.raises(RobotError, match=r"hand.fingers\[0\].links: 'panda_link3' is not a hand link"):
         load_robot(write_spec(tmp_path, {**GRIPPER_SPEC, "hand": hand}))
 
