@@ -3,7 +3,7 @@
 __version__ = "0.1.0"
 
 # Re-exports resolved on first use, so `import graspplan` stays light (no fcl, trimesh, pybullet).
-_LAZY = {"load_scene": "graspplan.scene.scene"}
+_LAZY = {"load_scene": "graspplan.scene.scene", "plan": "graspplan.experiment.pipeline"}
 
 
 def __getattr__(name: str):

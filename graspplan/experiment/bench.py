@@ -1,0 +1,379 @@
+"""Benchmark sweeps: every planner on every scene for every seed, on a local process pool.
+
+:func:`run_bench` runs the sweep of a config's ``bench`` section and returns one
+:class:`BenchRun` per query; :func:`write_bench_outputs` writes ``results.csv`` (one row per run),
+``summary.json`` (per planner and scene: success rate, median and 90th-percentile planning time,
+trajectory duration, grasp quality, physics success), PNG plots (success rate, planning-time
+distribution, grasp quality) and one benchmark log per scene in OMPL's format
+(``ompl/<scene>_<robot>.log``), which OMPL's ``ompl_benchmark_statistics.py`` turns into an SQLite
+database for Planner Arena.
+
+Each worker process loads a scene and builds its problem once and reuses it for every seed.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import csv
+import dataclasses
+import io
+import json
+import logging
+import multiprocessing
+import os
+import platform
+import socket
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+
+import numpy as np
+
+from graspplan.atomic import atomic_path, write_text_atomic
+from graspplan.experiment.config import ExperimentConfig, scene_path
+from graspplan.planning.result import PlanStatus
+
+log = logging.getLogger(__name__)
+
+ProgressCallback = Callable[[int, int], None]
+"""Called as progress(done, total) after each finished run."""
+
+OMPL_PLANNER_NAMES = {"grasp_rrt": "geometric_GraspRRT", "ranked_rrtconnect": "geometric_RankedGraspsRRTConnect"}
+STATUS_ENUM = tuple(status.value for status in PlanStatus)
+
+
+@dataclass(frozen=True)
+class BenchCase:
+    """One query of a sweep: planner, scene file, robot (None: the scene's), seed."""
+
+    planner: str
+    scene: str
+    robot: str | None
+    seed: int
+
+
+@dataclass(frozen=True)
+class BenchRun:
+    """The outcome of one query.
+
+    Attributes:
+        planner, scene (scene name), robot, seed: what ran.
+        status: PlanStatus value; solved: status is "solved".
+        planning_time_s: planner wall-clock time [s].
+        path_length: joint-space length of the whole path [rad] (nan when unsolved).
+        trajectory_s: duration of the timed trajectory [s] (nan when unsolved).
+        epsilon: Ferrari-Canny epsilon of the grasp (nan when unsolved).
+        score: the grasp's combined score (nan when unsolved).
+        tree_size, collision_checks, grasp_hypotheses, grasps_evaluated, iterations: planner statistics.
+        physics: "held", "failed" or "" (not validated).
+        physics_reason: the verdict's reason ("" when not validated).
+        message: the reason for an unsolved status.
+    """
+
+    planner: str
+    scene: str
+    robot: str
+    seed: int
+    status: str
+    solved: bool
+    planning_time_s: float
+    path_length: float
+    trajectory_s: float
+    epsilon: float
+    score: float
+    tree_size: int
+    collision_checks: int
+    grasp_hypotheses: int
+    grasps_evaluated: int
+    iterations: int
+    physics: str
+    physics_reason: str
+    message: str
+
+
+COLUMNS = tuple(f.name for f in dataclasses.fields(BenchRun))
+
+
+def bench_cases(config: ExperimentConfig) -> list[BenchCase]:
+    """The sweep of ``config.bench``, ordered scene-major (then planner, then seed)."""
+    bench = config.bench
+    scenes = [(e.scene, e.robot) for e in bench.scenes] or [(config.scene, config.robot)]
+    return [BenchCase(planner, str(scene_path(scene, config.source).resolve()), robot, seed)
+            for scene, robot in scenes for planner in bench.planners for seed in bench.seed_list]
+
+
+# -- running ----------------------------------------------------------------------------------
+
+_worker_config: ExperimentConfig | None = None
+_worker_cache: dict = {}
+
+
+def _init_worker(config: ExperimentConfig, cache_dir) -> None:
+    global _worker_config
+    from graspplan.planning.ompl_setup import quiet_ompl
+
+    quiet_ompl("none")  # workers' OMPL output would interleave with the progress bar
+    _worker_config = config
+    _worker_cache.clear()
+    _worker_cache["cache_dir"] = cache_dir
+
+
+def _prepared(case: BenchCase):
+    from graspplan.experiment.pipeline import prepare
+
+    key = (case.scene, case.robot, case.planner)
+    if key not in _worker_cache:
+        _worker_cache[key] = prepare(_worker_config, robot=case.robot, scene_file=case.scene, planner=case.planner,
+                                     cache_dir=_worker_cache.get("cache_dir"))
+    return _worker_cache[key]
+
+
+def run_case(case: BenchCase) -> BenchRun:
+    """Run one query in this process (with the worker's config)."""
+    from graspplan.experiment.outputs import validate_plan
+    from graspplan.experiment.pipeline import run_planner
+
+    prepared = _prepared(case)
+    result = run_planner(prepared, case.planner, seed=case.seed)
+    nan = float("nan")
+    physics, reason = "", ""
+    if result.solved and _worker_config.bench.validate_physics:
+        verdict = validate_plan(prepared.scene, result)
+        physics, reason = ("held" if verdict.success else "failed"), verdict.reason
+    grasp, stats = result.grasp, result.stats
+    path = result.path
+    return BenchRun(
+        planner=case.planner, scene=prepared.scene.name, robot=prepared.scene.robot.name, seed=case.seed,
+        status=result.status.value, solved=result.solved, planning_time_s=stats.planning_time_s,
+        path_length=float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum()) if result.solved else nan,
+        trajectory_s=result.trajectory.duration if result.trajectory is not None else nan,
+        epsilon=grasp.epsilon if grasp is not None else nan, score=grasp.score if grasp is not None else nan,
+        tree_size=stats.tree_size, collision_checks=stats.collision_checks, grasp_hypotheses=stats.grasp_hypotheses,
+        grasps_evaluated=stats.grasps_evaluated, iterations=stats.iterations, physics=physics,
+        physics_reason=reason, message=result.message)
+
+
+@dataclass(frozen=True)
+class BenchOutcome:
+    """The runs of a sweep (in case order) and its wall-clock time [s]."""
+
+    runs: tuple[BenchRun, ...]
+    wall_s: float
+    time_limit: float
+
+
+def run_bench(config: ExperimentConfig, *, workers: int | None = None, progress: ProgressCallback | None = None,
+              cache_dir: str | os.PathLike | None = None) -> BenchOutcome:
+    """Run the sweep of ``config.bench``: on ``workers`` processes (default the config's), or in this
+    process when workers is 1. Results do not depend on the worker count."""
+    cases = bench_cases(config)
+    workers = config.bench.workers if workers is None else workers
+    t0 = time.perf_counter()
+    runs: list[BenchRun | None] = [None] * len(cases)
+    done = 0
+    if workers <= 1:
+        _init_worker(config, cache_dir)
+        for i, case in enumerate(cases):
+            runs[i] = run_case(case)
+            done += 1
+            if progress:
+                progress(done, len(cases))
+    else:
+        # spawn: workers start clean (no forked OMPL or pybullet state, no inherited threads)
+        context = multiprocessing.get_context("spawn")
+        with concurrent.futures.ProcessPoolExecutor(workers, mp_context=context, initializer=_init_worker,
+                                                    initargs=(config, cache_dir)) as pool:
+            futures = {pool.submit(run_case, case): i for i, case in enumerate(cases)}
+            try:
+                for future in concurrent.futures.as_completed(futures):
+                    runs[futures[future]] = future.result()
+                    done += 1
+                    if progress:
+                        progress(done, len(cases))
+            except BaseException:
+                for future in futures:
+                    future.cancel()
+                raise
+    return BenchOutcome(tuple(runs), time.perf_counter() - t0, float(config.time_limit))
+
+
+# -- summary ----------------------------------------------------------------------------------
+
+def _median(values: list[float]) -> float | None:
+    return float(np.median(values)) if values else None
+
+
+def summarize(runs: tuple[BenchRun, ...]) -> dict:
+    """Per planner, per "scene/robot": runs, success_rate, median_s, p90_s (planning time over all
+    runs, unsolved ones at their time), median trajectory duration, path length and epsilon over
+    solved runs, physics_success_rate over validated runs (None if none)."""
+    summary: dict = {}
+    for run in runs:
+        summary.setdefault(run.planner, {}).setdefault(f"{run.scene}/{run.robot}", []).append(run)
+    out: dict = {}
+    for planner, by_scene in summary.items():
+        out[planner] = {}
+        for key, group in by_scene.items():
+            solved = [r for r in group if r.solved]
+            times = [r.planning_time_s for r in group]
+            validated = [r for r in group if r.physics]
+            out[planner][key] = {
+                "runs": len(group),
+                "success_rate": len(solved) / len(group),
+                "median_s": float(np.median(times)),
+                "p90_s": float(np.percentile(times, 90)),
+                "trajectory_s": _median([r.trajectory_s for r in solved]),
+                "path_length": _median([r.path_length for r in solved]),
+                "quality": _median([r.epsilon for r in solved]),
+                "physics_success_rate": (sum(r.physics == "held" for r in validated) / len(validated)
+                                         if validated else None),
+            }
+    return out
+
+
+def results_csv(runs: tuple[BenchRun, ...]) -> str:
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(COLUMNS)
+    for run in runs:
+        writer.writerow([getattr(run, name) for name in COLUMNS])
+    return buffer.getvalue()
+
+
+# -- OMPL benchmark log ---------------------------------------------------------------------------
+
+_OMPL_PROPERTIES = (  # (OMPL property "name TYPE", BenchRun -> value)
+    ("time REAL", lambda r: r.planning_time_s),
+    ("solved BOOLEAN", lambda r: int(r.solved)),
+    ("status ENUM", lambda r: STATUS_ENUM.index(r.status)),
+    ("seed INTEGER", lambda r: r.seed),
+    ("graph states INTEGER", lambda r: r.tree_size),
+    ("collision checks INTEGER", lambda r: r.collision_checks),
+    ("grasp hypotheses INTEGER", lambda r: r.grasp_hypotheses),
+    ("grasps evaluated INTEGER", lambda r: r.grasps_evaluated),
+    ("iterations INTEGER", lambda r: r.iterations),
+    ("solution length REAL", lambda r: r.path_length),
+    ("trajectory duration REAL", lambda r: r.trajectory_s),
+    ("grasp epsilon REAL", lambda r: r.epsilon),
+    ("grasp score REAL", lambda r: r.score),
+    ("physics success BOOLEAN", lambda r: {"held": 1, "failed": 0}.get(r.physics, float("nan"))),
+)
+
+
+def _log_value(value) -> str:
+    if isinstance(value, float) and not np.isfinite(value):
+        return "nan"
+    return repr(float(value)) if isinstance(value, float) else str(value)
+
+
+def ompl_log(runs: list[BenchRun], *, experiment: str, time_limit: float, total_s: float, setup: str) -> str:
+    """One experiment (one scene and robot) as an OMPL benchmark log (the format of
+    ``ompl::tools::Benchmark::saveResultsToStream``)."""
+    from graspplan import __version__
+
+    planners = list(dict.fromkeys(r.planner for r in runs))
+    lines = [
+        f"graspplan version {__version__}",
+        f"Experiment {experiment.replace(' ', '_')}",
+        f"Running on {socket.gethostname() or 'localhost'}",
+        f"Starting at {datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M:%S')}",
+        "<<<|", setup.rstrip("\n"), "|>>>",
+        "<<<|", f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores", "|>>>",
+        "0 is the random seed",
+        f"{time_limit!r} seconds per run",
+        "0 MB per run",
+        f"{max(sum(r.planner == p for r in runs) for p in planners)} runs per planner",
+        f"{total_s!r} seconds spent to collect the data",
+        "1 enum types",
+        "|".join(("status",) + STATUS_ENUM),
+        f"{len(planners)} planners",
+    ]
+    for planner in planners:
+        mine = [r for r in runs if r.planner == planner]
+        lines += [OMPL_PLANNER_NAMES[planner], "0 common properties", f"{len(_OMPL_PROPERTIES)} properties for each run"]
+        lines += [name for name, _ in _OMPL_PROPERTIES]
+        lines.append(f"{len(mine)} runs")
+        lines += ["".join(f"{_log_value(value(r))}; " for _, value in _OMPL_PROPERTIES) for r in mine]
+        lines.append(".")
+    return "\n".join(lines) + "\n"
+
+
+# -- plots --------------------------------------------------------------------------------------
+
+def _figure(width: float = 7.0, height: float = 4.0):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    figure = Figure(figsize=(width, height), layout="constrained")
+    FigureCanvasAgg(figure)
+    return figure
+
+
+def _save(figure, path: Path) -> None:
+    with atomic_path(path) as tmp:
+        figure.savefig(tmp, format="png", dpi=110)
+
+
+def write_plots(runs: tuple[BenchRun, ...], out_dir: Path) -> list[Path]:
+    """success_rate.png, planning_time.png and grasp_quality.png (matplotlib, Agg, no display)."""
+    keys = list(dict.fromkeys(f"{r.scene}/{r.robot}" for r in runs))
+    planners = list(dict.fromkeys(r.planner for r in runs))
+    groups = {(p, k): [r for r in runs if r.planner == p and f"{r.scene}/{r.robot}" == k] for p in planners for k in keys}
+    width = 0.8 / len(planners)
+    x = np.arange(len(keys))
+    paths = []
+
+    figure = _figure()
+    ax = figure.add_subplot()
+    for i, planner in enumerate(planners):
+        rates = [np.mean([r.solved for r in groups[planner, k]]) if groups[planner, k] else 0.0 for k in keys]
+        ax.bar(x + (i - (len(planners) - 1) / 2) * width, rates, width, label=planner)
+    ax.set_xticks(x, keys)
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("success rate")
+    ax.legend()
+    paths.append(out_dir / "success_rate.png")
+    _save(figure, paths[-1])
+
+    for name, ylabel, value, solved_only in (
+            ("planning_time.png", "planning time [s]", lambda r: r.planning_time_s, False),
+            ("grasp_quality.png", "grasp epsilon (Ferrari-Canny, L1)", lambda r: r.epsilon, True)):
+        figure = _figure()
+        ax = figure.add_subplot()
+        for i, planner in enumerate(planners):
+            data = [[value(r) for r in groups[planner, k] if r.solved or not solved_only] for k in keys]
+            positions = x + (i - (len(planners) - 1) / 2) * width
+            kept = [(p, d) for p, d in zip(positions, data) if d]
+            if kept:
+                parts = ax.boxplot([d for _, d in kept], positions=[p for p, _ in kept], widths=width * 0.8,
+                                   patch_artist=True, manage_ticks=False)
+                for box in parts["boxes"]:
+                    box.set_facecolor(f"C{i}")
+            ax.plot([], [], color=f"C{i}", linewidth=8, label=planner)
+        ax.set_xticks(x, keys)
+        ax.set_ylabel(ylabel)
+        ax.legend()
+        paths.append(out_dir / name)
+        _save(figure, paths[-1])
+    return paths
+
+
+def write_bench_outputs(outcome: BenchOutcome, out_dir: str | os.PathLike, *, setup: str = "") -> list[Path]:
+    """Write results.csv, summary.json, the plots and the OMPL logs into ``out_dir``; return the paths."""
+    out = Path(out_dir)
+    runs = outcome.runs
+    paths = [out / "results.csv", out / "summary.json"]
+    write_text_atomic(paths[0], results_csv(runs))
+    summary = {"runs": len(runs), "wall_s": outcome.wall_s, "time_limit_s": outcome.time_limit,
+               "planners": summarize(runs)}
+    write_text_atomic(paths[1], json.dumps(summary, indent=1) + "\n")
+    paths += write_plots(runs, out)
+    for key in dict.fromkeys((r.scene, r.robot) for r in runs):
+        mine = [r for r in runs if (r.scene, r.robot) == key]
+        path = out / "ompl" / f"{key[0]}_{key[1]}.log"
+        write_text_atomic(path, ompl_log(mine, experiment=f"{key[0]}_{key[1]}", time_limit=outcome.time_limit,
+                                         total_s=outcome.wall_s, setup=setup))
+        paths.append(path)
+    return paths

@@ -1,0 +1,352 @@
+"""Experiment configs: one YAML file names the scene, robot, planner, ranking, timing and outputs.
+
+A config may start from others with ``extends: base.yaml`` (or a list of files, later ones winning):
+each named file is read first (relative to the file naming it, recursively, cycles refused), and
+the mappings are deep-merged, the extending file's values overriding (lists and scalars are
+replaced, mappings merged key by key). Scene paths (``scene``, ``bench.scenes[i].scene``) are
+resolved relative to the file that names them; a bare name such as ``tabletop_clutter`` is a
+shipped scene in ``envs/scenes/``. Any error names the file that set the offending key, the key
+path and what was expected.
+
+Planner parameter sections mirror the planners' own frozen parameter dataclasses
+(:class:`~graspplan.planning.grasp_rrt.GraspRRTParams`,
+:class:`~graspplan.planning.baseline.BaselineParams`): their fields, types and defaults are read
+from the dataclass, so the schema cannot drift from the planner; the dataclass's own checks run at
+load time.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import os
+import typing
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import Field, PositiveFloat, PrivateAttr, ValidationError, create_model, model_validator
+
+from graspplan.errors import ConfigError
+from graspplan.grasps.params import RankingParams, SynthesisParams
+from graspplan.planning.baseline import BaselineParams
+from graspplan.planning.cartesian import StepLimits
+from graspplan.planning.grasp_rrt import GraspRRTParams
+from graspplan.schema import StrictModel, read_yaml, validation_error
+
+SCENES_DIR = Path(__file__).resolve().parents[2] / "envs" / "scenes"
+PLANNERS = ("grasp_rrt", "ranked_rrtconnect")
+PlannerName = Literal["grasp_rrt", "ranked_rrtconnect"]
+# Set from the config's top level (lift_height) or fixed (lift straight up), not per planner.
+_PLANNER_OWNED = ("lift_height", "lift_direction")
+
+
+# -- planner sections generated from the planners' parameter dataclasses ---------------------------
+
+def _yaml_type(annotation: Any) -> Any:
+    """The YAML-side type of a dataclass field: tuples come from YAML as lists."""
+    if typing.get_origin(annotation) is tuple:
+        args = typing.get_args(annotation)
+        return typing.Annotated[list[args[0]], Field(min_length=len(args), max_length=len(args))]
+    if dataclasses.is_dataclass(annotation):
+        return section_model(annotation)
+    return annotation
+
+
+def _to_params(cls: type, values: dict[str, Any]) -> Any:
+    """Build dataclass ``cls`` from a section's values (nested sections and lists converted)."""
+    hints = typing.get_type_hints(cls)
+    kwargs = {}
+    for name, value in values.items():
+        if dataclasses.is_dataclass(hints[name]):
+            value = _to_params(hints[name], dict(value))
+        elif typing.get_origin(hints[name]) is tuple:
+            value = tuple(value)
+        kwargs[name] = value
+    return cls(**kwargs)
+
+
+@functools.cache
+def section_model(cls: type, exclude: tuple[str, ...] = ()) -> type[StrictModel]:
+    """A strict pydantic model with the fields, types and defaults of frozen dataclass ``cls``
+    (minus ``exclude``); validating it also runs ``cls``'s own checks (``__post_init__``)."""
+    hints = typing.get_type_hints(cls)
+    fields: dict[str, Any] = {}
+    for f in dataclasses.fields(cls):
+        if f.name in exclude:
+            continue
+        default = f.default
+        if dataclasses.is_dataclass(default):
+            default = section_model(type(default))(**dataclasses.asdict(default))
+        elif isinstance(default, tuple):
+            default = list(default)
+        fields[f.name] = (_yaml_type(hints[f.name]), default)
+
+    def _check(self):
+        _to_params(cls, dict(self))  # raises ValueError with the dataclass's message
+        return self
+
+    return create_model(f"{cls.__name__}Section", __base__=StrictModel,
+                        __validators__={"_check": model_validator(mode="after")(_check)}, **fields)
+
+
+def params_from_section(cls: type, section: StrictModel, **fixed: Any) -> Any:
+    """The dataclass ``cls`` for a validated section, plus the ``fixed`` fields."""
+    return _to_params(cls, {**dict(section), **fixed})
+
+
+GraspRRTSection = section_model(GraspRRTParams, _PLANNER_OWNED)
+BaselineSection = section_model(BaselineParams, _PLANNER_OWNED)
+StepLimitsSection = section_model(StepLimits)
+
+
+# -- the schema ---------------------------------------------------------------------------------
+
+class PlannerConfig(StrictModel):
+    """Which planner runs, with what parameters.
+
+    Attributes:
+        name: "grasp_rrt" or "ranked_rrtconnect".
+        preshape: the hand pre-shape the arm moves with (a name of ``hand.preshapes``); None keeps
+            the hand as in the scene's start configuration.
+        grasp_rrt: Grasp-RRT parameters (fields of GraspRRTParams but the lift).
+        ranked_rrtconnect: baseline parameters (fields of BaselineParams but the lift).
+    """
+
+    name: PlannerName = "grasp_rrt"
+    preshape: str | None = None
+    grasp_rrt: GraspRRTSection = Field(default_factory=GraspRRTSection)  # type: ignore[valid-type]
+    ranked_rrtconnect: BaselineSection = Field(default_factory=BaselineSection)  # type: ignore[valid-type]
+
+
+class TimingConfig(StrictModel):
+    """Time parameterisation limits.
+
+    The robot's joint velocity and acceleration limits (URDF and robot spec) are scaled by the
+    ``*_scale`` factors; jerk limits are ``jerk_per_acceleration`` [1/s] times the acceleration
+    limits. The ``*_limits`` mappings (joint name -> value, SI units) replace single joints' values.
+
+    Attributes:
+        control_rate_hz: sampling rate of the timed trajectory [Hz].
+        velocity_scale, acceleration_scale: fractions of the robot's limits, in (0, 1].
+        jerk_per_acceleration: jerk limit over acceleration limit [1/s].
+        velocity_limits, acceleration_limits, jerk_limits: per-joint values [rad/s^k or m/s^k].
+        max_deviation: how far toppra's rounded transit corners may leave the planned path
+            (joint-space distance, rad); the timed samples are re-checked for collisions anyway.
+    """
+
+    control_rate_hz: PositiveFloat = 100.0
+    velocity_scale: float = Field(default=1.0, gt=0, le=1)
+    acceleration_scale: float = Field(default=1.0, gt=0, le=1)
+    jerk_per_acceleration: PositiveFloat = 10.0
+    velocity_limits: dict[str, PositiveFloat] = Field(default_factory=dict)
+    acceleration_limits: dict[str, PositiveFloat] = Field(default_factory=dict)
+    jerk_limits: dict[str, PositiveFloat] = Field(default_factory=dict)
+    max_deviation: PositiveFloat = 0.01
+
+
+class OutputsConfig(StrictModel):
+    """What ``graspplan run`` writes besides plan.json and trajectory.csv.
+
+    Attributes:
+        replay: write replay.html (meshcat, self-contained).
+        validate: replay the plan in pybullet physics and store the verdict in plan.json.
+    """
+
+    replay: bool = True
+    validate_physics: bool = Field(default=False, alias="validate")
+
+
+class BenchScene(StrictModel):
+    """One scene of a sweep: a scene file (or shipped scene name) and a robot overriding its own."""
+
+    scene: str = Field(min_length=1)
+    robot: str | None = None
+
+
+class BenchConfig(StrictModel):
+    """The sweep of ``graspplan bench``: every planner on every scene for every seed.
+
+    Attributes:
+        planners: planner names.
+        scenes: scenes (with robots); empty: the config's own scene and robot.
+        seeds: a count n (seeds 0..n-1) or an explicit list.
+        workers: local worker processes.
+        validate: replay each solved plan in physics.
+    """
+
+    planners: list[PlannerName] = Field(default_factory=lambda: list(PLANNERS), min_length=1)
+    scenes: list[BenchScene] = Field(default_factory=list)
+    seeds: Annotated[int, Field(ge=1)] | Annotated[list[Annotated[int, Field(ge=0)]], Field(min_length=1)] = 10
+    workers: int = Field(default=2, ge=1)
+    validate_physics: bool = Field(default=False, alias="validate")
+
+    @property
+    def seed_list(self) -> tuple[int, ...]:
+        return tuple(range(self.seeds)) if isinstance(self.seeds, int) else tuple(self.seeds)
+
+
+class ExperimentConfig(StrictModel):
+    """An experiment: a scene, a robot, a planner and its parameters, timing and outputs.
+
+    Attributes:
+        scene: scene file (absolute once loaded) or shipped scene name (``envs/scenes/<name>.yaml``).
+        robot: a registered robot overriding the scene's (e.g. panda_barrett); None: the scene's.
+        planner: planner name and parameters.
+        synthesis: grasp-set parameters (the baseline plans to the ranked grasp set).
+        ranking: ranking parameters; its weights and clearance scale also score Grasp-RRT's grasps.
+        timing: time-parameterisation limits.
+        lift_height: height the object is lifted after closing [m] (0: no lift).
+        seed: seed of ``graspplan run``.
+        time_limit: planning time budget [s].
+        outputs: what ``graspplan run`` writes.
+        bench: the sweep of ``graspplan bench``.
+    """
+
+    scene: str = Field(min_length=1)
+    robot: str | None = None
+    planner: PlannerConfig = Field(default_factory=PlannerConfig)
+    synthesis: SynthesisParams = Field(default_factory=SynthesisParams)
+    ranking: RankingParams = Field(default_factory=RankingParams)
+    timing: TimingConfig = Field(default_factory=TimingConfig)
+    lift_height: float = Field(default=0.1, ge=0)
+    seed: int = Field(default=0, ge=0)
+    time_limit: PositiveFloat = 5.0
+    outputs: OutputsConfig = Field(default_factory=OutputsConfig)
+    bench: BenchConfig = Field(default_factory=BenchConfig)
+
+    _source: Path | None = PrivateAttr(default=None)
+
+    @property
+    def source(self) -> Path | None:
+        """The config file this was loaded from (None when built in code)."""
+        return self._source
+
+    @property
+    def scene_path(self) -> Path:
+        return scene_path(self.scene, self._source)
+
+    def grasp_rrt_params(self) -> GraspRRTParams:
+        return params_from_section(GraspRRTParams, self.planner.grasp_rrt, lift_height=self.lift_height)
+
+    def baseline_params(self) -> BaselineParams:
+        return params_from_section(BaselineParams, self.planner.ranked_rrtconnect, lift_height=self.lift_height)
+
+
+def available_scenes() -> tuple[str, ...]:
+    """Names of the shipped scenes (envs/scenes/*.yaml)."""
+    return tuple(sorted(p.stem for p in SCENES_DIR.glob("*.yaml")))
+
+
+def _is_path(value: str) -> bool:
+    return value.endswith((".yaml", ".yml")) or "/" in value or os.sep in value
+
+
+def scene_path(scene: str, source: str | os.PathLike | None = None, field: str = "scene") -> Path:
+    """The file of ``scene``: a path (relative ones against the working directory) or a shipped
+    scene name; ConfigError (naming ``source`` and ``field``) for an unknown name or missing file."""
+    if _is_path(scene):
+        path = Path(scene)
+        if not path.is_file():
+            raise ConfigError(f"scene file {scene} not found", source=source, field=field)
+        return path
+    path = SCENES_DIR / f"{scene}.yaml"
+    if not path.is_file():
+        raise ConfigError(f"unknown scene {scene!r}; shipped scenes: {', '.join(available_scenes())} "
+                          "(or give a path to a .yaml file)", source=source, field=field)
+    return path
+
+
+# -- loading: extends, deep merge, provenance -------------------------------------------------------
+
+Provenance = dict[tuple, Path]
+
+
+def _resolve_scene_paths(data: dict, base_dir: Path) -> None:
+    """Make the scene paths a file names absolute (relative to that file), in place."""
+    if isinstance(data.get("scene"), str) and _is_path(data["scene"]):
+        data["scene"] = str((base_dir / data["scene"]).resolve())
+    scenes = data.get("bench", {}).get("scenes") if isinstance(data.get("bench"), dict) else None
+    if isinstance(scenes, list):
+        for entry in scenes:
+            if isinstance(entry, dict) and isinstance(entry.get("scene"), str) and _is_path(entry["scene"]):
+                entry["scene"] = str((base_dir / entry["scene"]).resolve())
+
+
+def deep_merge(base: dict, override: dict, source: Path, provenance: Provenance, prefix: tuple = ()) -> dict:
+    """``base`` updated by ``override`` (mappings merged recursively, other values replaced);
+    ``provenance`` records which file set each key path."""
+    out = dict(base)
+    for key, value in override.items():
+        path = prefix + (key,)
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = deep_merge(out[key], value, source, provenance, path)
+        else:
+            out[key] = value
+            for known in [p for p in provenance if p[: len(path)] == path]:
+                del provenance[known]  # the whole subtree now comes from this file
+        provenance[path] = source
+    return out
+
+
+def _read_merged(path: Path, stack: tuple[Path, ...], provenance: Provenance) -> dict:
+    path = path.resolve()
+    if path in stack:
+        chain = " -> ".join(str(p) for p in (*stack, path))
+        raise ConfigError(f"'extends' cycle: {chain}", source=stack[-1], field="extends")
+    data = read_yaml(path)
+    if data is None:
+        raise ConfigError("file is empty", source=path)
+    if not isinstance(data, dict):
+        raise ConfigError(f"expected a mapping of keys at the top level, got {type(data).__name__}", source=path)
+    data = dict(data)
+    extends = data.pop("extends", [])
+    parents = [extends] if isinstance(extends, str) else extends
+    if not isinstance(parents, list) or not all(isinstance(p, str) and p for p in parents):
+        raise ConfigError(f"expected a file name or a list of file names, got {extends!r}", source=path,
+                          field="extends")
+    merged: dict = {}
+    for i, parent in enumerate(parents):
+        parent_path = path.parent / parent
+        if not parent_path.is_file():
+            where = "extends" if isinstance(extends, str) else f"extends[{i}]"
+            raise ConfigError(f"file {parent_path} not found", source=path, field=where)
+        merged = deep_merge(merged, _read_merged(parent_path, (*stack, path), provenance), path, {}, ())
+    _resolve_scene_paths(data, path.parent)
+    return deep_merge(merged, data, path, provenance)
+
+
+def _origin(loc: tuple, provenance: Provenance, default: Path) -> Path:
+    """The file that set the longest prefix of key path ``loc``."""
+    for n in range(len(loc), 0, -1):
+        if tuple(loc[:n]) in provenance:
+            return provenance[tuple(loc[:n])]
+    return default
+
+
+def load_config(path: str | os.PathLike) -> ExperimentConfig:
+    """Read an experiment config (resolving ``extends``) and validate it.
+
+    Raises:
+        ConfigError: missing file, broken YAML, an ``extends`` cycle, an unknown key, a wrong type
+            or value, an unknown scene; naming the file, the key path and what was expected.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError("file not found" if not path.exists() else "not a file", source=path)
+    provenance: Provenance = {}
+    data = _read_merged(path, (), provenance)
+    try:
+        config = ExperimentConfig.model_validate(data)
+    except ValidationError as exc:
+        loc = tuple(exc.errors()[0]["loc"])
+        raise validation_error(exc, _origin(loc, provenance, path)) from None
+    config._source = path
+    origin = _origin(("scene",), provenance, path)
+    scene_path(config.scene, origin, "scene")
+    for i, entry in enumerate(config.bench.scenes):
+        scene_path(entry.scene, _origin(("bench", "scenes"), provenance, path), f"bench.scenes[{i}].scene")
+    return config
+
+
+__all__ = ["PLANNERS", "BenchConfig", "ExperimentConfig", "OutputsConfig", "PlannerConfig", "TimingConfig",
+           "available_scenes", "deep_merge", "load_config", "scene_path", "section_model"]

@@ -1,0 +1,246 @@
+"""``graspplan.plan``: scene in, timed and re-checked grasp plan out.
+
+:func:`prepare` loads the scene and builds the planning problem once (bench reuses it over seeds);
+:func:`run_planner` runs one planner for one seed, times the plan (toppra transit, ruckig
+approach, closing and lift) and re-checks the timed samples for collisions; :func:`plan` does both.
+
+Bad input (unknown planner or scene, wrong types, an unknown pre-shape, a start in collision or
+outside the limits, an object out of the arm's reach, a time limit <= 0) raises an
+:class:`~graspplan.errors.InputError`; a valid query that finds no plan returns its unsolved
+PlanResult (status and message), never a path that collides.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from graspplan.errors import ConfigError, InputError
+from graspplan.experiment.config import PLANNERS, ExperimentConfig, load_config
+from graspplan.experiment.timed_plan import JointLimits, QValidity, first_collision, joint_limits, time_plan
+from graspplan.planning.result import PlanResult, PlanStatus
+
+log = logging.getLogger(__name__)
+
+# toppra's corner rounding is retried this much tighter when the timed transit collides.
+_DEVIATION_RETRY_FACTOR = 0.1
+
+
+@dataclass(frozen=True, eq=False)
+class PreparedExperiment:
+    """A loaded scene and its planning problem, ready for queries.
+
+    Attributes:
+        config: the experiment config.
+        scene: the loaded :class:`graspplan.scene.Scene`.
+        problem: the :class:`graspplan.planning.problem.GraspProblem` of the scene.
+        limits: joint limits for timing.
+        ranking: the scene's ranking of the target's grasp set (for the baseline; None until needed).
+    """
+
+    config: ExperimentConfig
+    scene: Any
+    problem: Any
+    limits: JointLimits
+    ranking: Any = None
+
+
+def config_of(config_or_scene, source_hint: str = "config") -> tuple[ExperimentConfig, Any]:
+    """An ExperimentConfig (and a loaded Scene, if given one) from a config, a config or scene file
+    path, or a Scene."""
+    from graspplan.scene import Scene
+    from graspplan.schema import read_yaml
+
+    if isinstance(config_or_scene, ExperimentConfig):
+        return config_or_scene, None
+    if isinstance(config_or_scene, Scene):
+        return ExperimentConfig(scene=str(config_or_scene.path)), config_or_scene
+    if isinstance(config_or_scene, (str, os.PathLike)):
+        path = Path(config_or_scene)
+        data = read_yaml(path)
+        if isinstance(data, dict) and "target" in data:  # a scene file: default experiment
+            return ExperimentConfig(scene=str(path.resolve())), None
+        return load_config(path), None
+    raise InputError(f"expected an ExperimentConfig, a Scene or a YAML path, got {type(config_or_scene).__name__}",
+                     field=source_hint)
+
+
+def _check_reach(scene) -> None:
+    """InputError when no point of the target is within the arm's sampled reach."""
+    import trimesh
+
+    from graspplan.grasps.ranking import reach_model
+
+    robot = scene.robot
+    reach = reach_model(robot)
+    T = np.asarray(robot.T_world_base, dtype=float)
+    p_shoulder = T[:3, :3] @ reach.p_base_shoulder + T[:3, 3]
+    closest, distance, _ = trimesh.proximity.closest_point(scene.target.mesh_world, p_shoulder[None, :])
+    if float(distance[0]) > reach.radius:
+        raise InputError(f"object '{scene.target.name}' is out of reach: its nearest point is {distance[0]:.3f} m "
+                         f"from the shoulder, robot '{robot.name}' reaches {reach.radius:.3f} m",
+                         source=scene.path, field="target.pose")
+
+
+def _check_start(scene, problem) -> None:
+    """InputError when the start (with the planner's pre-shape) is outside the limits or collides."""
+    q = problem.model.full_q(problem.x_start)
+    if np.any(q < scene.robot.lower) or np.any(q > scene.robot.upper):
+        raise InputError("start configuration is outside the joint limits", source=scene.path, field="q_start")
+    if scene.collision.in_collision(q):
+        pairs = ", ".join(f"{a}-{b}" for a, b in scene.collision.colliding_pairs(q))
+        raise InputError(f"start configuration (with the hand pre-shape) is in collision: {pairs}",
+                         source=scene.path, field="q_start")
+
+
+def prepare(config: ExperimentConfig, scene=None, *, robot: str | None = None, scene_file: str | None = None,
+            planner: str | None = None, cache_dir: str | os.PathLike | None = None) -> PreparedExperiment:
+    """Load the scene of ``config`` (or use ``scene``), build and check the planning problem.
+
+    Args:
+        config: the experiment config.
+        scene: an already loaded Scene to use instead of the config's.
+        robot, scene_file: override the config's robot and scene (bench sweeps).
+        planner: the planner that will run ("ranked_rrtconnect" also ranks the grasp set here).
+        cache_dir: grasp-set cache directory (default ``$GRASPPLAN_CACHE`` or ~/.cache/graspplan).
+    """
+    from graspplan.experiment.config import scene_path
+    from graspplan.planning.scene_problem import problem_from_scene
+    from graspplan.scene import load_scene
+
+    source = config.source
+    if scene is None:
+        path = scene_path(scene_file or config.scene, source)
+        scene = load_scene(path, robot=robot if robot is not None else config.robot)
+    try:
+        problem = problem_from_scene(
+            scene, preshape=config.planner.preshape, lift=config.lift_height > 0,
+            weights=config.ranking.weights, clearance_scale=config.ranking.clearance_scale,
+            contact_model=None if config.synthesis.contact_model == "auto" else config.synthesis.contact_model)
+    except InputError as exc:
+        if exc.field == "preshape":
+            raise ConfigError(f"{exc.message} (hand '{scene.hand.name}')", source=source,
+                              field="planner.preshape") from None
+        raise
+    _check_start(scene, problem)
+    _check_reach(scene)
+    limits = joint_limits(scene.robot, config.timing, source)
+    ranking = _ranking(config, scene, cache_dir) if planner == "ranked_rrtconnect" else None
+    return PreparedExperiment(config, scene, problem, limits, ranking)
+
+
+def _ranking(config: ExperimentConfig, scene, cache_dir):
+    from graspplan.grasps import ObjectModel, get_grasp_set, rank_grasps
+
+    cached = get_grasp_set(scene.robot, ObjectModel.from_scene_object(scene.target), config.synthesis,
+                           cache_dir=cache_dir, workers=1)
+    return rank_grasps(cached.grasp_set, scene, config.ranking)
+
+
+def _check_query(planner: str, seed, time_limit) -> None:
+    if planner not in PLANNERS:
+        raise InputError(f"unknown planner {planner!r}; available planners: {', '.join(PLANNERS)}", field="planner")
+    if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
+        raise InputError(f"expected an integer >= 0, got {seed!r}", field="seed")
+    if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float)) or not (
+            math.isfinite(time_limit) and time_limit > 0):
+        raise InputError(f"expected a finite number of seconds > 0, got {time_limit!r}", field="time_limit")
+
+
+def segment_validity(prepared: PreparedExperiment, result: PlanResult) -> dict[str, QValidity]:
+    """The collision test of each segment of a solved plan, over full joint vectors."""
+    scene, problem = prepared.scene, prepared.problem
+    x_of = problem.model.x_of
+    world = scene.collision
+
+    def free(q: np.ndarray) -> bool:
+        return not world.in_collision(q)
+
+    def closing(q: np.ndarray) -> bool:  # fingers may touch the object, nothing else
+        return free(q) or bool(problem.touches_target is not None and problem.touches_target(x_of(q)))
+
+    validity = {"transit": free, "approach": free, "close": closing}
+    if result.grasp is not None and problem.held_validity is not None:
+        held = problem.held_validity(x_of(result.grasp.q_closed))
+        validity["lift"] = lambda q: bool(held(x_of(q)))
+    return validity
+
+
+def run_planner(prepared: PreparedExperiment, planner: str | None = None, *, seed: int | None = None,
+                time_limit: float | None = None) -> PlanResult:
+    """One query on a prepared experiment: plan, time, re-check. Defaults come from the config."""
+    from graspplan.planning.baseline import plan_ranked_rrtconnect
+    from graspplan.planning.grasp_rrt import plan_grasp_rrt
+    from graspplan.planning.scene_problem import ranked_goals
+
+    config = prepared.config
+    planner = config.planner.name if planner is None else planner
+    seed = config.seed if seed is None else seed
+    time_limit = config.time_limit if time_limit is None else time_limit
+    _check_query(planner, seed, time_limit)
+    seed = int(seed)
+    if planner == "grasp_rrt":
+        result = plan_grasp_rrt(prepared.problem, time_limit=time_limit, seed=seed, params=config.grasp_rrt_params())
+    else:
+        ranking = prepared.ranking
+        if ranking is None:
+            ranking = _ranking(config, prepared.scene, None)
+        result = plan_ranked_rrtconnect(prepared.problem, ranked_goals(ranking, prepared.problem.model),
+                                        time_limit=time_limit, seed=seed, params=config.baseline_params())
+    if result.status in (PlanStatus.START_INVALID, PlanStatus.INVALID_INPUT):
+        raise InputError(result.message, source=prepared.scene.path, field="q_start"
+                         if result.status is PlanStatus.START_INVALID else None)
+    if not result.solved:
+        return result
+    return _timed(prepared, result)
+
+
+def _timed(prepared: PreparedExperiment, result: PlanResult) -> PlanResult:
+    validity = segment_validity(prepared, result)
+    limits = prepared.limits
+    for _ in range(2):
+        trajectory = time_plan(result, validity, limits)
+        hit = first_collision(trajectory, validity)
+        if hit is None:
+            return dataclasses.replace(result, trajectory=trajectory)
+        log.info("timed %s collides at t = %.3f s; tightening the corner rounding", *hit)
+        limits = dataclasses.replace(limits, max_deviation=limits.max_deviation * _DEVIATION_RETRY_FACTOR)
+    label, t = hit
+    return PlanResult(status=PlanStatus.PATH_INVALID, planner=result.planner, joint_names=result.joint_names,
+                      stats=result.stats, seed=result.seed,
+                      message=f"the timed trajectory collides in its {label} segment at t = {t:.3f} s")
+
+
+def plan(config_or_scene, planner: str | None = None, *, seed: int | None = None,
+         time_limit: float | None = None, cache_dir: str | os.PathLike | None = None) -> PlanResult:
+    """Plan a grasp of the scene's target: a collision-free, timed motion to a force-closure grasp.
+
+    Args:
+        config_or_scene: an :class:`~graspplan.experiment.config.ExperimentConfig`, a path to an
+            experiment config or a scene YAML file, or a loaded :class:`graspplan.scene.Scene`
+            (default experiment settings).
+        planner: "grasp_rrt" or "ranked_rrtconnect"; None: the config's.
+        seed: integer >= 0; None: the config's. The same config and seed give the same plan
+            (as long as the planner finishes within its time limit).
+        time_limit: planning budget [s] > 0; None: the config's.
+        cache_dir: grasp-set cache for the baseline.
+
+    Returns:
+        The PlanResult; when solved, its ``trajectory`` holds the timed motion (segments transit,
+        approach, close, lift), collision-checked sample by sample.
+
+    Raises:
+        InputError: bad input (see the module docstring).
+    """
+    config, scene = config_of(config_or_scene)
+    name = config.planner.name if planner is None else planner
+    _check_query(name, config.seed if seed is None else seed, config.time_limit if time_limit is None else time_limit)
+    prepared = prepare(config, scene, planner=name, cache_dir=cache_dir)
+    return run_planner(prepared, name, seed=seed, time_limit=time_limit)
