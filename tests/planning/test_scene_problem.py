@@ -129,3 +129,35 @@ def test_grasp_rrt_grasps_the_mug_with_a_densely_collision_free_plan(scene, prob
     p0 = scene.robot.tool_pose(lift[0])[:3, 3]
     p1 = scene.robot.tool_pose(lift[-1])[:3, 3]
     np.testing.assert_allclose(p1 - p0, [0.0, 0.0, params.lift_height], atol=2e-3)
+
+
+def top_down_goal(scene, problem, roll: float, height: float):
+    """IK of the tcp `height` above the mug's centre, approaching straight down, hand pre-shaped."""
+    from graspplan.planning.baseline import GraspGoal
+
+    c, s = np.cos(roll), np.sin(roll)
+    T = np.eye(4)
+    T[:3, :3] = np.diag([1.0, -1.0, -1.0]) @ np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    T[:3, 3] = problem.target.center + np.array([0.0, 0.0, height])
+    u = scene.hand.preshapes["spherical"]
+    q = scene.robot.ik(T, rng=np.random.default_rng(0), q_seed=scene.q_start, q_hand=scene.hand.expand(u))
+    return GraspGoal(x_grasp=problem.model.x_of(q), score=1.0)
+
+
+def test_baseline_plans_to_an_ik_goal_with_a_straight_approach(scene, problem):
+    from graspplan.planning.baseline import BaselineParams, plan_ranked_rrtconnect
+
+    params = BaselineParams(resolution=0.04, approach_distance=0.08)
+    goals = [top_down_goal(scene, problem, roll, 0.09) for roll in (0.0, 0.8)]
+    result = plan_ranked_rrtconnect(problem, goals, time_limit=20.0, seed=0, params=params)
+    assert result.status is PlanStatus.SOLVED, result.message
+    assert result.grasp.force_closure and result.grasp.n_contacts >= 3
+    approach = result.segment("approach").waypoints
+    p = np.array([scene.robot.tool_pose(q)[:3, 3] for q in approach])
+    np.testing.assert_allclose(p[-1] - p[0], [0.0, 0.0, -0.08], atol=2e-3)  # straight down
+    world = scene.collision
+    for name in ("transit", "approach"):
+        waypoints = result.segment(name).waypoints
+        for a, b in zip(waypoints[:-1], waypoints[1:]):
+            k = max(2, int(np.ceil(np.linalg.norm(b - a) / 0.005)))
+            assert not world.in_collision_batch(a + np.linspace(0.0, 1.0, k)[:, None] * (b - a)).any()
