@@ -491,6 +491,15 @@ class CollisionWorld:
         self.collision_checks += 1
         return bool(self._narrow(T_shapes, self._hand_query, first_only=True)[0][0])
 
+    def hand_in_collision_batch(self, T_world_palms: np.ndarray, U: np.ndarray) -> np.ndarray:
+        """:meth:`hand_in_collision` for m floating-hand poses at once: T_world_palms (m, 4, 4) (or
+        one (4, 4) for all), U (m, n_actuated) -> (m,) bool."""
+        U = np.atleast_2d(np.asarray(U, dtype=float))
+        T_links = self.hand.link_transforms_batch(U, np.asarray(T_world_palms, dtype=float))
+        T_shapes = T_links[:, self._hand_link_row] @ self._moving.T_link_shape[self._hand_query.rows]
+        self.collision_checks += len(T_shapes)
+        return self._narrow(T_shapes, self._hand_query, first_only=True)[0]
+
     def hand_colliding_pairs(self, T_world_palm: np.ndarray, u_hand: np.ndarray) -> tuple[tuple[str, str], ...]:
         """Every colliding pair of the floating hand (see :meth:`hand_in_collision`)."""
         T_shapes = self._hand_shape_poses(T_world_palm, u_hand)[None]

@@ -118,6 +118,11 @@ def test_floating_hand_matches_the_arm(shipped_scene, robot_name):
         )
         assert world.hand_colliding_pairs(T_world_palm, u) == expected
         assert world.hand_in_collision(T_world_palm, u) == bool(expected)
+    T_palms = robot.link_transforms_batch(Q)[:, palm]
+    U = np.array([hand.contract(q[robot.hand_indices]) for q in Q])
+    single = [world.hand_in_collision(T, u) for T, u in zip(T_palms, U)]
+    np.testing.assert_array_equal(world.hand_in_collision_batch(T_palms, U), single)
+    assert 0 < np.sum(single) < len(Q)
 
 
 def _top_down_palm(hand, p_world_tcp):
