@@ -1,31 +1,33 @@
 """Benchmark GraspRRT against the ranked-grasp baseline, and graspplan's RRTConnect against MPlib.
 
 Grasp planning: for every shipped scene (envs/scenes/*.yaml) and both hands (panda_gripper,
-panda_barrett), each planner runs once per seed with the same time limit: GraspRRT
-(:func:`graspplan.planning.grasp_rrt.plan_grasp_rrt`) and the ranked-grasp baseline (ranked grasp
-set + IK + RRTConnect, :func:`graspplan.planning.baseline.plan_ranked_rrtconnect`). Per scene and
-hand: success rate, median and 90th percentile of the planning time over all seeds (a failure
-counts with the time it spent, about the limit), arm path length (rad), duration of the
-time-parameterised plan (s) and grasp quality (median Ferrari-Canny epsilon of the solved
-grasps, as closed in the scene). The baseline's grasp set comes from graspplan's grasp cache and
-its ranking (with IK) is computed once per scene and hand; that one-off time is reported as
-``ranking_s`` beside the planner's own time.
+panda_barrett), each planner runs once per seed with the same time limit through graspplan's
+pipeline (:func:`graspplan.experiment.pipeline.prepare` / ``run_planner``: plan, time, re-check the
+timed samples) with the project's default experiment settings (configs/base.yaml; the three-finger
+hand travels in its spherical pre-shape). Per scene and hand: success rate, median and 90th
+percentile of the planner's time over all seeds (a failure counts with the time it spent, about the
+limit), and over the solved seeds the medians of arm path length (rad), duration of the timed plan
+(s) and grasp quality (Ferrari-Canny epsilon of the grasp as closed in the scene). The baseline's
+grasp set comes from graspplan's grasp cache (built on first use) and is ranked, IK included, once
+per scene and hand; that one-off time is ``ranking_s``, beside the planner's own time.
 
-Motion only: from the scene's start configuration to a seeded, collision-free goal configuration
-near the target (no grasping, the gripper held open), planned in the 7 arm joints by graspplan's
-:func:`graspplan.planning.motion.plan_motion` (OMPL RRTConnect in graspplan's collision world) and
-by MPlib's OMPL RRTConnect for the Panda, in the same run, with the same robot geometry (the convex
-hulls graspplan collides, written to a URDF for MPlib), the same self-collision exclusions (an SRDF
-from graspplan's allowed-collision matrix), the same obstacles (primitives as fcl primitives, meshes
-as fcl BVHs, at the same poses), the same queries and the same time limit. MPlib pins numpy < 2, so
-it runs in its own virtual environment (``experiments/results/mplib-venv``, created on first use
-with ``pip install mplib``) through ``experiments/mplib_driver.py``; planning times are measured
-inside each process around the planner call alone. Every path of either planner is re-checked
-densely in graspplan's collision world; a path that collides counts as a failure.
+Motion only: from the scene's start configuration to seeded, collision-free goal configurations
+near the target that the straight joint-space line does not reach (no grasping, gripper open),
+planned in the 7 arm joints by graspplan's :func:`graspplan.planning.motion.plan_motion` (OMPL
+RRTConnect, the baseline's resolution, graspplan's collision world) and by MPlib's OMPL RRTConnect
+for the Panda, in the same run, with the same robot geometry (the convex hulls graspplan collides,
+written to a URDF for MPlib), the same self-collision exclusions (an SRDF from graspplan's
+allowed-collision matrix), the same obstacles (primitives as fcl primitives, meshes as fcl BVHs, at
+the same poses), the same queries and the same time limit. MPlib pins numpy < 2, so it runs in its
+own virtual environment (``experiments/results/mplib-venv``, created on first use with
+``pip install mplib``) through ``experiments/mplib_driver.py``; each process measures the time of
+its planner call alone (solve, simplification and, for graspplan, its dense re-check). Every path
+of either planner is re-checked at 0.005 rad in graspplan's collision world; one that collides
+counts as a failure.
 
-Time parameterisation: each solved grasp plan's segments are timed with toppra
-(:func:`graspplan.timing.time_optimal`) under the robot's velocity and acceleration limits;
-``toppra_ms`` is the median wall time per plan.
+Time parameterisation: for each solved grasp plan, ``toppra_ms`` is the wall time of toppra on its
+transit (:func:`graspplan.timing.time_optimal`) and ``timing_step_ms`` that of the pipeline's whole
+timing step (toppra transit, ruckig approach/close/lift), both run again on their own.
 
     python experiments/bench_planners.py --quick   # tabletop_clutter, three-finger hand, 3 seeds
 
@@ -35,6 +37,7 @@ The last stdout line is one JSON object; per-run records go to experiments/resul
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import logging
 import math
@@ -62,19 +65,10 @@ GOAL_NEAR_TARGET = 0.3  # m, motion-only goals put the tcp within this distance 
 log = logging.getLogger("bench_planners")
 
 
-@dataclass(frozen=True)
-class HandSettings:
-    """How each hand is planned for: the pre-shape it travels in and GraspRRT options."""
-
-    preshape: str
-    grasp_rrt: dict
-
-
-HAND_SETTINGS = {
-    # A parallel-jaw gripper needs its tcp inside the object to close around it.
-    "panda_gripper": HandSettings(preshape="open", grasp_rrt={"approach_depth": 0.02, "random_roll": True}),
-    "panda_barrett": HandSettings(preshape="spherical", grasp_rrt={"random_roll": True}),
-}
+BASE_CONFIG = REPO / "configs" / "base.yaml"
+# The pre-shape each hand travels in (configs/tabletop_barrett.yaml's for the three-finger hand;
+# the gripper keeps the scene's open start).
+PRESHAPES = {"panda_gripper": None, "panda_barrett": "spherical"}
 
 
 @dataclass(frozen=True)
@@ -88,19 +82,19 @@ class Settings:
     motion_scenes: tuple[str, ...]
     motion_queries: int
     motion_time_limit: float  # s, per motion-only query
-    resolution: float  # rad, graspplan's collision-checking resolution along motions
     synthesis_hypotheses: int | None  # grasp-set size cap for the baseline (None: graspplan's default)
 
 
 def settings_for(quick: bool, scenes: tuple[str, ...]) -> Settings:
-    """The quick run covers tabletop_clutter with the three-finger hand (3 seeds, 2 s) and 4
-    motion-only queries; the full run every scene, both hands, 20 seeds, 5 s."""
+    """The quick run covers tabletop_clutter with the three-finger hand (3 seeds, 2 s, a grasp set
+    of at most 150 hypotheses) and 2 motion-only queries (0.5 s); the full run every scene, both
+    hands, 20 seeds, 5 s, and 20 motion-only queries per scene (5 s)."""
     if quick:
         return Settings(scenes=("tabletop_clutter",), hands=("panda_barrett",), seeds=3, time_limit=2.0,
-                        motion_scenes=("tabletop_clutter",), motion_queries=4, motion_time_limit=1.0,
-                        resolution=0.02, synthesis_hypotheses=150)
+                        motion_scenes=("tabletop_clutter",), motion_queries=2, motion_time_limit=0.5,
+                        synthesis_hypotheses=150)
     return Settings(scenes=scenes, hands=HANDS, seeds=20, time_limit=5.0, motion_scenes=scenes,
-                    motion_queries=20, motion_time_limit=5.0, resolution=0.02, synthesis_hypotheses=None)
+                    motion_queries=20, motion_time_limit=5.0, synthesis_hypotheses=None)
 
 
 # ----- statistics --------------------------------------------------------------------------------
@@ -112,7 +106,7 @@ def summarize(runs: list[dict]) -> dict:
     times = np.array([r["time_s"] for r in runs], dtype=float)
     solved = [r for r in runs if r["solved"]]
 
-    def median_of(key: str) -> float | None:
+    def percentile_of(key: str) -> float | None:
         values = [r[key] for r in solved if r.get(key) is not None]
         return float(np.median(values)) if values else None
 
@@ -120,9 +114,9 @@ def summarize(runs: list[dict]) -> dict:
         "success_rate": len(solved) / len(runs) if runs else 0.0,
         "median_s": float(np.median(times)) if runs else None,
         "p90_s": float(np.percentile(times, 90)) if runs else None,
-        "quality": median_of("quality"),
-        "path_length": median_of("path_length"),
-        "duration": median_of("duration"),
+        "quality": percentile_of("quality"),
+        "path_length": percentile_of("path_length"),
+        "duration": percentile_of("duration"),
         "runs": len(runs),
     }
 
@@ -147,87 +141,104 @@ def densely_free(world, to_q, waypoints: np.ndarray, resolution: float = CHECK_R
 # ----- grasp planning ----------------------------------------------------------------------------
 
 
-def time_plan(result, robot) -> tuple[float, float]:
-    """Time-parameterise every segment of a solved plan with toppra: (duration s, wall ms)."""
-    from graspplan.timing import concatenate, time_optimal
+def experiment_config(settings: Settings, hand: str):
+    """configs/base.yaml (the project's default experiment) with the hand's pre-shape and, in
+    quick mode, a smaller grasp set for the baseline."""
+    from graspplan.experiment.config import load_config
 
+    config = load_config(BASE_CONFIG)
+    update = {"planner": config.planner.model_copy(update={"preshape": PRESHAPES[hand]})}
+    if settings.synthesis_hypotheses is not None:
+        update["synthesis"] = config.synthesis.model_copy(update={"max_hypotheses": settings.synthesis_hypotheses})
+    return config.model_copy(update=update)
+
+
+def with_ranking(prepared):
+    """The prepared experiment with its target's grasp set (graspplan's cache) ranked in the scene,
+    and the time the ranking (IK included) took, s."""
+    from graspplan.grasps import ObjectModel, get_grasp_set, rank_grasps
+
+    config, scene = prepared.config, prepared.scene
     t0 = time.perf_counter()
-    parts = [time_optimal(s.waypoints, robot.velocity_limits, robot.acceleration_limits, label=s.name)
-             for s in result.segments]
-    trajectory = concatenate(parts)
-    return trajectory.duration, (time.perf_counter() - t0) * 1e3
-
-
-def grasp_record(result, robot, elapsed_s: float) -> dict:
-    record = {"status": result.status.value, "solved": result.solved, "time_s": result.stats.planning_time_s,
-              "call_s": elapsed_s, "tree_size": result.stats.tree_size,
-              "collision_checks": result.stats.collision_checks,
-              "grasp_hypotheses": result.stats.grasp_hypotheses, "grasps_evaluated": result.stats.grasps_evaluated}
-    if result.solved:
-        arm = np.asarray(robot.arm_indices)
-        duration, timing_ms = time_plan(result, robot)
-        record.update(path_length=path_length(result.path[:, arm]), duration=duration, toppra_ms=timing_ms,
-                      quality=result.grasp.epsilon, score=result.grasp.score,
-                      n_contacts=result.grasp.n_contacts)
-    return record
-
-
-def baseline_goals(scene, settings: Settings):
-    """The ranked grasps of the scene's target (grasp set from graspplan's cache, ranked with IK)
-    and the time the ranking took, s."""
-    from graspplan.grasps.params import RankingParams, SynthesisParams
-    from graspplan.grasps.ranking import rank_grasps
-    from graspplan.grasps.synthesis import ObjectModel, get_grasp_set
-
-    synthesis = SynthesisParams() if settings.synthesis_hypotheses is None else SynthesisParams(
-        max_hypotheses=settings.synthesis_hypotheses)
-    t0 = time.perf_counter()
-    cached = get_grasp_set(scene.robot, ObjectModel.from_scene_object(scene.target), synthesis, workers=2)
+    cached = get_grasp_set(scene.robot, ObjectModel.from_scene_object(scene.target), config.synthesis, workers=2)
     build_s = time.perf_counter() - t0
     t0 = time.perf_counter()
-    ranking = rank_grasps(cached.grasp_set, scene, RankingParams())
+    ranking = rank_grasps(cached.grasp_set, scene, config.ranking)
     ranking_s = time.perf_counter() - t0
     log.info("%s/%s: %d grasps (%s, %.1f s), %d valid after ranking (%.2f s)", scene.name, scene.robot.name,
              len(cached.grasp_set), "cached" if cached.hit else "built", build_s, len(ranking.valid), ranking_s)
-    return ranking, ranking_s, len(cached.grasp_set)
+    return dataclasses.replace(prepared, ranking=ranking), ranking_s, len(cached.grasp_set)
 
 
-def run_grasp_planners(settings: Settings) -> tuple[dict, dict, list[dict], dict]:
-    """GraspRRT and the baseline on every scene x hand x seed: per-key summaries and raw records."""
-    import graspplan
-    from graspplan.planning.baseline import BaselineParams, plan_ranked_rrtconnect
-    from graspplan.planning.grasp_rrt import GraspRRTParams, plan_grasp_rrt
-    from graspplan.planning.scene_problem import problem_from_scene, ranked_goals
+def timing_ms(prepared, result) -> dict:
+    """Milliseconds (wall and CPU) of time-parameterising a solved plan, run again on their own:
+    toppra on the transit alone, and the pipeline's whole timing step (toppra transit plus ruckig
+    approach, closing and lift, whose waypoints it first merges into collision-checked straight
+    pieces)."""
+    from graspplan.experiment.pipeline import segment_validity
+    from graspplan.experiment.timed_plan import time_plan
+    from graspplan.timing import time_optimal
 
-    grasp_rrt, ranked, records, extra = {}, {}, [], {}
+    limits = prepared.limits
+
+    def clocked(function, *args, **kwargs) -> tuple[float, float]:
+        wall, cpu = time.perf_counter(), time.process_time()
+        function(*args, **kwargs)
+        return (time.perf_counter() - wall) * 1e3, (time.process_time() - cpu) * 1e3
+
+    toppra = clocked(time_optimal, result.segment("transit").waypoints, limits.velocity, limits.acceleration,
+                     control_rate_hz=limits.control_rate_hz, max_deviation=limits.max_deviation)
+    pipeline = clocked(time_plan, result, segment_validity(prepared, result), limits)
+    return {"toppra_ms": toppra[0], "toppra_cpu_ms": toppra[1], "timing_step_ms": pipeline[0],
+            "timing_step_cpu_ms": pipeline[1]}
+
+
+def grasp_record(prepared, result, call_s: float) -> dict:
+    """One query's figures: status, planner time, and for a solved plan its arm path length (rad),
+    timed duration (s), time-parameterisation cost (ms) and grasp quality (epsilon in the scene)."""
+    stats = result.stats
+    record = {"status": result.status.value, "solved": result.solved, "time_s": stats.planning_time_s,
+              "call_s": call_s, "tree_size": stats.tree_size, "collision_checks": stats.collision_checks,
+              "grasp_hypotheses": stats.grasp_hypotheses, "grasps_evaluated": stats.grasps_evaluated,
+              "message": result.message}
+    if result.solved:
+        arm = np.asarray(prepared.scene.robot.arm_indices)
+        record.update(path_length=path_length(result.path[:, arm]), duration=result.trajectory.duration,
+                      quality=result.grasp.epsilon, score=result.grasp.score, n_contacts=result.grasp.n_contacts,
+                      **timing_ms(prepared, result))
+    return record
+
+
+PLANNERS = ("grasp_rrt", "ranked_rrtconnect")
+
+
+def run_grasp_planners(settings: Settings) -> tuple[dict, list[dict]]:
+    """Both planners through graspplan's pipeline on every scene x hand x seed: summaries per
+    planner ({"scene/hand": summary}) and the raw records."""
+    from graspplan.experiment.pipeline import prepare, run_planner
+
+    summaries: dict[str, dict] = {planner: {} for planner in PLANNERS}
+    records = []
     for scene_name in settings.scenes:
         for hand in settings.hands:
             key = f"{scene_name}/{hand}"
-            scene = graspplan.load_scene(SCENES_DIR / f"{scene_name}.yaml", robot=hand)
-            hand_settings = HAND_SETTINGS[hand]
-            problem = problem_from_scene(scene, preshape=hand_settings.preshape)
-            rrt_params = GraspRRTParams(resolution=settings.resolution, **hand_settings.grasp_rrt)
-            base_params = BaselineParams(resolution=settings.resolution)
-            ranking, ranking_s, set_size = baseline_goals(scene, settings)
-            runs = {"grasp_rrt": [], "ranked_rrtconnect": []}
+            prepared = prepare(experiment_config(settings, hand), robot=hand, scene_file=scene_name)
+            prepared, ranking_s, set_size = with_ranking(prepared)
+            runs: dict[str, list[dict]] = {planner: [] for planner in PLANNERS}
             for seed in range(settings.seeds):
-                t0 = time.perf_counter()
-                result = plan_grasp_rrt(problem, time_limit=settings.time_limit, seed=seed, params=rrt_params)
-                runs["grasp_rrt"].append(grasp_record(result, scene.robot, time.perf_counter() - t0))
-                t0 = time.perf_counter()
-                result = plan_ranked_rrtconnect(problem, ranked_goals(ranking, problem.model),
-                                                time_limit=settings.time_limit, seed=seed, params=base_params)
-                runs["ranked_rrtconnect"].append(grasp_record(result, scene.robot, time.perf_counter() - t0))
-                for planner in runs:
-                    r = runs[planner][-1]
-                    log.info("%s %s seed %d: %s in %.2f s", key, planner, seed, r["status"], r["time_s"])
-            for planner, out in (("grasp_rrt", grasp_rrt), ("ranked_rrtconnect", ranked)):
-                out[key] = summarize(runs[planner])
+                for planner in PLANNERS:
+                    t0 = time.perf_counter()
+                    result = run_planner(prepared, planner, seed=seed, time_limit=settings.time_limit)
+                    runs[planner].append(grasp_record(prepared, result, time.perf_counter() - t0))
+                    log.info("%s %s seed %d: %s in %.2f s", key, planner, seed, result.status.value,
+                             result.stats.planning_time_s)
+            for planner in PLANNERS:
+                summaries[planner][key] = summarize(runs[planner])
                 records += [{"scene": scene_name, "hand": hand, "planner": planner, "seed": i, **r}
                             for i, r in enumerate(runs[planner])]
-            ranked[key].update(ranking_s=ranking_s, grasp_set_size=set_size, valid_ranked_grasps=len(ranking.valid))
-            extra[key] = {"hand_settings": hand_settings.__dict__, "time_limit_s": settings.time_limit}
-    return grasp_rrt, ranked, records, extra
+            summaries["ranked_rrtconnect"][key].update(ranking_s=ranking_s, grasp_set_size=set_size,
+                                                       valid_ranked_grasps=len(prepared.ranking.valid))
+    return summaries, records
 
 
 # ----- motion only: graspplan's RRTConnect vs MPlib ----------------------------------------------
@@ -367,9 +378,11 @@ def run_mplib(python: Path, request: dict) -> dict:
 def run_motion_only(settings: Settings, python: Path) -> tuple[dict, list[dict]]:
     """graspplan's RRTConnect and MPlib's on the same arm queries: summary and raw records."""
     import graspplan
+    from graspplan.experiment.config import load_config
     from graspplan.planning.motion import plan_motion
     from graspplan.planning.space import ConfigSpace
 
+    resolution = load_config(BASE_CONFIG).baseline_params().resolution  # the baseline's RRTConnect setting
     records = []
     for index, scene_name in enumerate(settings.motion_scenes):
         scene = graspplan.load_scene(SCENES_DIR / f"{scene_name}.yaml", robot=MPLIB_ROBOT)
@@ -377,7 +390,7 @@ def run_motion_only(settings: Settings, python: Path) -> tuple[dict, list[dict]]
         arm = ArmOnly(robot, scene.q_start)
         names = [robot.joint_names[i] for i in arm.arm]
         cspace = ConfigSpace(names, robot.lower[arm.arm], robot.upper[arm.arm],
-                             lambda x: not world.in_collision(arm.q(x)), resolution=settings.resolution)
+                             lambda x: not world.in_collision(arm.q(x)), resolution=resolution)
         x_start = scene.q_start[arm.arm]
         goals = motion_queries(scene, arm, x_start, settings.motion_queries, np.random.default_rng(1000 + index))
         urdf, srdf = write_mplib_robot(robot, world.acm, RESULTS / "mplib-robot" / robot.name)
@@ -454,24 +467,32 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, stream=sys.stderr,
                         format="%(asctime)s %(name)s %(message)s")
     settings = settings_for(args.quick, shipped_scenes())
-    if args.seeds is not None or args.time_limit is not None:
-        settings = Settings(**{**settings.__dict__,
-                               **({"seeds": args.seeds} if args.seeds is not None else {}),
-                               **({"time_limit": args.time_limit} if args.time_limit is not None else {})})
+    if args.seeds is not None:
+        settings = dataclasses.replace(settings, seeds=args.seeds)
+    if args.time_limit is not None:
+        settings = dataclasses.replace(settings, time_limit=args.time_limit)
 
     t0 = time.perf_counter()
     python = ensure_mplib_venv()
     motion, motion_records = run_motion_only(settings, python)
-    grasp_rrt, ranked, grasp_records, extra = run_grasp_planners(settings)
-    timing_ms = [r["toppra_ms"] for r in grasp_records if r.get("toppra_ms") is not None]
+    grasp, grasp_records = run_grasp_planners(settings)
+
+    def percentile_of(key: str, q: float = 50) -> float | None:
+        values = [r[key] for r in grasp_records if r.get(key) is not None]
+        return float(np.percentile(values, q)) if values else None
+
     figures = {
-        "grasp_rrt": grasp_rrt,
-        "ranked_rrtconnect": ranked,
+        "grasp_rrt": grasp["grasp_rrt"],
+        "ranked_rrtconnect": grasp["ranked_rrtconnect"],
         "motion_only": motion,
-        "toppra_ms": float(np.median(timing_ms)) if timing_ms else None,
-        "toppra_p90_ms": float(np.percentile(timing_ms, 90)) if timing_ms else None,
-        "settings": {**settings.__dict__, "quick": args.quick, "check_resolution_rad": CHECK_RESOLUTION,
-                     "per_key": extra},
+        # per solved plan, wall ms: toppra on the transit; and the pipeline's whole timing step
+        "toppra_ms": percentile_of("toppra_ms"),
+        "toppra_p90_ms": percentile_of("toppra_ms", 90),
+        "toppra_cpu_ms": percentile_of("toppra_cpu_ms"),
+        "timing_step_ms": percentile_of("timing_step_ms"),
+        "timing_step_cpu_ms": percentile_of("timing_step_cpu_ms"),
+        "settings": {**settings.__dict__, "quick": args.quick, "config": str(BASE_CONFIG.relative_to(REPO)),
+                     "preshapes": PRESHAPES, "check_resolution_rad": CHECK_RESOLUTION},
         "wall_s": time.perf_counter() - t0,
     }
     args.out.parent.mkdir(parents=True, exist_ok=True)
