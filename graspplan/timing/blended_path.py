@@ -23,9 +23,12 @@ from toppra.interpolator import AbstractGeometricPath
 from graspplan.errors import InputError
 from graspplan.timing.polyline import merge_duplicates
 
-_BOUNDARY_OFFSET = 1e-6
+_BOUNDARY_OFFSET = 1e-7
 """Gridpoints sit this fraction of a piece's length inside it, on both sides of every boundary
-between pieces, so toppra sees each piece's own second derivative (it jumps at the boundary)."""
+between pieces, so toppra sees each piece's own second derivative (it jumps at the boundary).
+Larger offsets leave more of the interval across the boundary unconstrained; smaller ones magnify
+toppra's deliberate shrinking of each next squared velocity (by up to 1e-8) into path acceleration
+errors of 1e-8 / (2 * interval). 1e-7 needed no corrective slow-down on 600 random paths."""
 
 _MIN_STRAIGHT = 1e-9
 """A straight piece shorter than this fraction of its segment (left over by rounding when the blends
