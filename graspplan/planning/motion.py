@@ -109,13 +109,18 @@ class MotionPlan:
         return self.status is PlanStatus.SOLVED
 
 
-def simplify_path(cspace: ConfigSpace, waypoints: np.ndarray, *, max_time: float = 0.5) -> np.ndarray:
+def simplify_path(cspace: ConfigSpace, waypoints: np.ndarray) -> np.ndarray:
     """Shorten a valid path (m, n) with OMPL's PathSimplifier; returns it unchanged if the
-    simplified one fails the dense re-check. Call after :func:`seed_ompl` for determinism."""
+    simplified one fails the dense re-check.
+
+    ``simplifyMax`` runs OMPL's bounded sequence (vertex reduction, shortcuts, B-spline smoothing)
+    without a time limit, so the result depends on the seed only (call :func:`seed_ompl` first),
+    never on how fast the machine is.
+    """
     if len(waypoints) <= 2:
         return waypoints
     path = og.PathGeometric(cspace.si, [cspace.to_state(x) for x in waypoints])
-    og.PathSimplifier(cspace.si).simplify(path, max_time)
+    og.PathSimplifier(cspace.si).simplifyMax(path)
     simplified = cspace.path_array(path)
     if cspace.path_valid(simplified, cspace.resolution / DENSE_FACTOR):
         return simplified
@@ -144,7 +149,7 @@ def plan_motion(
         cspace: the configuration space (its validity checker and resolution are used).
         x_start: start configuration, shape (n,).
         goal: a goal configuration of shape (n,), or a :class:`GoalConfigurations` region.
-        time_limit: planning budget, s, > 0 (path simplification comes on top, at most 0.5 s).
+        time_limit: planning budget, s, > 0 (path simplification comes on top).
         seed: seeds OMPL (see :mod:`graspplan.planning.ompl_setup`).
         step_size: RRTConnect range (rad); 0 lets OMPL choose (20% of the space's extent).
         simplify: shorten the path with OMPL's PathSimplifier.
