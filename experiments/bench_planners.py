@@ -61,14 +61,13 @@ MPLIB_ROBOT = "panda_gripper"  # MPlib's Panda: the arm with its own gripper
 MOVE_GROUP = "panda_hand"
 CHECK_RESOLUTION = 0.005  # rad, joint-space step of the independent dense re-check of every path
 GOAL_NEAR_TARGET = 0.3  # m, motion-only goals put the tcp within this distance of the target centre
-
-log = logging.getLogger("bench_planners")
-
-
 BASE_CONFIG = REPO / "configs" / "base.yaml"
 # The pre-shape each hand travels in (configs/tabletop_barrett.yaml's for the three-finger hand;
 # the gripper keeps the scene's open start).
 PRESHAPES = {"panda_gripper": None, "panda_barrett": "spherical"}
+PLANNERS = ("grasp_rrt", "ranked_rrtconnect")
+
+log = logging.getLogger("bench_planners")
 
 
 @dataclass(frozen=True)
@@ -82,6 +81,7 @@ class Settings:
     motion_scenes: tuple[str, ...]
     motion_queries: int
     motion_time_limit: float  # s, per motion-only query
+    probes: int  # random configurations per scene whose collision verdicts MPlib and graspplan compare
     synthesis_hypotheses: int | None  # grasp-set size cap for the baseline (None: graspplan's default)
 
 
@@ -92,9 +92,9 @@ def settings_for(quick: bool, scenes: tuple[str, ...]) -> Settings:
     if quick:
         return Settings(scenes=("tabletop_clutter",), hands=("panda_barrett",), seeds=3, time_limit=2.0,
                         motion_scenes=("tabletop_clutter",), motion_queries=2, motion_time_limit=0.5,
-                        synthesis_hypotheses=150)
+                        probes=200, synthesis_hypotheses=150)
     return Settings(scenes=scenes, hands=HANDS, seeds=20, time_limit=5.0, motion_scenes=scenes,
-                    motion_queries=20, motion_time_limit=5.0, synthesis_hypotheses=None)
+                    motion_queries=20, motion_time_limit=5.0, probes=1000, synthesis_hypotheses=None)
 
 
 # ----- statistics --------------------------------------------------------------------------------
@@ -106,7 +106,7 @@ def summarize(runs: list[dict]) -> dict:
     times = np.array([r["time_s"] for r in runs], dtype=float)
     solved = [r for r in runs if r["solved"]]
 
-    def percentile_of(key: str) -> float | None:
+    def solved_median(key: str) -> float | None:
         values = [r[key] for r in solved if r.get(key) is not None]
         return float(np.median(values)) if values else None
 
@@ -114,9 +114,9 @@ def summarize(runs: list[dict]) -> dict:
         "success_rate": len(solved) / len(runs) if runs else 0.0,
         "median_s": float(np.median(times)) if runs else None,
         "p90_s": float(np.percentile(times, 90)) if runs else None,
-        "quality": percentile_of("quality"),
-        "path_length": percentile_of("path_length"),
-        "duration": percentile_of("duration"),
+        "quality": solved_median("quality"),
+        "path_length": solved_median("path_length"),
+        "duration": solved_median("duration"),
         "runs": len(runs),
     }
 
@@ -207,9 +207,6 @@ def grasp_record(prepared, result, call_s: float) -> dict:
                       quality=result.grasp.epsilon, score=result.grasp.score, n_contacts=result.grasp.n_contacts,
                       **timing_ms(prepared, result))
     return record
-
-
-PLANNERS = ("grasp_rrt", "ranked_rrtconnect")
 
 
 def run_grasp_planners(settings: Settings) -> tuple[dict, list[dict]]:
@@ -341,14 +338,17 @@ def mplib_objects(scene) -> list[dict]:
     return objects
 
 
-def mplib_request(scene, urdf: Path, srdf: Path, starts: np.ndarray, goals: np.ndarray, time_limit: float) -> dict:
-    """The driver request for full-joint start and goal vectors (k, n_dof)."""
+def mplib_request(scene, urdf: Path, srdf: Path, starts: np.ndarray, goals: np.ndarray, time_limit: float,
+                  probes: np.ndarray) -> dict:
+    """The driver request for full-joint start and goal vectors (k, n_dof), with configurations
+    (p, n_dof) to probe for collision."""
     robot = scene.robot
     arm = np.asarray(robot.arm_indices)
     return {
         "urdf": str(urdf), "srdf": str(srdf), "move_group": MOVE_GROUP, "joint_names": list(robot.joint_names),
         "T_world_base": np.asarray(robot.T_world_base, dtype=float).tolist(), "objects": mplib_objects(scene),
         "queries": [{"start": s.tolist(), "goal": g.tolist()} for s, g in zip(starts, goals)],
+        "probes": np.asarray(probes, dtype=float).tolist(),
         "time_limit": time_limit, "rrt_range": 0.0,
         "velocity_limits": robot.velocity_limits[arm].tolist(),
         "acceleration_limits": robot.acceleration_limits[arm].tolist(),
@@ -383,7 +383,7 @@ def run_motion_only(settings: Settings, python: Path) -> tuple[dict, list[dict]]
     from graspplan.planning.space import ConfigSpace
 
     resolution = load_config(BASE_CONFIG).baseline_params().resolution  # the baseline's RRTConnect setting
-    records = []
+    records, agreement = [], []
     for index, scene_name in enumerate(settings.motion_scenes):
         scene = graspplan.load_scene(SCENES_DIR / f"{scene_name}.yaml", robot=MPLIB_ROBOT)
         robot, world = scene.robot, scene.collision
@@ -394,9 +394,19 @@ def run_motion_only(settings: Settings, python: Path) -> tuple[dict, list[dict]]
         x_start = scene.q_start[arm.arm]
         goals = motion_queries(scene, arm, x_start, settings.motion_queries, np.random.default_rng(1000 + index))
         urdf, srdf = write_mplib_robot(robot, world.acm, RESULTS / "mplib-robot" / robot.name)
+        # Random arm configurations both collision models judge, to show they model the same world.
+        probe_rng = np.random.default_rng(2000 + index)
+        probes = np.array([arm.q(probe_rng.uniform(robot.lower[arm.arm], robot.upper[arm.arm]))
+                           for _ in range(settings.probes)])
         request = mplib_request(scene, urdf, srdf, np.tile(scene.q_start, (len(goals), 1)),
-                                np.array([arm.q(g) for g in goals]), settings.motion_time_limit)
+                                np.array([arm.q(g) for g in goals]), settings.motion_time_limit, probes)
         response = run_mplib(python, request)
+        ours = world.in_collision_batch(probes)
+        theirs = np.array(response["probe_colliding"], dtype=bool)
+        agreement.append({"scene": scene_name, "probes": len(probes), "agree": int(np.sum(ours == theirs)),
+                          "graspplan_colliding": int(ours.sum()), "mplib_colliding": int(theirs.sum()),
+                          "only_mplib_colliding": int(np.sum(theirs & ~ours)),
+                          "only_graspplan_colliding": int(np.sum(ours & ~theirs))})
         if response["move_group_joints"] != names:
             raise RuntimeError(f"MPlib plans {response['move_group_joints']}, graspplan {names}")
         for seed, (goal, mp) in enumerate(zip(goals, response["results"])):
@@ -418,7 +428,11 @@ def run_motion_only(settings: Settings, python: Path) -> tuple[dict, list[dict]]
             })
             log.info("motion %s seed %d: graspplan %s %.3f s, MPlib %s %.3f s", scene_name, seed,
                      records[-1]["graspplan_ok"], plan.stats.planning_time_s, mp_free, mp["plan_s"])
-    return motion_summary(records), records
+    summary = motion_summary(records)
+    probes = sum(a["probes"] for a in agreement)
+    summary["collision_agreement"] = sum(a["agree"] for a in agreement) / probes if probes else None
+    summary["collision_probes"] = agreement
+    return summary, records
 
 
 def motion_summary(records: list[dict]) -> dict:

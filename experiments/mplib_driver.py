@@ -15,11 +15,12 @@ Request keys:
         extents / radius / radius and length along z, m), vertices (k, 3) and faces (f, 3) for a
         mesh (object frame), T_world_obj (4, 4)}.
     queries: each {start, goal}: full joint vectors (n_dof,), rad / m.
+    probes: full joint vectors (k, n_dof) whose collision verdicts are wanted (model agreement).
     time_limit: planning budget per query, s. rrt_range: RRTConnect step, rad (0: OMPL's default).
     velocity_limits, acceleration_limits: of the move group (for MPlib's own TOPP timing).
 
-Response: {mplib_version, move_group_joints, results: [{status, plan_s, path (m, n_move) rad,
-    start_colliding, goal_colliding, topp_ms}]}; plan_s is the wall time of MPlib's OMPL planner
+Response: {mplib_version, move_group_joints, probe_colliding (k,), results: [{status, plan_s,
+    path (m, n_move) rad, start_colliding, goal_colliding, topp_ms}]}; plan_s is the wall time of MPlib's OMPL planner
     call alone (RRTConnect plus its path simplification), measured here, after the model is built.
 """
 
@@ -81,6 +82,7 @@ def run(request: dict) -> dict:
     if list(planner.user_joint_names) != joint_names:
         raise ValueError(f"MPlib joint order {planner.user_joint_names} differs from {joint_names}")
     move = np.asarray(planner.move_group_joint_indices, dtype=int)
+    probe_colliding = [_colliding(planner, np.asarray(q, dtype=float)) for q in request.get("probes", [])]
 
     results = []
     for query in request["queries"]:
@@ -112,6 +114,7 @@ def run(request: dict) -> dict:
     return {
         "mplib_version": getattr(mplib, "__version__", "unknown"),
         "move_group_joints": [joint_names[i] for i in move],
+        "probe_colliding": probe_colliding,
         "results": results,
     }
 
