@@ -243,3 +243,20 @@ def test_approach_frame_is_a_rotation_with_the_approach_axis_and_the_roll_refere
 def test_unknown_aim_is_rejected():
     with pytest.raises(ValueError, match="aim: expected 'surface' or 'center'"):
         GraspRRTParams(aim="middle")
+
+
+def test_planner_runs_inside_ompl_simple_setup():
+    from ompl import geometric as og
+
+    problem = make_problem()
+    model = problem.model
+    space = ConfigSpace(model.coordinate_names, model.lower, model.upper, problem.is_valid,
+                        resolution=PARAMS.resolution)
+    planner = GraspRRT(space, problem, PARAMS, np.random.default_rng(0))
+    setup = og.SimpleSetup(space.si)
+    setup.setStartState(space.to_state(problem.x_start))
+    setup.setPlanner(planner)
+    status = setup.solve(10.0)
+    assert status.getStatus() == ob.PlannerStatus.EXACT_SOLUTION
+    path = space.path_array(setup.getSolutionPath())
+    np.testing.assert_array_equal(path[-1], planner.result().grasp.q_grasp)
