@@ -43,7 +43,7 @@ log = logging.getLogger(__name__)
 REQUIRED_PRESHAPES = ("open", "wide", "pinch")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Finger:
     """A finger: its links (subset of Hand.link_names) and the unit direction (n_actuated,) in u
     along which it closes."""
@@ -53,7 +53,7 @@ class Finger:
     closing_direction: np.ndarray
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class HandContact:
     """A finger touching the object.
 
@@ -80,7 +80,7 @@ class HandContact:
                        torsional_friction=torsional_friction)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ClosingResult:
     """Outcome of closing the hand.
 

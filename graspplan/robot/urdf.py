@@ -24,7 +24,7 @@ SUPPORTED_JOINT_TYPES = (*MOVABLE_JOINT_TYPES, "fixed")
 PRIMITIVE_TAGS = ("box", "sphere", "cylinder", "capsule")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class UrdfGeometry:
     """One ``<collision>`` or ``<visual>`` element of a link.
 
@@ -46,14 +46,14 @@ class UrdfGeometry:
     rgba: np.ndarray | None = None
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class UrdfLink:
     name: str
     collisions: tuple[UrdfGeometry, ...]
     visuals: tuple[UrdfGeometry, ...]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class UrdfJoint:
     """A joint. ``T_parent_joint`` (4, 4) is the joint (= child link) frame at zero joint value."""
 
@@ -69,7 +69,7 @@ class UrdfJoint:
     effort: float
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class UrdfRobot:
     """A parsed URDF: links in file order, joints in file order, and the root link."""
 
