@@ -111,7 +111,7 @@ def main(argv: list[str] | None = None) -> dict:
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.ERROR)  # mesh hull warnings are expected here
     if args.quick:
-        sizes = dict(n_batch=4000, n_single=400, n_pybullet=200, repeats=3)
+        sizes = dict(n_batch=3000, n_single=300, n_pybullet=200, repeats=3)
     else:
         sizes = dict(n_batch=20000, n_single=2000, n_pybullet=2000, repeats=5)
     rows = {}

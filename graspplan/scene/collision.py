@@ -33,7 +33,7 @@ import numpy as np
 from graspplan.errors import SceneError
 from graspplan.robot.geometry import fcl_transform
 from graspplan.scene.acm import AllowedCollisionMatrix, acm_for, shape_pairs
-from graspplan.scene.geometry import fcl_object_geometry
+from graspplan.scene.geometry import fcl_object_geometry, object_shape
 from graspplan.scene.objects import SceneObject
 from graspplan.scene.shapes import (
     SPHERE_PAD_M,
@@ -279,7 +279,7 @@ class CollisionWorld:
         self_pairs = [tuple(p) for p in self._robot_pairs]
         if self._T_palm_attached is not None:
             target = self.target
-            kind, params = (target.primitive.kind, target.primitive.params) if target.primitive else ("mesh", ())
+            kind, params = object_shape(target)
             centre, radius = enclosing_sphere(kind, params, target.mesh.vertices)
             cap_a, cap_b, cap_r = enclosing_capsule(kind, params, target.mesh.vertices)
             a = len(names)
