@@ -48,6 +48,17 @@ _POINT_RADIUS_M = 1e-9  # a point as an fcl sphere
 CAPSULE_KINDS = ("sphere", "capsule")  # shapes that are exactly their bounding capsule
 
 
+def _check_hand_pose(T_world_palm, u_hand) -> tuple[np.ndarray, np.ndarray]:
+    """Floating-hand arguments as float arrays; SceneError if not finite."""
+    T = np.asarray(T_world_palm, dtype=float)
+    u = np.asarray(u_hand, dtype=float)
+    if T.shape[-2:] != (4, 4) or not np.isfinite(T).all():
+        raise SceneError(f"expected finite (4, 4) palm poses, got shape {T.shape}", field="T_world_palm")
+    if not np.isfinite(u).all():
+        raise SceneError("hand coordinates must be finite", field="u_hand")
+    return T, u
+
+
 @dataclass(frozen=True, eq=False)
 class _StaticSet:
     """Static scene objects with their fcl objects and oriented bounding boxes.
@@ -392,6 +403,8 @@ class CollisionWorld:
         Q = np.asarray(Q, dtype=float)
         if Q.ndim != 2 or Q.shape[1] != self.robot.n_dof:
             raise SceneError(f"expected configurations of shape (m, {self.robot.n_dof}), got {Q.shape}", field="q")
+        if not np.isfinite(Q).all():  # NaN would slip through every bound test as "free"
+            raise SceneError("configurations must be finite", field="q")
         return self._moving_poses(self.robot.link_transforms_batch(Q))
 
     # ----- robot queries -----
@@ -481,7 +494,8 @@ class CollisionWorld:
     # ----- the floating hand -----
 
     def _hand_shape_poses(self, T_world_palm: np.ndarray, u_hand: np.ndarray) -> np.ndarray:
-        T_links = self.hand.link_transforms(np.asarray(u_hand, dtype=float), np.asarray(T_world_palm, dtype=float))
+        T_world_palm, u_hand = _check_hand_pose(T_world_palm, u_hand)
+        T_links = self.hand.link_transforms(u_hand, T_world_palm)
         return T_links[self._hand_link_row] @ self._moving.T_link_shape[self._hand_query.rows]
 
     def hand_in_collision(self, T_world_palm: np.ndarray, u_hand: np.ndarray) -> bool:
@@ -494,8 +508,8 @@ class CollisionWorld:
     def hand_in_collision_batch(self, T_world_palms: np.ndarray, U: np.ndarray) -> np.ndarray:
         """:meth:`hand_in_collision` for m floating-hand poses at once: T_world_palms (m, 4, 4) (or
         one (4, 4) for all), U (m, n_actuated) -> (m,) bool."""
-        U = np.atleast_2d(np.asarray(U, dtype=float))
-        T_links = self.hand.link_transforms_batch(U, np.asarray(T_world_palms, dtype=float))
+        T_world_palms, U = _check_hand_pose(T_world_palms, np.atleast_2d(U))
+        T_links = self.hand.link_transforms_batch(U, T_world_palms)
         T_shapes = T_links[:, self._hand_link_row] @ self._moving.T_link_shape[self._hand_query.rows]
         self.collision_checks += len(T_shapes)
         return self._narrow(T_shapes, self._hand_query, first_only=True)[0]

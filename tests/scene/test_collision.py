@@ -193,6 +193,10 @@ def test_bad_calls_are_scene_errors(tabletop):
         world.attach(np.eye(3))
     with pytest.raises(SceneError, match=r"q: expected configurations of shape \(m, 9\)"):
         world.in_collision(np.zeros(7))
+    with pytest.raises(SceneError, match="q: configurations must be finite"):
+        world.in_collision(np.full(9, np.nan))
+    with pytest.raises(SceneError, match="T_world_palm: expected finite"):
+        world.hand_in_collision(np.full((4, 4), np.nan), np.array([0.02]))
     assert not world.attached
 
 
