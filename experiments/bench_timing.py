@@ -6,7 +6,7 @@ in the same run as a reference, of a plain ``scipy.interpolate.CubicSpline`` thr
 (chord-length parameter, fitted and sampled at as many points). The spline is no substitute: it is
 not timed against any limit and swings out of the straight segments the planner collision-checked;
 its deviation is reported beside toppra's to show by how much. Also times ruckig's jerk-limited
-short segment. Figures are medians over paths and repeats; the last stdout line is one JSON object.
+short segment and a whole plan (transit, approach and lift, concatenated). Figures are medians over paths and repeats; the last stdout line is one JSON object.
 
     python experiments/bench_timing.py --quick
 """
@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from graspplan.timing import check_limits, jerk_limited, polyline_distance, time_optimal
+from graspplan.timing import check_limits, concatenate, jerk_limited, polyline_distance, time_optimal
 
 PANDA_VEL = np.array([2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61])  # rad/s
 PANDA_ACC = np.array([15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0])  # rad/s^2
@@ -45,6 +45,15 @@ def spline_reference(waypoints: np.ndarray, samples: int) -> tuple[np.ndarray, n
     return spline(s), spline(s, 1), spline(s, 2)
 
 
+def time_plan(waypoints: np.ndarray, grasp: np.ndarray, lifted: np.ndarray, rate: float):
+    """Time a whole arm plan: toppra transit, then ruckig final approach and lift, joined."""
+    return concatenate([
+        time_optimal(waypoints, PANDA_VEL, PANDA_ACC, control_rate_hz=rate),
+        jerk_limited(waypoints[-1], grasp, PANDA_VEL, PANDA_ACC, PANDA_JERK, control_rate_hz=rate),
+        jerk_limited(grasp, lifted, PANDA_VEL, PANDA_ACC, PANDA_JERK, control_rate_hz=rate),
+    ], ["transit", "approach", "lift"])
+
+
 def timed(function, *args, **kwargs) -> tuple[float, float, object]:
     """Wall and CPU (this process) milliseconds of one call, and its result."""
     wall, cpu = time.perf_counter(), time.process_time()
@@ -64,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
     paths = random_paths(rng, paths_count)
     time_optimal(paths[0], PANDA_VEL, PANDA_ACC, control_rate_hz=args.rate)  # warm up imports and caches
 
-    toppra_ms, toppra_cpu_ms, spline_ms, ruckig_ms = [], [], [], []
+    toppra_ms, toppra_cpu_ms, spline_ms, ruckig_ms, plan_ms = [], [], [], [], []
     durations, worst_ratio, toppra_deviation, spline_deviation = [], 0.0, 0.0, 0.0
     for waypoints in paths:
         for _ in range(repeats):
@@ -74,10 +83,13 @@ def main(argv: list[str] | None = None) -> int:
             toppra_cpu_ms.append(cpu)
             elapsed, _, _ = timed(spline_reference, waypoints, len(trajectory.t))
             spline_ms.append(elapsed)
-            goal = waypoints[-1] + rng.normal(scale=0.05, size=7)  # a short final approach
-            elapsed, _, _ = timed(jerk_limited, waypoints[-1], goal, PANDA_VEL, PANDA_ACC, PANDA_JERK,
-                               control_rate_hz=args.rate)
+            grasp = waypoints[-1] + rng.normal(scale=0.05, size=7)  # a short final approach
+            elapsed, _, _ = timed(jerk_limited, waypoints[-1], grasp, PANDA_VEL, PANDA_ACC, PANDA_JERK,
+                                  control_rate_hz=args.rate)
             ruckig_ms.append(elapsed)
+            lifted = grasp + rng.normal(scale=0.05, size=7)
+            elapsed, _, _ = timed(time_plan, waypoints, grasp, lifted, args.rate)
+            plan_ms.append(elapsed)
         durations.append(trajectory.duration)
         worst_ratio = max(worst_ratio, check_limits(trajectory, PANDA_VEL, PANDA_ACC))
         toppra_deviation = max(toppra_deviation, float(polyline_distance(trajectory.q, waypoints).max()))
@@ -92,6 +104,7 @@ def main(argv: list[str] | None = None) -> int:
         # CPU time of this process: less inflated than wall time when other jobs share the cores.
         "toppra_cpu_ms": statistics.median(toppra_cpu_ms),
         "ruckig_segment_ms": statistics.median(ruckig_ms),
+        "plan_ms": statistics.median(plan_ms),  # transit + approach + lift, concatenated
         "median_duration_s": statistics.median(durations),
         "worst_limit_ratio": worst_ratio,
         "toppra_max_deviation_rad": toppra_deviation,
