@@ -22,9 +22,9 @@ import functools
 import os
 import typing
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Any, Literal
 
-from pydantic import Field, PositiveFloat, PrivateAttr, ValidationError, create_model, model_validator
+from pydantic import Field, PositiveFloat, PrivateAttr, ValidationError, create_model, field_validator, model_validator
 
 from graspplan.errors import ConfigError
 from graspplan.grasps.params import RankingParams, SynthesisParams
@@ -176,9 +176,16 @@ class BenchConfig(StrictModel):
 
     planners: list[PlannerName] = Field(default_factory=lambda: list(PLANNERS), min_length=1)
     scenes: list[BenchScene] = Field(default_factory=list)
-    seeds: Annotated[int, Field(ge=1)] | Annotated[list[Annotated[int, Field(ge=0)]], Field(min_length=1)] = 10
+    seeds: int | list[int] = 10
     workers: int = Field(default=2, ge=1)
     validate_physics: bool = Field(default=False, alias="validate")
+
+    @field_validator("seeds")
+    @classmethod
+    def _some_seeds(cls, seeds):
+        if isinstance(seeds, int) and seeds < 1 or isinstance(seeds, list) and (not seeds or min(seeds) < 0):
+            raise ValueError("expected a count >= 1 or a non-empty list of seeds >= 0")
+        return seeds
 
     @property
     def seed_list(self) -> tuple[int, ...]:

@@ -70,9 +70,10 @@ def joint_limits(robot, timing, source=None) -> JointLimits:
 
 
 def line_valid(q0: np.ndarray, q1: np.ndarray, valid: QValidity, resolution: float = CHECK_RESOLUTION) -> bool:
-    """Whether every configuration on the straight line q0 -> q1 (checked every ``resolution``) is valid."""
+    """Whether every configuration on the straight line q0 -> q1 (checked every ``resolution``;
+    q0 excluded, as the planners do: it is where the motion starts from) is valid."""
     steps = max(int(np.ceil(np.linalg.norm(q1 - q0) / resolution)), 1)
-    return all(valid(q0 + (q1 - q0) * k / steps) for k in range(steps + 1))
+    return all(valid(q0 + (q1 - q0) * k / steps) for k in range(1, steps + 1))
 
 
 def straight_pieces(waypoints: np.ndarray, valid: QValidity) -> list[int]:
@@ -118,10 +119,15 @@ def time_plan(result: PlanResult, validity: dict[str, QValidity], limits: JointL
 
 
 def first_collision(trajectory: Trajectory, validity: dict[str, QValidity]) -> tuple[str, float] | None:
-    """(segment label, time [s]) of the first timed sample its segment's test rejects, or None."""
-    for label, start, end in trajectory.segments:
+    """(segment label, time [s]) of the first timed sample its segment's test rejects, or None.
+
+    A junction sample belongs to the segment that ends there: e.g. the lift's first sample is the
+    closed grasp, with the held object still resting on its support, which the held-object test
+    would count as a collision (the planners do not check it in that test either).
+    """
+    for i, (label, start, end) in enumerate(trajectory.segments):
         valid = validity[label]
-        for k in range(start, end + 1):
+        for k in range(start + (i > 0), end + 1):
             if not valid(trajectory.q[k]):
                 return label, float(trajectory.t[k])
     return None
