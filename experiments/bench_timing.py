@@ -6,7 +6,8 @@ in the same run as a reference, of a plain ``scipy.interpolate.CubicSpline`` thr
 (chord-length parameter, fitted and sampled at as many points). The spline is no substitute: it is
 not timed against any limit and swings out of the straight segments the planner collision-checked;
 its deviation is reported beside toppra's to show by how much. Also times ruckig's jerk-limited
-short segment and a whole plan (transit, approach and lift, concatenated). Figures are medians over paths and repeats; the last stdout line is one JSON object.
+short segment and a whole plan (transit, approach and lift, concatenated). Figures are medians
+over paths and repeats; the last stdout line is one JSON object.
 
     python experiments/bench_timing.py --quick
 """
