@@ -1,6 +1,6 @@
 """Scenes: the target object, the obstacles, and the collision world of a robot among them."""
 
-from graspplan.scene.acm import AllowedCollisionMatrix, compute_acm
+from graspplan.scene.acm import AllowedCollisionMatrix, compute_acm, random_configurations
 from graspplan.scene.collision import CollisionWorld
 from graspplan.scene.objects import Primitive, SceneObject
 from graspplan.scene.scene import Scene, load_scene
@@ -13,4 +13,5 @@ __all__ = [
     "SceneObject",
     "compute_acm",
     "load_scene",
+    "random_configurations",
 ]
