@@ -25,8 +25,13 @@ import pybullet as pb
 from scipy.spatial.transform import Rotation
 
 from graspplan.errors import InputError, RobotError, SceneError
+from graspplan.tolerances import TOL
 
 log = logging.getLogger(__name__)
+
+# Force [N] or torque [N m] bound of the gears coupling hand joints: far above any finger motor, so
+# the coupling is rigid.
+GEAR_MAX_FORCE = 1000.0
 
 
 @dataclass(frozen=True)
@@ -88,6 +93,7 @@ class BulletWorld:
         link_ids: pybullet link index of every URDF link by name (-1: the root link).
         palm_link_id: pybullet link index of the palm.
         hand_link_ids: pybullet link indices of the hand links.
+        coupling_ids: pybullet constraint ids of the gears that couple the hand joints.
     """
 
     def __init__(self, robot, target, obstacles=(), *, params: WorldParams = WorldParams()):
@@ -107,6 +113,7 @@ class BulletWorld:
                     self.robot_id, link, lateralFriction=1.0, spinningFriction=1.0, rollingFriction=0.0,
                     physicsClientId=self.client,
                 )
+            self.coupling_ids = self._couple_hand_joints(robot)
             self.object_id = self._add_object(target, dynamic=True)
             self.obstacle_ids = tuple(self._add_object(obstacle, dynamic=False) for obstacle in obstacles)
         except BaseException:
@@ -166,6 +173,42 @@ class BulletWorld:
         if missing:
             raise RobotError(f"links {missing} not in the URDF; it has {sorted(links)}", source=robot.urdf_path)
         return np.array([joints[name] for name in robot.joint_names], dtype=int), links
+
+    def _couple_hand_joints(self, robot) -> tuple[int, ...]:
+        """Gear the joints each hand actuator moves together, as the URDF mimic tags (which pybullet
+        ignores) and ``hand.expand`` say: follower speed = (its coefficient / the leader's) x the
+        leader's speed. Without the gears, the two jaws of a parallel gripper, each squeezing with
+        its own motor, let a held object slide freely between them."""
+        hand = robot.hand
+        u_lower, u_upper = np.asarray(hand.u_lower, dtype=float), np.asarray(hand.u_upper, dtype=float)
+        u_mid = 0.5 * (u_lower + u_upper)
+        q_mid = np.asarray(hand.expand(u_mid), dtype=float)
+        coefficients = np.array([  # (n_actuated, n_hand_joints): d q_hand / d u, expand is linear
+            (np.asarray(hand.expand(u_mid + np.eye(len(u_mid))[k]), dtype=float) - q_mid)
+            for k in range(len(u_mid))
+        ])
+        moved_by = np.count_nonzero(np.abs(coefficients) > TOL.zero, axis=0)
+        pybullet_joint = self.joint_ids[np.asarray(robot.hand_indices)]
+        constraints = []
+        for row in coefficients:
+            # a joint moved by several actuators has no single gear; it keeps only its motor
+            joints = np.flatnonzero((np.abs(row) > TOL.zero) & (moved_by == 1))
+            if joints.size < 2:
+                continue
+            leader = joints[np.argmax(np.abs(row[joints]))]
+            for follower in joints[joints != leader]:
+                gear = pb.createConstraint(
+                    self.robot_id, int(pybullet_joint[leader]), self.robot_id, int(pybullet_joint[follower]),
+                    jointType=pb.JOINT_GEAR, jointAxis=[1.0, 0.0, 0.0], parentFramePosition=[0.0, 0.0, 0.0],
+                    childFramePosition=[0.0, 0.0, 0.0], physicsClientId=self.client,
+                )
+                # pybullet's gear holds qd_leader + ratio * qd_follower = 0
+                pb.changeConstraint(
+                    gear, gearRatio=-float(row[leader] / row[follower]), maxForce=GEAR_MAX_FORCE,
+                    physicsClientId=self.client,
+                )
+                constraints.append(gear)
+        return tuple(constraints)
 
     def _collision_shape(self, obj, *, dynamic: bool) -> int:
         """A pybullet collision shape in the object frame: the exact primitive, else from the mesh.

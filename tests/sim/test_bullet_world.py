@@ -128,3 +128,29 @@ def test_mesh_of_separate_parts_keeps_its_gap(robot, table):
     assert hit_gap[0] != world.object_id
     assert hit_part[0] == world.object_id
     assert hit_part[3][2] == pytest.approx(0.52, abs=2e-3)  # the cube's top face (plus Bullet's margin)
+
+
+@pytest.mark.parametrize("robot_name", ["panda_gripper", "panda_barrett"])
+def test_coupled_hand_joints_move_together(robot_name, table):
+    # drive only the first joint of each actuator; geared followers must track hand.expand
+    robot = load_robot(robot_name)
+    hand = robot.hand
+    u_start = 0.25 * (hand.u_lower + hand.u_upper)
+    u_goal = 0.6 * (hand.u_lower + hand.u_upper)
+    q = robot.q_home.copy()
+    q[robot.hand_indices] = hand.expand(u_start)
+    q_goal = q.copy()
+    q_goal[robot.hand_indices] = hand.expand(u_goal)
+    effort = robot.effort_limits.copy()
+    leaders = {int(np.flatnonzero(np.abs(hand.expand(u_start + np.eye(hand.n_actuated)[k]) - hand.expand(u_start)) > 0)[0])
+               for k in range(hand.n_actuated)}
+    followers = [i for i in range(len(robot.hand_indices)) if i not in leaders]
+    assert followers  # both hands have coupled joints
+    effort[robot.hand_indices[followers]] = 0.0  # passive: moved by the gears only
+    with BulletWorld(robot, mesh_object(transform_from_xyz_rpy([0.6, 0.4, 0.0], [0.0, 0.0, 0.0])), [table]) as world:
+        world.reset_joints(q)
+        for _ in range(480):
+            world.command(q_goal, np.zeros(robot.n_dof), effort)
+            world.step()
+        q_hand = world.joint_positions()[robot.hand_indices]
+    np.testing.assert_allclose(q_hand, hand.expand(u_goal), atol=2e-3)
