@@ -128,7 +128,10 @@ class _GoalPreparer:
                              tolerance=params.position_tolerance, max_steps=params.approach_steps)
             if lift is None:
                 return None
-        return _Prepared(goal=goal, approach=retreat[::-1], outcome=outcome, lift=lift)
+        approach = retreat[::-1]
+        if outcome.adjustment is not None and len(outcome.adjustment):
+            approach = np.vstack([approach, outcome.adjustment])
+        return _Prepared(goal=goal, approach=approach, outcome=outcome, lift=lift)
 
 
 def plan_ranked_rrtconnect(problem: GraspProblem, goals: Iterable[GraspGoal], *, time_limit: float,

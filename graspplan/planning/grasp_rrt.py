@@ -357,6 +357,10 @@ class GraspRRT(ob.Planner):
         lift = self._lift(outcome.x_closed)
         if lift is None:
             return
+        if outcome.adjustment is not None:
+            for x_adjusted in outcome.adjustment:  # collision-free (the evaluator checked them)
+                node = self._add(x_adjusted, node)
+                self._tried[node] = True
         log.debug("grasp found at node %d: %d contacts, epsilon %.4f, score %.4f",
                   node, outcome.n_contacts, outcome.epsilon, outcome.score)
         self._candidates.append(_Candidate(node=node, approach_start=i, outcome=outcome, lift=lift))

@@ -18,8 +18,9 @@ import trimesh
 
 from graspplan.errors import ContactError, InputError
 from graspplan.planning.baseline import GraspGoal
+from graspplan.planning.cartesian import StepLimits, cartesian_path
 from graspplan.planning.problem import GraspOutcome, GraspProblem
-from graspplan.planning.space import ValidityFn
+from graspplan.planning.space import ConfigSpace, ValidityFn
 
 log = logging.getLogger(__name__)
 
@@ -103,10 +104,14 @@ class HandGraspEvaluator:
         epsilon_ref: epsilon_l1 at which the quality score saturates (unit-free).
         clearance_scale: m.
         weights: :class:`graspplan.grasps.params.RankingWeights` (default weights if None).
+        centring_range, centring_tolerance: when only one jaw of a parallel-jaw hand touches, the
+            palm shift (m) along the jaw axis that makes both touch is searched within +-range to
+            the tolerance; the arm moves there (collision-checked) and closes again.
     """
 
     def __init__(self, scene, model: RobotPlanningModel, *, contact_model: str | None = None,
-                 epsilon_ref: float = 0.1, clearance_scale: float = 0.05, weights=None):
+                 epsilon_ref: float = 0.1, clearance_scale: float = 0.05, weights=None,
+                 centring_range: float = 0.02, centring_tolerance: float = 1e-4):
         from graspplan.grasps.params import RankingWeights
         from graspplan.grasps.ranking import obstacle_world, reach_model
 
@@ -121,7 +126,84 @@ class HandGraspEvaluator:
         self._com_world = self._T_world_obj[:3, :3] @ target.center_of_mass + self._T_world_obj[:3, 3]
         self._torque_scale = float(np.max(np.linalg.norm(target.mesh.vertices - target.center_of_mass, axis=1)))
         self._obstacles = obstacle_world(scene)
+        self.centring_range, self.centring_tolerance = centring_range, centring_tolerance
+        world = scene.collision
+        self._space = ConfigSpace(model.coordinate_names, model.lower, model.upper,
+                                  lambda x: not world.in_collision(model.full_q(x)), resolution=0.01)
         self._manipulability_ref = reach_model(scene.robot).manipulability_ref
+
+    def _jaw_axis(self, u0: np.ndarray) -> np.ndarray | None:
+        """Unit axis (3,), palm frame, from the second jaw to the first, for a two-finger hand; else
+        None. Centring shifts the palm along it."""
+        if len(self.hand.fingers) != 2:
+            return None
+        T_palm_link = self.hand.link_transforms(u0, np.eye(4))
+        names = self.hand.link_names
+        first, second = (names.index(f.link_names[-1]) for f in self.hand.fingers)
+        axis = T_palm_link[first, :3, 3] - T_palm_link[second, :3, 3]
+        norm = float(np.linalg.norm(axis))
+        return axis / norm if norm > 1e-9 else None
+
+    def _centre(self, x: np.ndarray, u0: np.ndarray):
+        """For a parallel-jaw hand that touched with one jaw: the arm motion (k, n) shifting the
+        palm along the jaw axis so both jaws touch, and the closing from there; None if none works.
+
+        Which jaw touches first changes sign across the centred shift, so it is bracketed within
+        +-``centring_range`` and bisected to ``centring_tolerance``.
+        """
+        model, target = self.model, self.scene.target
+        axis = self._jaw_axis(u0)
+        if axis is None:
+            return None
+        T_palm = model.palm_pose(x)
+        axis_world = T_palm[:3, :3] @ axis
+        first_finger = self.hand.fingers[0].name
+
+        def close(shift: float):
+            T = T_palm.copy()
+            T[:3, 3] += shift * axis_world
+            return self.hand.close_until_contact(T, u0, target.mesh, self._T_world_obj)
+
+        def side(closing) -> int:
+            """0: enough contacts; +1 / -1: only the first / second jaw touches; None: neither."""
+            if len(closing.contacts) >= self.required_contacts:
+                return 0
+            if not closing.contacts:
+                return None
+            return 1 if closing.contacts[0].finger == first_finger else -1
+
+        s0 = side(close(0.0))
+        if s0 is None:
+            return None
+        best = None
+        for end in (self.centring_range, -self.centring_range):
+            s_end = side(close(end))
+            if s_end is None or s_end == s0:
+                continue
+            lo, hi = 0.0, end  # side(lo) == s0, side(hi) != s0
+            for _ in range(40):
+                if abs(hi - lo) <= self.centring_tolerance:
+                    break
+                mid = 0.5 * (lo + hi)
+                s_mid = side(close(mid))
+                if s_mid == 0:
+                    best = mid
+                    break
+                if s_mid == s0:
+                    lo = mid
+                else:
+                    hi = mid
+            if best is not None:
+                break
+        if best is None:
+            return None
+        T_tcp = model.tcp_pose(x)
+        path = cartesian_path(model, self._space, x, T_tcp[:3, 3] + best * axis_world, T_tcp[:3, :3],
+                              StepLimits(max_translation=0.005), tolerance=self.centring_tolerance, max_steps=20)
+        if path is None:
+            return None  # the shifted hand would collide
+        closing = self.hand.close_until_contact(model.palm_pose(path[-1]), u0, target.mesh, self._T_world_obj)
+        return path[1:], closing
 
     def close_and_score(self, x: np.ndarray) -> GraspOutcome:
         from graspplan.grasp import analyze
@@ -129,10 +211,17 @@ class HandGraspEvaluator:
         model, target = self.model, self.scene.target
         u0 = np.clip(x[model.n_arm :], self.hand.u_lower, self.hand.u_upper)
         closing = self.hand.close_until_contact(model.palm_pose(x), u0, target.mesh, self._T_world_obj)
-        x_closed = np.concatenate([x[: model.n_arm], closing.u])
+        adjustment = np.zeros((0, len(x)))
+        if 0 < len(closing.contacts) < self.required_contacts:
+            centred = self._centre(x, u0)
+            if centred is not None:
+                adjustment, closing = centred
+        x_from = adjustment[-1] if len(adjustment) else x
+        x_closed = np.concatenate([x_from[: model.n_arm], closing.u])
         contacts = closing.contacts
         if len(contacts) < self.required_contacts:
-            return GraspOutcome(x_closed=x_closed, n_contacts=len(contacts), force_closure=False, epsilon=0.0, score=0.0)
+            return GraspOutcome(x_closed=x_closed, n_contacts=len(contacts), force_closure=False, epsilon=0.0,
+                                score=0.0, adjustment=adjustment)
         try:
             analysis = analyze(
                 [c.to_grasp_contact(self.contact_model, friction=target.friction,
@@ -141,7 +230,8 @@ class HandGraspEvaluator:
             )
         except (ContactError, InputError) as exc:  # e.g. coincident contacts
             log.debug("grasp analysis rejected the contacts: %s", exc)
-            return GraspOutcome(x_closed=x_closed, n_contacts=len(contacts), force_closure=False, epsilon=0.0, score=0.0)
+            return GraspOutcome(x_closed=x_closed, n_contacts=len(contacts), force_closure=False, epsilon=0.0,
+                                score=0.0, adjustment=adjustment)
         epsilon = float(analysis.epsilon_l1 or 0.0)
         q_closed = model.full_q(x_closed)
         quality = min(epsilon / self.epsilon_ref, 1.0)
@@ -152,7 +242,8 @@ class HandGraspEvaluator:
             w.quality + w.clearance + w.reachability)
         return GraspOutcome(x_closed=x_closed, n_contacts=len(contacts), force_closure=analysis.force_closure,
                             epsilon=epsilon, score=float(score),
-                            scores={"quality": quality, "clearance": clearance, "reachability": reach})
+                            scores={"quality": quality, "clearance": clearance, "reachability": reach},
+                            adjustment=adjustment)
 
 
 class HeldObjectValidity:

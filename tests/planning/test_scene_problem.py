@@ -161,3 +161,27 @@ def test_baseline_plans_to_an_ik_goal_with_a_straight_approach(scene, problem):
         for a, b in zip(waypoints[:-1], waypoints[1:]):
             k = max(2, int(np.ceil(np.linalg.norm(b - a) / 0.005)))
             assert not world.in_collision_batch(a + np.linspace(0.0, 1.0, k)[:, None] * (b - a)).any()
+
+
+def test_parallel_jaw_grasp_is_centred_until_both_jaws_touch():
+    gripper_scene = graspplan.load_scene(SCENE, robot="panda_gripper")
+    problem = problem_from_scene(gripper_scene, preshape="open", lift=False)
+    model, hand = problem.model, gripper_scene.hand
+    T = np.eye(4)
+    T[:3, :3] = np.diag([1.0, -1.0, -1.0])  # from above
+    T[:3, 3] = problem.target.center + np.array([0.0, 0.0, 0.04]) + 0.006 * T[:3, 1]  # 6 mm off centre
+    q = gripper_scene.robot.ik(T, rng=np.random.default_rng(0), q_seed=gripper_scene.q_start,
+                               q_hand=hand.expand(hand.preshapes["open"]))
+    x = model.x_of(q)
+    assert problem.is_valid(x)
+    T_world_obj = np.asarray(gripper_scene.target.T_world_obj)
+    assert len(hand.close_until_contact(model.palm_pose(x), x[model.n_arm :], gripper_scene.target.mesh,
+                                        T_world_obj).contacts) == 1
+    outcome = problem.evaluator.close_and_score(x)
+    assert outcome.n_contacts == 2 and outcome.force_closure
+    assert len(outcome.adjustment) >= 1
+    assert all(problem.is_valid(x_adj) for x_adj in outcome.adjustment)
+    # The palm moved along the jaw axis only, by about the 6 mm it was off.
+    shift = model.tcp_pose(outcome.adjustment[-1])[:3, 3] - model.tcp_pose(x)[:3, 3]
+    assert 0.002 < np.linalg.norm(shift) < 0.012
+    assert abs(np.dot(shift, T[:3, 2])) < 1e-3
