@@ -3,26 +3,35 @@
 Derived the way MoveIt's setup assistant does it: a pair is allowed when its links are joined by a
 joint ("adjacent"), when they touch in the home pose ("default"), when they touch in nearly every
 random configuration ("always"), or when they never touch in many random configurations ("never").
-Computed once per robot and kept in memory (it takes about a second).
+Computed once per robot (one to a few seconds), kept in memory and on disk under
+``$GRASPPLAN_CACHE/acm`` (default ``~/.cache/graspplan/acm``), keyed by a digest of everything
+it depends on: the URDF, the collision shapes, the joint limits, the hand couplings and the
+sampling parameters.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import logging
 from dataclasses import dataclass
 from itertools import combinations
+from pathlib import Path
 
 import fcl
 import numpy as np
 
-from graspplan.scene.shapes import RobotShapes
+from graspplan.atomic import write_text_atomic
+from graspplan.robot.urdf import default_cache_dir
+from graspplan.scene.shapes import RobotShapes, pair_broad_phase
 
 log = logging.getLogger(__name__)
 
 ACM_SAMPLES = 10_000  # MoveIt's default sampling density
 ALWAYS_FRACTION = 0.95  # colliding in at least this fraction of samples counts as "always"
 _BATCH = 1000
-_CACHE: dict[tuple, AllowedCollisionMatrix] = {}
+_CACHE_FORMAT = "acm-1"  # bump when the derivation changes, so old files are not reused
+_CACHE: dict[str, AllowedCollisionMatrix] = {}
 
 
 @dataclass(frozen=True)
@@ -71,15 +80,20 @@ def pair_collisions(shapes: RobotShapes, pairs: np.ndarray, T_world_shapes: np.n
     Returns:
         (m, p) bool.
     """
-    centres = shapes.sphere_centres(T_world_shapes)
-    gap = np.linalg.norm(centres[:, pairs[:, 0]] - centres[:, pairs[:, 1]], axis=-1)
-    maybe = gap <= shapes.radius[pairs[:, 0]] + shapes.radius[pairs[:, 1]]
-    hits = np.zeros(maybe.shape, dtype=bool)
+    i, j = pairs[:, 0], pairs[:, 1]
+    maybe, hits = pair_broad_phase(
+        *shapes.bound_points(T_world_shapes),
+        i,
+        j,
+        shapes.radius[i] + shapes.radius[j],
+        shapes.capsule_radius[i] + shapes.capsule_radius[j],
+        shapes.capsule_exact[i] & shapes.capsule_exact[j],
+    )
     request = fcl.CollisionRequest()
     for c, p in zip(*np.nonzero(maybe)):
-        i, j = pairs[p]
-        a = shapes.place(i, T_world_shapes[c, i])
-        b = shapes.place(j, T_world_shapes[c, j])
+        first, second = pairs[p]
+        a = shapes.place(first, T_world_shapes[c, first])
+        b = shapes.place(second, T_world_shapes[c, second])
         hits[c, p] = fcl.collide(a, b, request, fcl.CollisionResult()) > 0
     return hits
 
@@ -135,9 +149,54 @@ def compute_acm(robot, shapes: RobotShapes, *, n_samples: int = ACM_SAMPLES, see
     return AllowedCollisionMatrix(reasons=reasons, n_samples=n_samples)
 
 
+def _digest(robot, shapes: RobotShapes, n_samples: int, seed: int) -> str:
+    """Hex digest of everything the matrix depends on."""
+    h = hashlib.sha256()
+
+    def add(*parts) -> None:
+        for part in parts:
+            h.update(np.ascontiguousarray(part).tobytes() if isinstance(part, np.ndarray) else repr(part).encode())
+
+    add(_CACHE_FORMAT, robot.name, n_samples, seed, ALWAYS_FRACTION)
+    add(Path(robot.urdf_path).read_bytes(), sorted(sorted(p) for p in robot.adjacent_links))
+    add(robot.lower, robot.upper, robot.q_home, robot.arm_indices, robot.hand_indices)
+    hand = robot.hand
+    add(hand.u_lower, hand.u_upper, np.array([hand.expand(e) for e in np.eye(hand.n_actuated)]))
+    for shape in robot.collision_shapes:
+        add(shape.link, shape.kind, shape.params, shape.T_link_shape, np.asarray(shape.mesh.vertices, dtype=float))
+    return h.hexdigest()[:24]
+
+
+def _read(path: Path) -> AllowedCollisionMatrix | None:
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+        reasons = {frozenset((a, b)): reason for a, b, reason in data["pairs"]}
+        return AllowedCollisionMatrix(reasons=reasons, n_samples=int(data["n_samples"]))
+    except FileNotFoundError:
+        return None
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        log.warning("ignoring unreadable ACM cache file %s: %s", path, exc)
+        return None
+
+
+def _write(path: Path, acm: AllowedCollisionMatrix) -> None:
+    pairs = sorted([*sorted(key), reason] for key, reason in acm.reasons.items())
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_text_atomic(path, json.dumps({"n_samples": acm.n_samples, "pairs": pairs}, indent=1))
+    except OSError as exc:  # a read-only cache only costs time
+        log.warning("cannot write ACM cache file %s: %s", path, exc)
+
+
 def acm_for(robot, shapes: RobotShapes) -> AllowedCollisionMatrix:
-    """The robot's allowed-collision matrix, computed once per robot (name and URDF) per process."""
-    key = (robot.name, str(robot.urdf_path))
-    if key not in _CACHE:
-        _CACHE[key] = compute_acm(robot, shapes)
-    return _CACHE[key]
+    """The robot's allowed-collision matrix, computed once and cached in memory and on disk."""
+    digest = _digest(robot, shapes, ACM_SAMPLES, 0)
+    if digest in _CACHE:
+        return _CACHE[digest]
+    path = default_cache_dir().parent / "acm" / f"{robot.name}-{digest}.json"
+    acm = _read(path)
+    if acm is None:
+        acm = compute_acm(robot, shapes)
+        _write(path, acm)
+    _CACHE[digest] = acm
+    return acm

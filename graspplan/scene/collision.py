@@ -36,16 +36,17 @@ from graspplan.scene.acm import AllowedCollisionMatrix, acm_for, shape_pairs
 from graspplan.scene.geometry import fcl_object_geometry, object_shape
 from graspplan.scene.objects import SceneObject
 from graspplan.scene.shapes import (
+    CAPSULE_KINDS,
     SPHERE_PAD_M,
     RobotShapes,
+    bound_points,
     enclosing_capsule,
     enclosing_sphere,
-    segment_distances,
+    pair_broad_phase,
     set_pose,
 )
 
 _POINT_RADIUS_M = 1e-9  # a point as an fcl sphere
-CAPSULE_KINDS = ("sphere", "capsule")  # shapes that are exactly their bounding capsule
 
 
 def _check_hand_pose(T_world_palm, u_hand) -> tuple[np.ndarray, np.ndarray]:
@@ -140,7 +141,7 @@ class _Query:
         rows: (r,) moving-set indices of the shapes taking part.
         env_mask: (r, n_static) scene pairs checked.
         pairs: (p, 2) moving-set indices of the self pairs checked; a, b: (p,) their positions in rows.
-        sphere_reach2: (p,) squared sum of the pair's bounding-sphere radii [m^2].
+        sphere_reach: (p,) sum of the pair's bounding-sphere radii [m].
         capsule_reach: (p,) sum of the pair's capsule radii [m]; exact: (p,) both capsule-exact.
     """
 
@@ -149,7 +150,7 @@ class _Query:
     pairs: np.ndarray
     a: np.ndarray
     b: np.ndarray
-    sphere_reach2: np.ndarray
+    sphere_reach: np.ndarray
     capsule_reach: np.ndarray
     exact: np.ndarray
 
@@ -165,7 +166,7 @@ class _Query:
             pairs=pairs,
             a=np.array([position[int(x)] for x in i], dtype=int),
             b=np.array([position[int(x)] for x in j], dtype=int),
-            sphere_reach2=(moving.radius[i] + moving.radius[j]) ** 2,
+            sphere_reach=moving.radius[i] + moving.radius[j],
             capsule_reach=moving.capsule_radius[i] + moving.capsule_radius[j],
             exact=moving.capsule_exact[i] & moving.capsule_exact[j],
         )
@@ -281,7 +282,7 @@ class CollisionWorld:
         centres = list(shapes.centre_shape)
         radii = list(shapes.radius)
         capsules = list(zip(shapes.capsule_a, shapes.capsule_b, shapes.capsule_radius))
-        exact = [shape.kind in CAPSULE_KINDS for shape in self.robot.collision_shapes]
+        exact = list(shapes.capsule_exact)
         fcl_objects = list(shapes.objects)
         env_mask = np.ones((len(shapes), len(statics)), dtype=bool)
         if self._closing and self._T_palm_attached is None:
@@ -341,27 +342,11 @@ class CollisionWorld:
             that collide.
         """
         mv, rows = self._moving, query.rows
-        # bounding-sphere centres and capsule ends in the world, one batched product
-        local = np.stack([mv.centre_shape[rows], mv.capsule_a[rows], mv.capsule_b[rows]], axis=-1)
-        world = T_shapes[..., :3, :3] @ local + T_shapes[..., :3, 3:]  # (m, r, 3, 3): columns
-        centres = world[..., 0]
+        centres, ends_a, ends_b = bound_points(T_shapes, mv.centre_shape[rows], mv.capsule_a[rows], mv.capsule_b[rows])
         env = (self._static.box_distance(centres) <= mv.radius[rows, None]) & query.env_mask
-        m, n_pairs = len(T_shapes), len(query.pairs)
-        own = np.zeros((m, n_pairs), dtype=bool)
-        decided = np.zeros((m, n_pairs), dtype=bool)
-        if n_pairs:
-            # spheres first (cheap), then capsules only where the spheres overlap
-            a, b = query.a, query.b
-            d2 = np.sum((centres[:, a] - centres[:, b]) ** 2, axis=-1)
-            near_c, near_p = np.nonzero(d2 <= query.sphere_reach2)
-            ia, ib = a[near_p], b[near_p]
-            gap = segment_distances(
-                world[near_c, ia, :, 1], world[near_c, ia, :, 2], world[near_c, ib, :, 1], world[near_c, ib, :, 2]
-            )
-            reach, exact = query.capsule_reach[near_p], query.exact[near_p]
-            overlap = gap <= reach
-            own[near_c, near_p] = overlap & ~exact
-            decided[near_c, near_p] = overlap & exact & (gap <= reach - 2 * SPHERE_PAD_M)
+        own, decided = pair_broad_phase(
+            centres, ends_a, ends_b, query.a, query.b, query.sphere_reach, query.capsule_reach, query.exact
+        )
         return env, own, decided
 
     def _place(self, row: int, T: np.ndarray) -> fcl.CollisionObject:

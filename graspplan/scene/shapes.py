@@ -14,6 +14,7 @@ import numpy as np
 
 # Bounding spheres are padded by this much [m] so rounding can never make the prefilter unsafe.
 SPHERE_PAD_M = 1e-6
+CAPSULE_KINDS = ("sphere", "capsule")  # shapes that are exactly their bounding capsule
 
 
 def set_pose(obj: fcl.CollisionObject, T: np.ndarray) -> fcl.CollisionObject:
@@ -106,6 +107,51 @@ def segment_distances(a0: np.ndarray, a1: np.ndarray, b0: np.ndarray, b1: np.nda
     return np.linalg.norm(gap, axis=-1)
 
 
+def bound_points(T_world_shapes, centre, capsule_a, capsule_b) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """World positions (..., k, 3) of shape-frame points (k, 3) each: sphere centres and capsule
+    ends, from shape poses (..., k, 4, 4), in one batched product."""
+    local = np.stack([centre, capsule_a, capsule_b], axis=-1)  # (k, 3, 3): points as columns
+    world = T_world_shapes[..., :3, :3] @ local + T_world_shapes[..., :3, 3:]
+    return world[..., 0], world[..., 1], world[..., 2]
+
+
+def pair_broad_phase(
+    centres: np.ndarray,
+    ends_a: np.ndarray,
+    ends_b: np.ndarray,
+    a: np.ndarray,
+    b: np.ndarray,
+    sphere_reach: np.ndarray,
+    capsule_reach: np.ndarray,
+    exact: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Broad phase of p shape pairs in m configurations: spheres first, capsules where they overlap.
+
+    Args:
+        centres, ends_a, ends_b: (m, k, 3) world bounding-sphere centres and capsule segment ends.
+        a, b: (p,) indices into k of each pair's shapes.
+        sphere_reach, capsule_reach: (p,) sums of the pair's (padded) sphere and capsule radii [m].
+        exact: (p,) both shapes are exactly their capsules.
+
+    Returns:
+        need_fcl (m, p): bounds overlap and fcl must decide; hit (m, p): an exact pair that touches.
+    """
+    m, p = centres.shape[0], len(a)
+    need_fcl = np.zeros((m, p), dtype=bool)
+    hit = np.zeros((m, p), dtype=bool)
+    if p == 0:
+        return need_fcl, hit
+    d2 = np.sum((centres[:, a] - centres[:, b]) ** 2, axis=-1)
+    near_c, near_p = np.nonzero(d2 <= sphere_reach**2)
+    ia, ib = a[near_p], b[near_p]
+    gap = segment_distances(ends_a[near_c, ia], ends_b[near_c, ia], ends_a[near_c, ib], ends_b[near_c, ib])
+    reach, is_exact = capsule_reach[near_p], exact[near_p]
+    overlap = gap <= reach
+    need_fcl[near_c, near_p] = overlap & ~is_exact
+    hit[near_c, near_p] = overlap & is_exact & (gap <= reach - 2 * SPHERE_PAD_M)
+    return need_fcl, hit
+
+
 @dataclass(frozen=True, eq=False)
 class RobotShapes:
     """fcl objects and bounding spheres of a robot's collision shapes (k shapes).
@@ -118,6 +164,7 @@ class RobotShapes:
         radius: (k,) bounding-sphere radius [m] (padded).
         capsule_a, capsule_b: (k, 3) enclosing-capsule segment ends in the shape frame [m].
         capsule_radius: (k,) enclosing-capsule radius [m] (padded).
+        capsule_exact: (k,) the shape is its capsule (kinds in CAPSULE_KINDS).
         objects: k fcl collision objects; their transforms are set per query.
     """
 
@@ -129,6 +176,7 @@ class RobotShapes:
     capsule_a: np.ndarray
     capsule_b: np.ndarray
     capsule_radius: np.ndarray
+    capsule_exact: np.ndarray
     objects: tuple[fcl.CollisionObject, ...]
 
     @classmethod
@@ -147,6 +195,7 @@ class RobotShapes:
             capsule_a=np.array([a for a, _, _ in capsules], dtype=float).reshape(-1, 3),
             capsule_b=np.array([b for _, b, _ in capsules], dtype=float).reshape(-1, 3),
             capsule_radius=np.array([r for _, _, r in capsules], dtype=float) + SPHERE_PAD_M,
+            capsule_exact=np.array([s.kind in CAPSULE_KINDS for s in shapes], dtype=bool),
             objects=tuple(fcl.CollisionObject(fcl_geometry(s)) for s in shapes),
         )
 
@@ -157,12 +206,10 @@ class RobotShapes:
         """Shape poses (..., k, 4, 4) from link poses (..., n_links, 4, 4)."""
         return T_world_links[..., self.link_index, :, :] @ self.T_link_shape
 
-    def sphere_centres(self, T_world_shapes: np.ndarray) -> np.ndarray:
-        """World bounding-sphere centres (..., k, 3) from shape poses (..., k, 4, 4)."""
-        return (
-            np.einsum("...ij,...j->...i", T_world_shapes[..., :3, :3], self.centre_shape)
-            + T_world_shapes[..., :3, 3]
-        )
+    def bound_points(self, T_world_shapes: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """World bounding-sphere centres and capsule ends, each (..., k, 3), from shape poses
+        (..., k, 4, 4)."""
+        return bound_points(T_world_shapes, self.centre_shape, self.capsule_a, self.capsule_b)
 
     def place(self, i: int, T_world_shape: np.ndarray) -> fcl.CollisionObject:
         """Move shape i's fcl object to a (4, 4) pose and return it."""

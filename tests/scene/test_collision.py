@@ -218,3 +218,25 @@ def test_acm(shipped_scene, robot_name):
     checked = np.array([k not in acm.reasons for k in keys])
     assert not hits[:, never].any()
     assert hits[:, checked].any()
+
+
+def test_acm_disk_cache_round_trip(tmp_path, monkeypatch):
+    from graspplan.robot import load_robot
+    from graspplan.scene import acm as acm_module
+    from graspplan.scene.shapes import RobotShapes
+
+    monkeypatch.setenv("GRASPPLAN_CACHE", str(tmp_path))
+    monkeypatch.setattr(acm_module, "_CACHE", {})
+    robot = load_robot("panda_gripper")
+    shapes = RobotShapes.from_robot(robot)
+    computed = acm_module.acm_for(robot, shapes)
+    files = list((tmp_path / "acm").glob("panda_gripper-*.json"))
+    assert len(files) == 1
+    monkeypatch.setattr(acm_module, "_CACHE", {})
+    monkeypatch.setattr(acm_module, "compute_acm", lambda *a, **k: pytest.fail("should have been read from disk"))
+    assert acm_module.acm_for(robot, shapes).reasons == computed.reasons
+    # a corrupt file is ignored and recomputed
+    files[0].write_text("{not json")
+    monkeypatch.setattr(acm_module, "_CACHE", {})
+    monkeypatch.setattr(acm_module, "compute_acm", lambda *a, **k: computed)
+    assert acm_module.acm_for(robot, shapes) is computed
