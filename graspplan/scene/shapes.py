@@ -1,8 +1,10 @@
-"""The robot's collision shapes as fcl objects, with bounding spheres for a cheap numpy prefilter.
+"""The robot's collision shapes as fcl objects, with enclosing spheres and capsules for a numpy
+broad phase.
 
 Built once per robot: one fcl object per :class:`graspplan.robot.LinkShape` (the geometry comes
-from :func:`graspplan.robot.geometry.fcl_geometry`), plus, per shape, a sphere that encloses it.
-Shape poses for many configurations at once come from batched forward kinematics.
+from :func:`graspplan.robot.geometry.fcl_geometry`), plus, per shape, a sphere and a capsule that
+enclose it. Two shapes whose bounds are apart cannot touch, so fcl only sees the pairs whose bounds
+overlap; a pair of spheres or capsules is decided by the capsule test alone.
 """
 
 from __future__ import annotations
