@@ -362,9 +362,12 @@ class CollisionWorld:
         rows, self_pairs, a, b = query.rows, query.pairs, query.a, query.b
         hit = decided.any(axis=1)
         names = self._moving.names
-        found: list[tuple[int, str, str]] = [
-            (int(c), names[self_pairs[p, 0]], names[self_pairs[p, 1]]) for c, p in zip(*np.nonzero(decided))
-        ]
+        found: list[tuple[int, str, str]] = []
+        if first_only:  # configurations already decided need no narrow phase
+            env[hit] = False
+            own[hit] = False
+        else:
+            found += [(int(c), names[self_pairs[p, 0]], names[self_pairs[p, 1]]) for c, p in zip(*np.nonzero(decided))]
         request = fcl.CollisionRequest()
         static = self._static
         for c, s, e in zip(*np.nonzero(env)):
