@@ -5,7 +5,8 @@
    wall time of a fresh 1,000-hypothesis grasp set on 2 worker processes.
 2. Ranking time: the full ranking (quality, clearance, collision-free IK and manipulability) in
    the scene (median of repeats after a warm-up): of that set with --quick (also scaled to 1,000
-   grasps, linear in the number of grasps), of 1,000 grasps of a larger set otherwise.
+   grasps, linear in the number of grasps), of 1,000 grasps of a larger set otherwise; wall and
+   CPU time (the machine is shared, CPU time is what the ranking itself costs).
 3. Tests to the first valid grasp, on the cluttered scenes (tabletop clutter, shelf, narrow bin):
    per seed a random half of the scene's grasp set is taken, then grasps are tested completely
    (force closure, closed hand against the obstacles, collision-free IK: ``check_grasp``) one by
@@ -129,11 +130,12 @@ def main(argv: list[str] | None = None) -> int:
         ).grasp_set
         ranking_set = big.subset(np.arange(min(1000, len(big))))
     rank_grasps(ranking_set, mug_scene, RankingParams(seed=0))  # warm-up: reach model, obstacle world
-    times = []
+    times, cpu_times = [], []
     for _ in range(RANKING_REPEATS):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         full = rank_grasps(ranking_set, mug_scene, RankingParams(seed=0))
         times.append(time.perf_counter() - t0)
+        cpu_times.append(time.process_time() - c0)
     ranking_s = statistics.median(times)
 
     rows = []
@@ -171,6 +173,7 @@ def main(argv: list[str] | None = None) -> int:
         "ranking_grasps": len(full),
         "ranking_ik_calls": full.ik_calls,
         "ranking_s_per_1000_grasps": round(ranking_s * 1000 / max(len(full), 1), 3),
+        "ranking_cpu_s": round(statistics.median(cpu_times), 3),
         "runs": len(rows),
         "per_scene": per_scene,
         "synthesis_robot": SYNTHESIS_ROBOT,
