@@ -32,6 +32,8 @@ log = logging.getLogger(__name__)
 # Force [N] or torque [N m] bound of the gears coupling hand joints: far above any finger motor, so
 # the coupling is rigid.
 GEAR_MAX_FORCE = 1000.0
+# Share of a gear's position error corrected per step.
+GEAR_ERP = 0.2
 
 
 @dataclass(frozen=True)
@@ -202,10 +204,13 @@ class BulletWorld:
                     jointType=pb.JOINT_GEAR, jointAxis=[1.0, 0.0, 0.0], parentFramePosition=[0.0, 0.0, 0.0],
                     childFramePosition=[0.0, 0.0, 0.0], physicsClientId=self.client,
                 )
-                # pybullet's gear holds qd_leader + ratio * qd_follower = 0
+                # pybullet's gear holds qd_leader + ratio * qd_follower = 0 and, with erp > 0, pulls
+                # q_leader + ratio * q_follower back to its target; velocity alone lets the joints
+                # drift apart, and the motors cannot pull them back against the gear.
+                ratio = -float(row[leader] / row[follower])
                 pb.changeConstraint(
-                    gear, gearRatio=-float(row[leader] / row[follower]), maxForce=GEAR_MAX_FORCE,
-                    physicsClientId=self.client,
+                    gear, gearRatio=ratio, relativePositionTarget=float(q_mid[leader] + ratio * q_mid[follower]),
+                    erp=GEAR_ERP, maxForce=GEAR_MAX_FORCE, physicsClientId=self.client,
                 )
                 constraints.append(gear)
         return tuple(constraints)

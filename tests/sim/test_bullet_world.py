@@ -154,3 +154,20 @@ def test_coupled_hand_joints_move_together(robot_name, table):
             world.step()
         q_hand = world.joint_positions()[robot.hand_indices]
     np.testing.assert_allclose(q_hand, hand.expand(u_goal), atol=2e-3)
+
+
+def test_coupled_hand_joints_do_not_drift_apart_while_the_arm_moves(table):
+    robot = load_robot("panda_barrett")
+    hand = robot.hand
+    u = np.array([1.047, 1.0, 0.5, 0.0])  # spread, three flexions
+    q = robot.q_home.copy()
+    q[robot.hand_indices] = hand.expand(u)
+    with BulletWorld(robot, mesh_object(transform_from_xyz_rpy([0.6, 0.4, 0.0], [0.0, 0.0, 0.0])), [table]) as world:
+        world.reset_joints(q)
+        q_target = q.copy()
+        for step in range(720):  # wave the arm for 3 s: the fingers feel changing inertial loads
+            q_target[robot.arm_indices] = robot.q_home[robot.arm_indices] + 0.5 * np.sin(3.0 * step / 240.0)
+            world.command(q_target, np.zeros(robot.n_dof), robot.effort_limits)
+            world.step()
+        q_hand = world.joint_positions()[robot.hand_indices]
+    np.testing.assert_allclose(q_hand, hand.expand(u), atol=2e-3)
