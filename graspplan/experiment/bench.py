@@ -110,11 +110,15 @@ _worker_config: ExperimentConfig | None = None
 _worker_cache: dict = {}
 
 
-def _init_worker(config: ExperimentConfig, cache_dir) -> None:
+def _init_worker(config: ExperimentConfig, cache_dir, quiet: bool = False) -> None:
+    """Set up a worker process; ``quiet`` (pool workers) also mutes its C libraries' output."""
     global _worker_config
-    from graspplan.planning.ompl_setup import quiet_ompl
+    if quiet:
+        from graspplan.experiment.quiet import quiet_cli
 
-    quiet_ompl("none")  # workers' OMPL output would interleave with the progress bar
+        quiet_cli()  # OMPL's log off, pybullet imported without its banner
+        with open(os.devnull, "w") as devnull:  # the parent's stdout is for its summary
+            os.dup2(devnull.fileno(), 1)
     _worker_config = config
     _worker_cache.clear()
     _worker_cache["cache_dir"] = cache_dir
@@ -184,7 +188,7 @@ def run_bench(config: ExperimentConfig, *, workers: int | None = None, progress:
         # spawn: workers start clean (no forked OMPL or pybullet state, no inherited threads)
         context = multiprocessing.get_context("spawn")
         with concurrent.futures.ProcessPoolExecutor(workers, mp_context=context, initializer=_init_worker,
-                                                    initargs=(config, cache_dir)) as pool:
+                                                    initargs=(config, cache_dir, True)) as pool:
             futures = {pool.submit(run_case, case): i for i, case in enumerate(cases)}
             try:
                 for future in concurrent.futures.as_completed(futures):

@@ -66,9 +66,12 @@ def _to_params(cls: type, values: dict[str, Any]) -> Any:
 
 
 @functools.cache
-def section_model(cls: type, exclude: tuple[str, ...] = ()) -> type[StrictModel]:
+def section_model(cls: type, exclude: tuple[str, ...] = (), name: str | None = None) -> type[StrictModel]:
     """A strict pydantic model with the fields, types and defaults of frozen dataclass ``cls``
-    (minus ``exclude``); validating it also runs ``cls``'s own checks (``__post_init__``)."""
+    (minus ``exclude``); validating it also runs ``cls``'s own checks (``__post_init__``).
+
+    ``name`` (default ``<cls>Section``) must be the name the model is bound to in this module, so
+    that configs pickle (bench workers receive theirs that way)."""
     hints = typing.get_type_hints(cls)
     fields: dict[str, Any] = {}
     for f in dataclasses.fields(cls):
@@ -85,7 +88,7 @@ def section_model(cls: type, exclude: tuple[str, ...] = ()) -> type[StrictModel]
         _to_params(cls, dict(self))  # raises ValueError with the dataclass's message
         return self
 
-    return create_model(f"{cls.__name__}Section", __base__=StrictModel,
+    return create_model(name or f"{cls.__name__}Section", __base__=StrictModel, __module__=__name__,
                         __validators__={"_check": model_validator(mode="after")(_check)}, **fields)
 
 
@@ -94,8 +97,8 @@ def params_from_section(cls: type, section: StrictModel, **fixed: Any) -> Any:
     return _to_params(cls, {**dict(section), **fixed})
 
 
-GraspRRTSection = section_model(GraspRRTParams, _PLANNER_OWNED)
-BaselineSection = section_model(BaselineParams, _PLANNER_OWNED)
+GraspRRTSection = section_model(GraspRRTParams, _PLANNER_OWNED, "GraspRRTSection")
+BaselineSection = section_model(BaselineParams, _PLANNER_OWNED, "BaselineSection")
 StepLimitsSection = section_model(StepLimits)
 
 
