@@ -9,6 +9,9 @@ first pose report the centre-of-mass (inertial) frame, not the link frame; :meth
 and :meth:`BulletWorld.link_pose` return link frames (``T_world_obj``, ``T_world_link``). And Bullet
 combines the friction of two touching bodies by multiplying them, so the hand links get friction 1:
 a hand-object contact then has exactly the object's friction (lateral and spinning).
+
+pybullet also ignores URDF mimic tags: the joints one hand actuator moves together (``hand.expand``)
+are coupled with gear constraints here.
 """
 
 from __future__ import annotations

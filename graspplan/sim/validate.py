@@ -5,7 +5,8 @@ trajectory is resampled to the time step). From the start of the "close" segment
 longer follow the planned hand values, which stop at the object's surface and would not squeeze:
 every closing joint is driven towards its closing limit at its velocity limit with its effort limit
 as the torque bound, and keeps squeezing through the lift and the hold. pybullet ignores URDF mimic
-joints, so each coupled joint gets its own target from the coupling (``hand.expand``).
+joints, so each coupled joint gets its own target consistent with the coupling (``hand.expand``),
+and :class:`~graspplan.sim.bullet_world.BulletWorld` gears the coupled joints together.
 
 The replay has four phases: settle (the object comes to rest on its support, robot at the first
 trajectory point), the trajectory up to the end of "close", a grip dwell (the arm waits while the
