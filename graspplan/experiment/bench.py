@@ -365,19 +365,26 @@ def write_plots(runs: tuple[BenchRun, ...], out_dir: Path) -> list[Path]:
 
 
 def write_bench_outputs(outcome: BenchOutcome, out_dir: str | os.PathLike, *, setup: str = "") -> list[Path]:
-    """Write results.csv, summary.json, the plots and the OMPL logs into ``out_dir``; return the paths."""
+    """Write results.csv, summary.json, the plots and the OMPL logs into ``out_dir``; return the paths.
+
+    Each file is written atomically; if any fails, those already written are removed again.
+    """
     out = Path(out_dir)
     runs = outcome.runs
     paths = [out / "results.csv", out / "summary.json"]
-    write_text_atomic(paths[0], results_csv(runs))
-    summary = {"runs": len(runs), "wall_s": outcome.wall_s, "time_limit_s": outcome.time_limit,
-               "planners": summarize(runs)}
-    write_text_atomic(paths[1], json.dumps(summary, indent=1) + "\n")
-    paths += write_plots(runs, out)
-    for key in dict.fromkeys((r.scene, r.robot) for r in runs):
-        mine = [r for r in runs if (r.scene, r.robot) == key]
-        path = out / "ompl" / f"{key[0]}_{key[1]}.log"
-        write_text_atomic(path, ompl_log(mine, experiment=f"{key[0]}_{key[1]}", time_limit=outcome.time_limit,
-                                         total_s=outcome.wall_s, setup=setup))
-        paths.append(path)
+    try:
+        write_text_atomic(paths[0], results_csv(runs))
+        summary = {"runs": len(runs), "wall_s": outcome.wall_s, "time_limit_s": outcome.time_limit,
+                   "planners": summarize(runs)}
+        write_text_atomic(paths[1], json.dumps(summary, indent=1) + "\n")
+        paths += write_plots(runs, out)
+        for key in dict.fromkeys((r.scene, r.robot) for r in runs):
+            mine = [r for r in runs if (r.scene, r.robot) == key]
+            paths.append(out / "ompl" / f"{key[0]}_{key[1]}.log")
+            write_text_atomic(paths[-1], ompl_log(mine, experiment=f"{key[0]}_{key[1]}",
+                                                  time_limit=outcome.time_limit, total_s=outcome.wall_s, setup=setup))
+    except BaseException:
+        for path in paths:
+            path.unlink(missing_ok=True)
+        raise
     return paths
