@@ -100,3 +100,13 @@ def max_penetration(mesh, points):
     if not inside.any():
         return 0.0
     return float(np.max(trimesh.proximity.signed_distance(mesh, points[inside])))
+
+
+@pytest.fixture
+def hand_points():
+    return hand_points_obj
+
+
+@pytest.fixture
+def penetration():
+    return max_penetration

@@ -4,7 +4,6 @@ import trimesh
 
 from graspplan.grasps.hand_object import HandObjectChecker
 
-from conftest import hand_points_obj  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -20,7 +19,7 @@ def _palm_above(height):
     return T
 
 
-def test_distance_agrees_with_sampled_hand_points_and_bounds_it(checker, barrett, box_mesh):
+def test_distance_agrees_with_sampled_hand_points_and_bounds_it(checker, barrett, box_mesh, hand_points):
     u = barrett.hand.preshapes["wide"]
     for height in (0.35, 0.3, 0.28):
         T = _palm_above(height)
@@ -28,7 +27,7 @@ def test_distance_agrees_with_sampled_hand_points_and_bounds_it(checker, barrett
         d = checker.distance()
         # independent: closest distance of dense hand surface samples to the box (a sample can
         # only be farther than the true closest point, by at most the sample spacing)
-        _, sampled, _ = trimesh.proximity.closest_point(box_mesh, hand_points_obj(barrett, u, T, samples=2000))
+        _, sampled, _ = trimesh.proximity.closest_point(box_mesh, hand_points(barrett, u, T, samples=2000))
         assert d <= sampled.min() + 1e-9 and sampled.min() - d < 3e-3
         # a lower bound to fcl's GJK tolerance, and equal here since the box is its own hull
         assert checker.distance_lower_bound() == pytest.approx(d, abs=1e-6)

@@ -7,7 +7,6 @@ from graspplan.grasp import Contact, analyze
 from graspplan.grasps import ObjectModel, SynthesisParams, build_grasp_set
 from graspplan.grasps.synthesis import make_hypotheses
 
-from conftest import hand_points_obj, max_penetration  # noqa: E402  (tests/grasps is on sys.path)
 
 TOP = 5
 PARAMS = SynthesisParams(seed=0, n_normal=48, box_step=0.02, max_hypotheses=160)
@@ -45,7 +44,9 @@ def _reanalyse(grasp_set, i):
 
 
 @pytest.mark.parametrize("name", ["barrett_mug", "barrett_box", "gripper_box"])
-def test_top_grasps_hold_touch_the_surface_and_do_not_penetrate(name, request, mug_mesh, box_mesh):
+def test_top_grasps_hold_touch_the_surface_and_do_not_penetrate(
+    name, request, mug_mesh, box_mesh, hand_points, penetration
+):
     grasp_set = request.getfixturevalue(name)
     robot = request.getfixturevalue(name.split("_")[0])
     mesh = mug_mesh if name.endswith("mug") else box_mesh
@@ -60,7 +61,7 @@ def test_top_grasps_hold_touch_the_surface_and_do_not_penetrate(name, request, m
         # along it does not (it may run along a face when the contact is on an edge)
         assert not mesh.contains(p - 2e-3 * n).any()
         assert (trimesh.proximity.signed_distance(mesh, p + 2e-3 * n) >= -1e-6).all()
-        depth = max_penetration(mesh, hand_points_obj(robot, grasp_set.u[i], grasp_set.T_obj_palm[i]))
+        depth = penetration(mesh, hand_points(robot, grasp_set.u[i], grasp_set.T_obj_palm[i]))
         assert depth <= 1e-3
 
 
