@@ -9,7 +9,6 @@ from graspplan.planning.ompl_setup import quiet_ompl, seed_ompl
 
 quiet_ompl("error")
 
-from graspplan.planning.api import PLANNERS, plan  # noqa: E402
 from graspplan.planning.baseline import BaselineParams, GraspGoal, plan_ranked_rrtconnect  # noqa: E402
 from graspplan.planning.cartesian import StepLimits  # noqa: E402
 from graspplan.planning.grasp_rrt import GraspRRT, GraspRRTParams, plan_grasp_rrt  # noqa: E402
@@ -20,7 +19,6 @@ from graspplan.planning.scene_problem import problem_from_scene, ranked_goals  #
 from graspplan.planning.space import ConfigSpace  # noqa: E402
 
 __all__ = [
-    "PLANNERS",
     "BaselineParams",
     "ConfigSpace",
     "GoalConfigurations",
@@ -36,7 +34,6 @@ __all__ = [
     "PlanStats",
     "PlanStatus",
     "StepLimits",
-    "plan",
     "plan_grasp_rrt",
     "plan_motion",
     "plan_ranked_rrtconnect",
