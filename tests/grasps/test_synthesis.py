@@ -70,6 +70,13 @@ def test_parallel_jaw_grasps_are_soft_finger_pad_contacts(gripper_box):
     counts = np.diff(gripper_box.contact_offsets)
     assert (counts == 2).all()  # one contact per pad, and two-contact grasps in force closure
     assert gripper_box.force_closure.all()
+    # each pad pushes at the centroid of its patch: on a box the two contacts face each other on
+    # opposite faces, the line between them along the normal (an arbitrary patch point would not be)
+    for i in range(len(gripper_box)):
+        p, n, _ = gripper_box.contacts_of(i)
+        d = p[0] - p[1]
+        assert n[0] @ n[1] == pytest.approx(-1.0, abs=1e-6)
+        assert np.linalg.norm(d - (d @ n[0]) * n[0]) < 2e-3
 
 
 def test_two_point_contacts_of_the_same_jaws_are_never_in_force_closure(gripper_box):
