@@ -52,7 +52,7 @@ class PreparedExperiment:
     ranking: Any = None
 
 
-def config_of(config_or_scene, source_hint: str = "config") -> tuple[ExperimentConfig, Any]:
+def config_of(config_or_scene) -> tuple[ExperimentConfig, Any]:
     """An ExperimentConfig (and a loaded Scene, if given one) from a config, a config or scene file
     path, or a Scene."""
     from graspplan.scene import Scene
@@ -69,7 +69,7 @@ def config_of(config_or_scene, source_hint: str = "config") -> tuple[ExperimentC
             return ExperimentConfig(scene=str(path.resolve())), None
         return load_config(path), None
     raise InputError(f"expected an ExperimentConfig, a Scene or a YAML path, got {type(config_or_scene).__name__}",
-                     field=source_hint)
+                     field="config_or_scene")
 
 
 def _check_reach(scene) -> None:
@@ -194,9 +194,11 @@ def run_planner(prepared: PreparedExperiment, planner: str | None = None, *, see
             ranking = _ranking(config, prepared.scene, None)
         result = plan_ranked_rrtconnect(prepared.problem, ranked_goals(ranking, prepared.problem.model),
                                         time_limit=time_limit, seed=seed, params=config.baseline_params())
-    if result.status in (PlanStatus.START_INVALID, PlanStatus.INVALID_INPUT):
-        raise InputError(result.message, source=prepared.scene.path, field="q_start"
-                         if result.status is PlanStatus.START_INVALID else None)
+    # prepare() already refuses such queries; a planner that still finds them bad reports bad input
+    if result.status is PlanStatus.START_INVALID:
+        raise InputError(result.message, source=prepared.scene.path, field="q_start")
+    if result.status is PlanStatus.INVALID_INPUT:
+        raise InputError(result.message, field=planner)
     if not result.solved:
         return result
     return _timed(prepared, result)
