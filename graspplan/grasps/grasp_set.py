@@ -249,10 +249,10 @@ class GraspSet:
         """The grasps at ``index`` (int array, in that order), contacts re-packed; metadata kept."""
         index = np.asarray(index, dtype=np.int64)
         counts = np.diff(self.contact_offsets)[index]
-        rows = np.concatenate(
-            [np.arange(self.contact_offsets[i], self.contact_offsets[i + 1]) for i in index]
-        ).astype(np.int64) if len(index) else np.zeros(0, dtype=np.int64)
-        per_grasp = {name: getattr(self, name)[index] for name in _ARRAY_FIELDS[: _ARRAY_FIELDS.index("contact_offsets")]}
+        ranges = [np.arange(self.contact_offsets[i], self.contact_offsets[i + 1]) for i in index]
+        rows = np.concatenate(ranges).astype(np.int64) if ranges else np.zeros(0, dtype=np.int64)
+        per_grasp_fields = _ARRAY_FIELDS[: _ARRAY_FIELDS.index("contact_offsets")]
+        per_grasp = {name: getattr(self, name)[index] for name in per_grasp_fields}
         return replace(
             self,
             **per_grasp,

@@ -10,7 +10,8 @@ OpenRAVE's grasp database:
   inward; the first hit on the mesh gives the point, and the approach runs against the outward
   normal there (OpenRAVE's ``computeBoxApproachRays``).
 
-Everything is in the object frame. The only randomness, the surface samples, comes from the Generator passed in.
+Everything is in the object frame. The only randomness, the surface samples (and the subsample
+synthesis may take), comes from the Generator passed in.
 """
 
 from __future__ import annotations
@@ -122,7 +123,9 @@ def box_rays(mesh: trimesh.Trimesh, step: float, margin: float = 0.01) -> Approa
     return ApproachRays(locations, -mesh.face_normals[tri_index], np.ones(len(order), dtype=np.int64))
 
 
-def sample_rays(mesh: trimesh.Trimesh, n_normal: int, box_step: float | None, rng: np.random.Generator) -> ApproachRays:
+def sample_rays(
+    mesh: trimesh.Trimesh, n_normal: int, box_step: float | None, rng: np.random.Generator
+) -> ApproachRays:
     """Normal-sampled rays followed by bounding-box rays (none when ``box_step`` is None)."""
     parts = [normal_rays(mesh, n_normal, rng)]
     if box_step is not None:

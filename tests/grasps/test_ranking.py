@@ -31,7 +31,8 @@ def test_combined_score_is_the_weighted_mean_and_invalid_grasps_rank_last():
     clearance = np.array([0.0, 0.5, 1.0, 0.2])
     reach = np.array([0.0, 1.0, 0.0, 0.7])
     valid = np.array([False, True, False, True])
-    combined, order = combine_scores(quality, clearance, reach, valid, RankingWeights(quality=2, clearance=1, reachability=1))
+    weights = RankingWeights(quality=2, clearance=1, reachability=1)
+    combined, order = combine_scores(quality, clearance, reach, valid, weights)
     assert np.allclose(combined, [(2 * 1.0 + 0) / 4, (1 + 0.5 + 1) / 4, (1.8 + 1) / 4, (0.4 + 0.2 + 0.7) / 4])
     assert order.tolist() == [1, 3, 2, 0]  # valid by score, then invalid by score
 
