@@ -8,12 +8,13 @@
 from graspplan.grasps.cache import CachedGraspSet, resolve_cache_dir
 from graspplan.grasps.grasp_set import Grasp, GraspContact, GraspSet
 from graspplan.grasps.params import RankingParams, RankingWeights, SynthesisParams
-from graspplan.grasps.ranking import RankedGrasp, Ranking, rank_grasps
+from graspplan.grasps.ranking import GraspCheck, RankedGrasp, Ranking, check_grasp, rank_grasps
 from graspplan.grasps.synthesis import ObjectModel, build_grasp_set, get_grasp_set
 
 __all__ = [
     "CachedGraspSet",
     "Grasp",
+    "GraspCheck",
     "GraspContact",
     "GraspSet",
     "ObjectModel",
@@ -23,6 +24,7 @@ __all__ = [
     "RankingWeights",
     "SynthesisParams",
     "build_grasp_set",
+    "check_grasp",
     "get_grasp_set",
     "rank_grasps",
     "resolve_cache_dir",
