@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import trimesh
 import umsgpack
-from conftest import make_demo_scene, processes_in_session
+from .harness import make_demo_scene, processes_in_session
 
 from graspplan.errors import InputError, ReplayError
 from graspplan.viz import PoseTrack, ReplayBody, ReplayScene, ReplayVisual, friction_cone_mesh, replay_html
