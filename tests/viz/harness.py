@@ -19,7 +19,6 @@ import tempfile
 import time
 from pathlib import Path
 
-import pytest
 
 INSTALL_HINT = (
     "the render tests need Debian's chromium; install it with "
