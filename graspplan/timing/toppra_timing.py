@@ -127,14 +127,20 @@ def time_optimal(waypoints: ArrayLike, velocity_limits: ArrayLike, acceleration_
     points = merge_duplicates(points)
     if len(points) == 1:
         return Trajectory.at_rest(points[0], label)
-    path = BlendedPath(points, deviation)
-    profile = _optimal_profile(path, vel, acc, grid_intervals)
+    # toppra's tolerances are absolute (it shrinks each next squared path velocity by up to 1e-8)
+    # and it fails on paths shorter than about 1e-3. So it times the path scaled to unit length, in
+    # time units that make the smallest acceleration limit 1; time-optimal timing is covariant
+    # under both scalings, and _sample scales back.
+    length = float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1)))
+    time_unit = math.sqrt(length / float(np.min(acc)))
+    path = BlendedPath((points - points[0]) / length, deviation / length)
+    profile = _optimal_profile(path, vel * time_unit / length, acc * time_unit**2 / length, grid_intervals)
 
-    scale = 1.0  # wall time per profile time; > 1 slows the motion down uniformly
+    scale = time_unit  # wall time per profile time; growing it slows the motion down uniformly
     for _ in range(_MAX_SLOWDOWNS):
         periods = periods_to_cover(profile.duration * scale, period)
         scale = periods * period / profile.duration
-        trajectory = _sample(path, profile, time_grid(periods, period), scale, label)
+        trajectory = _sample(path, profile, time_grid(periods, period), scale, points, length, label)
         ratios = limit_ratios(trajectory, vel, acc)
         if ratios.worst <= 1.0 + TOL.limit_ratio:
             logger.debug("timed %d waypoints: %.4f s (toppra %.4f s, slowed x%.6f), %d samples",
@@ -187,16 +193,19 @@ def _constraints(vel: tuple[float, ...],
 
 
 def _sample(path: BlendedPath, profile: PathVelocityProfile, times: np.ndarray, scale: float,
-            label: str) -> Trajectory:
-    """Sample the motion at wall-clock ``times`` (s), running the profile ``scale`` times slower."""
+            waypoints: np.ndarray, length: float, label: str) -> Trajectory:
+    """Sample the motion at wall-clock ``times`` (s), running the profile ``scale`` times slower.
+
+    ``path`` is ``waypoints`` (shape (N, n)) moved to start at the origin and shrunk by ``length``.
+    """
     s, sd, sdd = profile.evaluate(times / scale)
     sd, sdd = sd / scale, sdd / scale**2
-    tangent, curvature = path(s, 1), path(s, 2)
-    q = path(s)
+    tangent, curvature = length * path(s, 1), length * path(s, 2)
+    q = waypoints[0] + length * path(s)
     qd = tangent * sd[:, None]
     qdd = curvature * (sd**2)[:, None] + tangent * sdd[:, None]
     # Rest-to-rest at the exact waypoints, free of rounding in s and t.
-    q[0], q[-1] = path.waypoints[0], path.waypoints[-1]
+    q[0], q[-1] = waypoints[0], waypoints[-1]
     qd[0] = qd[-1] = 0.0
     return Trajectory(t=times, q=q, qd=qd, qdd=qdd, segments=(Segment(label, 0, len(times) - 1),),
-                      max_deviation=path.deviation_bound)
+                      max_deviation=length * path.deviation_bound)

@@ -53,10 +53,11 @@ def test_long_path_saturates_a_limit():
 
 def test_samples_agree_with_toppra_constant_acceleration_parametrizer():
     waypoints = random_path(np.random.default_rng(8), 8)
+    waypoints -= waypoints[0]  # _sample takes the path relative to its first waypoint
     path = BlendedPath(waypoints, 0.01)
     profile = _optimal_profile(path, PANDA_VEL, PANDA_ACC, 100)
     times = np.linspace(0.0, profile.duration, 777)
-    ours = _sample(path, profile, times, 1.0, "motion")
+    ours = _sample(path, profile, times, 1.0, path.waypoints, 1.0, "motion")
     reference = ParametrizeConstAccel(path, profile.s, profile.sd)
     assert reference.duration == pytest.approx(profile.duration, rel=1e-12)
     inner = slice(1, -1)  # the end samples are pinned to the exact waypoints / rest
@@ -160,7 +161,8 @@ def test_velocity_limit_holds_between_gridpoints_through_a_reversal(velocity_con
     constraints = [velocity_constraint(np.array([1.0])), JointAccelerationConstraint(np.array([200.0]))]
     _, sd, _ = TOPPRA(constraints, path, gridpoints=gridpoints, solver_wrapper="seidel").compute_parameterization(0, 0)
     profile = PathVelocityProfile.from_velocities(gridpoints, np.maximum(sd, 0.0))
-    dense = _sample(path, profile, np.linspace(0.0, profile.duration, 20001), 1.0, "motion")
+    dense = _sample(path, profile, np.linspace(0.0, profile.duration, 20001), 1.0, path.waypoints, 1.0,
+                    "motion")
     velocity = limit_ratios(dense, [1.0], [200.0]).velocity
     assert (velocity <= 1.0 + 1e-9) if holds else (velocity > 1.01)
 
@@ -176,3 +178,17 @@ def test_duration_agrees_with_toppra_on_a_fine_uniform_grid(seed):
     fine = PathVelocityProfile.from_velocities(gridpoints, np.maximum(sd, 0.0)).duration
     ours = time_optimal(waypoints, PANDA_VEL, PANDA_ACC, max_deviation=0.01).duration
     assert ours == pytest.approx(fine, rel=0.01)
+
+
+@pytest.mark.parametrize("factor", [1e-6, 1e-3, 1e3])
+def test_timing_is_covariant_under_scaling_path_and_limits_together(factor):
+    # Scaling positions and the velocity and acceleration limits by the same factor leaves the
+    # times unchanged; tiny paths (toppra's own tolerances are absolute) must work too.
+    waypoints = random_path(np.random.default_rng(13), 6)
+    reference = time_optimal(waypoints, PANDA_VEL, PANDA_ACC, control_rate_hz=1000.0)
+    scaled = time_optimal(factor * waypoints, factor * PANDA_VEL, factor * PANDA_ACC, control_rate_hz=1000.0,
+                          max_deviation=factor * 0.01)
+    assert scaled.duration == pytest.approx(reference.duration, abs=1e-3 + 1e-9)
+    assert check_limits(scaled, factor * PANDA_VEL, factor * PANDA_ACC) <= 1.0 + SLACK
+    np.testing.assert_array_equal(scaled.q[[0, -1]], factor * waypoints[[0, -1]])
+    assert scaled.max_deviation == pytest.approx(factor * reference.max_deviation, rel=1e-9)
