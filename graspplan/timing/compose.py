@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from itertools import accumulate
 
 import numpy as np
 
@@ -50,7 +51,7 @@ def concatenate(trajectories: Sequence[Trajectory], labels: Sequence[str] | None
     # Every part but the last drops its final sample: the next part's first sample replaces it.
     keep = [slice(0, len(part.t) - 1) for part in parts[:-1]] + [slice(0, len(parts[-1].t))]
     offsets = np.concatenate([[0.0], np.cumsum([part.duration for part in parts[:-1]])])
-    first_index = np.concatenate([[0], np.cumsum([len(part.t) - 1 for part in parts[:-1]])])
+    first_index = list(accumulate((len(part.t) - 1 for part in parts[:-1]), initial=0))  # ints, also for one part
     segments = []
     for i, part in enumerate(parts):
         own = part.segments if labels is None else (Segment(labels[i], 0, len(part.t) - 1),)

@@ -67,3 +67,11 @@ def test_bad_arguments(trajectories, labels, field):
     with pytest.raises(InputError) as info:
         concatenate(trajectories, labels)
     assert info.value.field == field
+
+
+def test_a_single_trajectory_is_its_own_concatenation():
+    part = jerk_limited([0.0, 0.0], [0.1, 0.2], [1.0, 1.0], [1.0, 1.0], [10.0, 10.0], label="approach")
+    alone = concatenate([part])
+    assert alone.segments == part.segments
+    np.testing.assert_array_equal(alone.q, part.q)
+    assert concatenate([part], ["lift"]).segments == (Segment("lift", 0, len(part.t) - 1),)
