@@ -46,12 +46,14 @@ STATUS_ENUM = tuple(status.value for status in PlanStatus)
 
 @dataclass(frozen=True)
 class BenchCase:
-    """One query of a sweep: planner, scene file, robot (None: the scene's), seed."""
+    """One query of a sweep: planner, scene file, robot (None: the scene's), seed, pre-shape (None:
+    the config's)."""
 
     planner: str
     scene: str
     robot: str | None
     seed: int
+    preshape: str | None = None
 
 
 @dataclass(frozen=True)
@@ -99,9 +101,9 @@ COLUMNS = tuple(f.name for f in dataclasses.fields(BenchRun))
 def bench_cases(config: ExperimentConfig) -> list[BenchCase]:
     """The sweep of ``config.bench``, ordered scene-major (then planner, then seed)."""
     bench = config.bench
-    scenes = [(e.scene, e.robot) for e in bench.scenes] or [(config.scene, config.robot)]
-    return [BenchCase(planner, str(scene_path(scene, config.source).resolve()), robot, seed)
-            for scene, robot in scenes for planner in bench.planners for seed in bench.seed_list]
+    scenes = [(e.scene, e.robot, e.preshape) for e in bench.scenes] or [(config.scene, config.robot, None)]
+    return [BenchCase(planner, str(scene_path(scene, config.source).resolve()), robot, seed, preshape)
+            for scene, robot, preshape in scenes for planner in bench.planners for seed in bench.seed_list]
 
 
 # -- running ----------------------------------------------------------------------------------
@@ -127,9 +129,12 @@ def _init_worker(config: ExperimentConfig, cache_dir, quiet: bool = False) -> No
 def _prepared(case: BenchCase):
     from graspplan.experiment.pipeline import prepare
 
-    key = (case.scene, case.robot, case.planner)
+    key = (case.scene, case.robot, case.planner, case.preshape)
     if key not in _worker_cache:
-        _worker_cache[key] = prepare(_worker_config, robot=case.robot, scene_file=case.scene, planner=case.planner,
+        config = _worker_config
+        if case.preshape is not None:
+            config = config.model_copy(update={"planner": config.planner.model_copy(update={"preshape": case.preshape})})
+        _worker_cache[key] = prepare(config, robot=case.robot, scene_file=case.scene, planner=case.planner,
                                      cache_dir=_worker_cache.get("cache_dir"))
     return _worker_cache[key]
 

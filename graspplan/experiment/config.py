@@ -160,10 +160,12 @@ class OutputsConfig(StrictModel):
 
 
 class BenchScene(StrictModel):
-    """One scene of a sweep: a scene file (or shipped scene name) and a robot overriding its own."""
+    """One scene of a sweep: a scene file (or shipped scene name), a robot overriding its own and
+    a hand pre-shape overriding ``planner.preshape`` (hands differ in their pre-shapes)."""
 
     scene: str = Field(min_length=1)
     robot: str | None = None
+    preshape: str | None = None
 
 
 class BenchConfig(StrictModel):

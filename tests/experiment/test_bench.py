@@ -113,12 +113,14 @@ def test_ompl_log_becomes_a_planner_arena_database_with_ompls_own_script(written
 
 def test_cases_sweep_scenes_planners_and_seeds():
     config = ExperimentConfig(scene="shelf", robot="panda_barrett",
-                              bench={"scenes": [{"scene": "shelf"}, {"scene": "narrow_bin", "robot": "panda_gripper"}],
+                              bench={"scenes": [{"scene": "shelf"},
+                                                {"scene": "narrow_bin", "robot": "panda_gripper", "preshape": "open"}],
                                      "planners": ["grasp_rrt", "ranked_rrtconnect"], "seeds": [4, 9]})
     cases = bench_cases(config)
     assert len(cases) == 8 and len(set(cases)) == 8
     assert cases[0] == BenchCase("grasp_rrt", cases[0].scene, None, 4) and cases[0].scene.endswith("shelf.yaml")
     assert [c.seed for c in cases[:4]] == [4, 9, 4, 9]
+    assert {(c.robot, c.preshape) for c in cases[4:]} == {("panda_gripper", "open")}
     # without bench scenes the config's own scene and robot are swept
     own = bench_cases(ExperimentConfig(scene="shelf", robot="panda_barrett", bench={"seeds": 1}))
     assert [(c.planner, c.robot) for c in own] == [("grasp_rrt", "panda_barrett"), ("ranked_rrtconnect", "panda_barrett")]

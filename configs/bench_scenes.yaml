@@ -1,0 +1,15 @@
+# The full sweep: both planners on every shipped scene with both hands, 20 seeds each, physics on.
+# graspplan bench configs/bench_scenes.yaml --out out/bench_scenes   (long: hours on 2 cores)
+extends: base.yaml
+bench:
+  planners: [grasp_rrt, ranked_rrtconnect]
+  scenes:
+    - {scene: tabletop_clutter, robot: panda_barrett, preshape: spherical}
+    - {scene: tabletop_clutter, robot: panda_gripper, preshape: open}
+    - {scene: shelf, robot: panda_barrett, preshape: spherical}
+    - {scene: shelf, robot: panda_gripper, preshape: open}
+    - {scene: narrow_bin, robot: panda_barrett, preshape: spherical}
+    - {scene: narrow_bin, robot: panda_gripper, preshape: open}
+  seeds: 20
+  workers: 2
+  validate: true
