@@ -112,10 +112,12 @@ _worker_config: ExperimentConfig | None = None
 _worker_cache: dict = {}
 
 
-def _init_worker(config: ExperimentConfig, cache_dir, quiet: bool = False) -> None:
-    """Set up a worker process; ``quiet`` (pool workers) also mutes its C libraries' output."""
+def _init_worker(config: ExperimentConfig, cache_dir, log_level: int | None = None) -> None:
+    """Set up a worker process. Pool workers get the parent's log level (their records reach
+    stderr formatted as the parent's) and their C libraries' output muted."""
     global _worker_config
-    if quiet:
+    if log_level is not None:
+        logging.basicConfig(level=log_level, format="%(levelname)s %(name)s: %(message)s")
         from graspplan.experiment.quiet import quiet_cli
 
         quiet_cli()  # OMPL's log off, pybullet imported without its banner
@@ -193,7 +195,7 @@ def run_bench(config: ExperimentConfig, *, workers: int | None = None, progress:
         # spawn: workers start clean (no forked OMPL or pybullet state, no inherited threads)
         context = multiprocessing.get_context("spawn")
         with concurrent.futures.ProcessPoolExecutor(workers, mp_context=context, initializer=_init_worker,
-                                                    initargs=(config, cache_dir, True)) as pool:
+                                                    initargs=(config, cache_dir, logging.getLogger().getEffectiveLevel())) as pool:
             futures = {pool.submit(run_case, case): i for i, case in enumerate(cases)}
             try:
                 for future in concurrent.futures.as_completed(futures):
@@ -340,9 +342,9 @@ def write_plots(runs: tuple[BenchRun, ...], out_dir: Path) -> list[Path]:
         rates = [np.mean([r.solved for r in groups[planner, k]]) if groups[planner, k] else 0.0 for k in keys]
         ax.bar(x + (i - (len(planners) - 1) / 2) * width, rates, width, label=planner)
     ax.set_xticks(x, keys)
-    ax.set_ylim(0, 1.05)
+    ax.set_ylim(0, 1.2)  # room for the legend above the bars
     ax.set_ylabel("success rate")
-    ax.legend()
+    ax.legend(loc="upper center", ncol=len(planners))
     paths.append(out_dir / "success_rate.png")
     _save(figure, paths[-1])
 
