@@ -78,6 +78,10 @@ def section_model(cls: type, exclude: tuple[str, ...] = (), name: str | None = N
         if f.name in exclude:
             continue
         default = f.default
+        if default is dataclasses.MISSING and f.default_factory is not dataclasses.MISSING:
+            default = f.default_factory()
+        if default is dataclasses.MISSING:
+            raise TypeError(f"{cls.__name__}.{f.name} has no default; every planner parameter needs one")
         if dataclasses.is_dataclass(default):
             default = section_model(type(default))(**dataclasses.asdict(default))
         elif isinstance(default, tuple):
