@@ -59,9 +59,10 @@ class GraspRRTParams:
             (False keeps the roll of the tree node the approach starts from; a planar arm, which
             cannot roll, needs False).
 
-    The defaults (aim at the centre, random roll, closing within 6 cm, 0.04 rad resolution) are
-    the ones that worked for the Panda with the three-finger hand in the spherical pre-shape on the
-    tabletop scene (9 of 10 seeds within 5 s, median 0.4 s, measured on a shared 2-core machine).
+    The defaults (aim at the centre, random roll, candidates within 25 cm, closing within 6 cm,
+    0.04 rad resolution) are the ones that worked for the Panda on the tabletop scene: with the
+    three-finger hand in the spherical pre-shape 39 of 40 seeds within 5 s (median 0.21 s), with
+    the gripper (jaws centred by the scene evaluator) 20 of 20, measured on a shared 2-core machine.
         position_tolerance: the approach has reached its target within this distance, m.
         direction_bins: number of approach-direction bins on the sphere around the object.
         min_epsilon: smallest epsilon a grasp may have (unit-free, >= 0).
@@ -75,7 +76,7 @@ class GraspRRTParams:
     resolution: float = 0.04
     limits: StepLimits = StepLimits()
     approach_steps: int = 150
-    near_radius: float = 0.35
+    near_radius: float = 0.25
     grasp_distance: float = 0.06
     approach_depth: float = 0.0
     aim: str = "center"
