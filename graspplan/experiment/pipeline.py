@@ -155,21 +155,25 @@ def _check_query(planner: str, seed, time_limit) -> None:
 
 
 def segment_validity(prepared: PreparedExperiment, result: PlanResult) -> dict[str, QValidity]:
-    """The collision test of each segment of a solved plan, over full joint vectors."""
+    """The collision test of each segment of a solved plan, over full joint vectors (m, n_dof)."""
     scene, problem = prepared.scene, prepared.problem
     x_of = problem.model.x_of
     world = scene.collision
 
-    def free(q: np.ndarray) -> bool:
-        return not world.in_collision(q)
+    def free(Q: np.ndarray) -> np.ndarray:
+        return ~world.in_collision_batch(Q)
 
-    def closing(q: np.ndarray) -> bool:  # fingers may touch the object, nothing else
-        return free(q) or bool(problem.touches_target is not None and problem.touches_target(x_of(q)))
+    def closing(Q: np.ndarray) -> np.ndarray:  # the fingers may touch the object, nothing else may
+        ok = free(Q)
+        if problem.touches_target is not None:
+            for k in np.flatnonzero(~ok):
+                ok[k] = bool(problem.touches_target(x_of(Q[k])))
+        return ok
 
     validity = {"transit": free, "approach": free, "close": closing}
     if result.grasp is not None and problem.held_validity is not None:
         held = problem.held_validity(x_of(result.grasp.q_closed))
-        validity["lift"] = lambda q: bool(held(x_of(q)))
+        validity["lift"] = lambda Q: np.array([bool(held(x_of(q))) for q in Q], dtype=bool)
     return validity
 
 

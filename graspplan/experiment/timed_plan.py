@@ -26,8 +26,8 @@ from graspplan.timing import Trajectory, concatenate, jerk_limited, time_optimal
 
 log = logging.getLogger(__name__)
 
-QValidity = Callable[[np.ndarray], bool]
-"""Collision test of a full joint vector q (n_dof,): True if the configuration is allowed."""
+QValidity = Callable[[np.ndarray], np.ndarray]
+"""Collision test of full joint vectors Q (m, n_dof): (m,) bool, True where the configuration is allowed."""
 
 CHECK_RESOLUTION = 0.005
 """Joint-space spacing of collision checks along a straight connection [rad]."""
@@ -73,7 +73,8 @@ def line_valid(q0: np.ndarray, q1: np.ndarray, valid: QValidity, resolution: flo
     """Whether every configuration on the straight line q0 -> q1 (checked every ``resolution``;
     q0 excluded, as the planners do: it is where the motion starts from) is valid."""
     steps = max(int(np.ceil(np.linalg.norm(q1 - q0) / resolution)), 1)
-    return all(valid(q0 + (q1 - q0) * k / steps) for k in range(1, steps + 1))
+    fractions = np.arange(1, steps + 1)[:, None] / steps
+    return bool(np.all(valid(q0 + fractions * (q1 - q0))))
 
 
 def straight_pieces(waypoints: np.ndarray, valid: QValidity) -> list[int]:
@@ -126,8 +127,8 @@ def first_collision(trajectory: Trajectory, validity: dict[str, QValidity]) -> t
     would count as a collision (the planners do not check it in that test either).
     """
     for i, (label, start, end) in enumerate(trajectory.segments):
-        valid = validity[label]
-        for k in range(start + (i > 0), end + 1):
-            if not valid(trajectory.q[k]):
-                return label, float(trajectory.t[k])
+        first = start + (i > 0)
+        rejected = np.flatnonzero(~validity[label](trajectory.q[first:end + 1]))
+        if rejected.size:
+            return label, float(trajectory.t[first + rejected[0]])
     return None

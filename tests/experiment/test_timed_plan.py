@@ -23,7 +23,11 @@ LIMITS = JointLimits(velocity=np.array([1.0, 2.0]), acceleration=np.array([4.0, 
 
 
 def outside_disc(centre, radius):
-    return lambda q: float(np.linalg.norm(np.asarray(q) - centre)) > radius
+    return lambda Q: np.linalg.norm(np.asarray(Q) - centre, axis=1) > radius
+
+
+def everywhere(Q):
+    return np.ones(len(Q), dtype=bool)
 
 
 def test_joint_limits_scale_the_robot_and_take_per_joint_values():
@@ -49,7 +53,7 @@ def test_straight_pieces_keep_only_the_waypoints_an_obstacle_needs():
     assert keep[0] == 0 and keep[-1] == len(waypoints) - 1 and keep == sorted(keep)
     assert all(line_valid(waypoints[a], waypoints[b], valid) for a, b in zip(keep[:-1], keep[1:]))
     assert keep == [0, 3, 6]
-    assert straight_pieces(waypoints, lambda q: True) == [0, 6]
+    assert straight_pieces(waypoints, everywhere) == [0, 6]
 
 
 def plan_result(segments):
@@ -63,7 +67,7 @@ def test_time_plan_respects_the_limits_and_passes_through_the_segment_ends():
         PathSegment("close", [[1.1, 1.55], [1.1, 1.7]]),
         PathSegment("lift", [[1.1, 1.7], [1.1, 1.8]], attached=True),
     ])
-    always = {name: (lambda q: True) for name in ("transit", "approach", "close", "lift")}
+    always = {name: everywhere for name in ("transit", "approach", "close", "lift")}
     trajectory = time_plan(result, always, LIMITS)
     assert [s.label for s in trajectory.segments] == ["transit", "approach", "close", "lift"]
     ratios = limit_ratios(trajectory, LIMITS.velocity, LIMITS.acceleration, LIMITS.jerk)
@@ -92,13 +96,13 @@ def test_time_plan_respects_the_limits_and_passes_through_the_segment_ends():
 def test_first_collision_reports_the_segment_and_time_and_skips_junction_samples():
     result = plan_result([PathSegment("transit", [[0.0, 0.0], [1.0, 0.0]]),
                           PathSegment("lift", [[1.0, 0.0], [1.0, 1.0]])])
-    always = {"transit": lambda q: True, "lift": lambda q: True}
+    always = {"transit": everywhere, "lift": everywhere}
     trajectory = time_plan(result, always, LIMITS)
     assert first_collision(trajectory, always) is None
     # the lift's test rejects its own start (the junction): not a collision, the transit owns it
-    not_at_start = {"transit": lambda q: True, "lift": lambda q: q[1] > 0.0}
+    not_at_start = {"transit": everywhere, "lift": lambda Q: Q[:, 1] > 0.0}
     assert first_collision(trajectory, not_at_start) is None
-    blocked = {"transit": lambda q: True, "lift": lambda q: q[1] < 0.5}
+    blocked = {"transit": everywhere, "lift": lambda Q: Q[:, 1] < 0.5}
     label, t = first_collision(trajectory, blocked)
     k = int(np.flatnonzero(trajectory.q[:, 1] >= 0.5)[0])
     assert label == "lift" and t == trajectory.t[k]
