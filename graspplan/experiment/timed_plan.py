@@ -95,8 +95,7 @@ def _jerk_limited_path(waypoints: np.ndarray, valid: QValidity, limits: JointLim
     parts = [jerk_limited(waypoints[a], waypoints[b], limits.velocity, limits.acceleration, limits.jerk,
                           control_rate_hz=limits.control_rate_hz, label=label)
              for a, b in zip(keep[:-1], keep[1:])]
-    # concatenate() of a single part fails (float segment indices from an empty cumsum): skip it.
-    return parts[0] if len(parts) == 1 else concatenate(parts)
+    return concatenate(parts)
 
 
 def time_plan(result: PlanResult, validity: dict[str, QValidity], limits: JointLimits) -> Trajectory:
