@@ -70,7 +70,7 @@ class GraspOutcome:
         scores: the named parts of the score.
         adjustment: configurations (k, n) the arm moved through after the given x to centre the
             hand before closing (a parallel-jaw gripper); the fingers closed from the last one.
-            Empty (0, n) when the hand closed where it was.
+            None or empty (0, n) when the hand closed where it was.
     """
 
     x_closed: np.ndarray
@@ -80,10 +80,6 @@ class GraspOutcome:
     score: float
     scores: dict[str, float] = field(default_factory=dict)
     adjustment: np.ndarray | None = None
-
-    def x_grasp(self, x: np.ndarray) -> np.ndarray:
-        """The configuration the fingers closed from, given the x the evaluator was called with."""
-        return x if self.adjustment is None or len(self.adjustment) == 0 else self.adjustment[-1]
 
 
 class GraspEvaluator(Protocol):
