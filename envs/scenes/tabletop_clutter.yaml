@@ -23,7 +23,7 @@ obstacles:
     mesh: {path: "pybullet_data:teddy2_VHACD_CHs.obj", scale: 0.08}
     pose: {xyz: [0.33, 0.10, 0.0003]}
   - name: lego
-    mesh: {path: "pybullet_data:lego/lego.obj", scale: 0.1}
+    mesh: {path: "pybullet_data:lego/lego.obj", scale: 0.1, convex_hull: true}  # not watertight
     pose: {xyz: [0.62, -0.10, 0.0328]}
   - name: blob_000
     mesh: {path: "pybullet_data:random_urdfs/000/000.obj", scale: 0.015}

@@ -148,6 +148,8 @@ def load_mesh(mesh_spec: MeshSpec, *, base_dir=None, source=None, field: str = "
         # Texture seams split vertices; merging them makes most real meshes watertight.
         mesh.merge_vertices(merge_tex=True, merge_norm=True)
     description = f"{mesh_spec.path} scale {np.asarray(mesh_spec.scale).tolist()}"
+    if mesh_spec.convex_hull:
+        return mesh.convex_hull, description + " (convex hull)"
     if not mesh.is_watertight:
         hull = mesh.convex_hull
         safe, gap = _hull_hugs_mesh(mesh, hull)

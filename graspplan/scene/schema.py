@@ -45,11 +45,13 @@ class MeshSpec(StrictModel):
     """A mesh file and its scale (one factor, or one per axis).
 
     ``path`` is relative to the scene file, absolute, or ``pybullet_data:<path>`` inside the
-    installed pybullet_data package.
+    installed pybullet_data package. ``convex_hull: true`` makes the object its mesh's convex hull
+    on purpose (for a mesh known not to be watertight, without the warning that guess gets).
     """
 
     path: str = Field(min_length=1)
     scale: PositiveFloat | Annotated[list[PositiveFloat], Field(min_length=3, max_length=3)] = 1.0
+    convex_hull: bool = False
 
 
 class BoxSpec(StrictModel):

@@ -45,6 +45,14 @@ def test_non_watertight_mesh_warns_and_uses_its_hull(caplog):
     np.testing.assert_allclose(mesh.extents, raw.extents * 0.1, rtol=1e-9)
 
 
+def test_asking_for_the_convex_hull_uses_it_without_a_warning(caplog):
+    with caplog.at_level(logging.WARNING, logger="graspplan.scene.objects"):
+        mesh, source = load_mesh(MeshSpec(path="pybullet_data:lego/lego.obj", scale=0.1, convex_hull=True))
+    assert caplog.text == ""
+    assert "convex hull" in source and mesh.is_convex and mesh.is_watertight
+    np.testing.assert_allclose(mesh.extents, _raw("pybullet_data:lego/lego.obj").extents * 0.1, rtol=1e-9)
+
+
 def test_non_watertight_mesh_whose_hull_would_lie_is_rejected(tmp_path):
     # two perpendicular open sheets (an "L" in section): the hull adds a big slanted face
     sheet = trimesh.creation.box(extents=[1.0, 1.0, 0.001])
