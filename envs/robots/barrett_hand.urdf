@@ -52,7 +52,7 @@
     <child link="bh_f1_prox"/>
     <origin xyz="-0.02 0 0.015" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="0.0" upper="2.443461" velocity="2.0" effort="5.0"/>
+    <limit lower="0.0" upper="2.443461" velocity="2.0" effort="2.0"/>
   </joint>
   <link name="bh_f1_prox">
     <contact>
@@ -78,7 +78,7 @@
     <child link="bh_f1_dist"/>
     <origin xyz="0 0 0.07" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="0.0" upper="0.837759" velocity="0.7" effort="2.0"/>
+    <limit lower="0.0" upper="0.837759" velocity="0.7" effort="1.0"/>
   </joint>
   <link name="bh_f1_dist">
     <contact>
@@ -127,7 +127,7 @@
     <child link="bh_f2_prox"/>
     <origin xyz="-0.02 0 0.015" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="0.0" upper="2.443461" velocity="2.0" effort="5.0"/>
+    <limit lower="0.0" upper="2.443461" velocity="2.0" effort="2.0"/>
   </joint>
   <link name="bh_f2_prox">
     <contact>
@@ -153,7 +153,7 @@
     <child link="bh_f2_dist"/>
     <origin xyz="0 0 0.07" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="0.0" upper="0.837759" velocity="0.7" effort="2.0"/>
+    <limit lower="0.0" upper="0.837759" velocity="0.7" effort="1.0"/>
   </joint>
   <link name="bh_f2_dist">
     <contact>
@@ -200,7 +200,7 @@
     <child link="bh_f3_prox"/>
     <origin xyz="0 0 0.015" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="0.0" upper="2.443461" velocity="2.0" effort="5.0"/>
+    <limit lower="0.0" upper="2.443461" velocity="2.0" effort="2.0"/>
   </joint>
   <link name="bh_f3_prox">
     <contact>
@@ -226,7 +226,7 @@
     <child link="bh_f3_dist"/>
     <origin xyz="0 0 0.07" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="0.0" upper="0.837759" velocity="0.7" effort="2.0"/>
+    <limit lower="0.0" upper="0.837759" velocity="0.7" effort="1.0"/>
   </joint>
   <link name="bh_f3_dist">
     <contact>

@@ -3,8 +3,9 @@
 The arm follows the trajectory with torque-bounded position control at the simulation rate (the
 trajectory is resampled to the time step). From the start of the "close" segment the fingers no
 longer follow the planned hand values, which stop at the object's surface and would not squeeze:
-every closing joint is driven towards its closing limit at its velocity limit with its effort limit
-as the torque bound, and keeps squeezing through the lift and the hold. pybullet ignores URDF mimic
+every closing joint is driven towards its closing limit at its velocity limit, its torque bound
+ramping up from a fraction of its effort limit to the full limit at the grasp moment, and keeps
+squeezing through the lift and the hold. pybullet ignores URDF mimic
 joints, so each coupled joint gets its own target consistent with the coupling (``hand.expand``),
 and :class:`~graspplan.sim.bullet_world.BulletWorld` gears the coupled joints together.
 
@@ -48,6 +49,10 @@ class ValidationParams:
         min_lift_fraction: the object must rise by at least this fraction of the palm's rise.
         min_palm_lift_m: a trajectory whose palm rises less than this [m] lifts nothing to judge.
         grip_effort_fraction: finger torque bound as a fraction of the joints' effort limits.
+        grip_start_fraction: the finger torque bound starts at this fraction of its full value when
+            the "close" segment begins and rises linearly to full at the grasp moment (a squeeze
+            ramp): fingers that touch first push the free-standing object only gently until the
+            others arrive, instead of tipping it over at full torque.
     """
 
     world: WorldParams = field(default_factory=WorldParams)
@@ -58,6 +63,7 @@ class ValidationParams:
     min_lift_fraction: float = 0.5
     min_palm_lift_m: float = 0.01
     grip_effort_fraction: float = 1.0
+    grip_start_fraction: float = 0.1
 
     def __post_init__(self):
         source = "ValidationParams"
@@ -67,6 +73,9 @@ class ValidationParams:
         for name in ("max_slip_m", "min_palm_lift_m", "grip_effort_fraction"):
             if not getattr(self, name) > 0.0:
                 raise InputError(f"expected a number > 0, got {getattr(self, name)!r}", source=source, field=name)
+        if not 0.0 < self.grip_start_fraction <= 1.0:
+            raise InputError(f"expected a fraction in (0, 1], got {self.grip_start_fraction!r}", source=source,
+                             field="grip_start_fraction")
         if not 0.0 < self.min_lift_fraction <= 1.0:
             raise InputError(f"expected a fraction in (0, 1], got {self.min_lift_fraction!r}", source=source,
                              field="min_lift_fraction")
@@ -125,6 +134,9 @@ class ReplaySchedule:
         start_step: index of the first step after the settle phase (the robot starts moving).
         close_step: index of the first step of the "close" segment.
         grasp_step: index of the last step of the grip dwell (the grasp moment).
+        grip_scale: (m,) factor on the finger torque bounds per step (the squeeze ramp): 1 before
+            the "close" segment, ``grip_start_fraction`` at its start, rising linearly to 1 at the
+            grasp moment.
     """
 
     q_target: np.ndarray
@@ -132,6 +144,7 @@ class ReplaySchedule:
     start_step: int
     close_step: int
     grasp_step: int
+    grip_scale: np.ndarray
 
 
 def closing_targets(robot) -> tuple[np.ndarray, np.ndarray]:
@@ -205,7 +218,10 @@ def build_schedule(robot, trajectory, params: ValidationParams) -> ReplaySchedul
     ramp = np.where(direction > 0, np.minimum(ramp, limit), np.where(direction < 0, np.maximum(ramp, limit), ramp))
     q_target[close_step:, hand] = ramp
     qd_target[close_step:, hand] = 0.0
-    return ReplaySchedule(q_target, qd_target, start_step, close_step, grasp_step)
+    grip_scale = np.ones(tau.size)
+    n_ramp = grasp_step - close_step
+    grip_scale[close_step:grasp_step] = np.linspace(params.grip_start_fraction, 1.0, n_ramp, endpoint=False)
+    return ReplaySchedule(q_target, qd_target, start_step, close_step, grasp_step, grip_scale)
 
 
 def _run(world: BulletWorld, robot, schedule: ReplaySchedule, params: ValidationParams) -> PhysicsVerdict:
@@ -215,14 +231,17 @@ def _run(world: BulletWorld, robot, schedule: ReplaySchedule, params: Validation
     if weak:
         # a motor with no effort limit would not move its joint at all
         raise RobotError(f"joints {weak} have no positive effort limit to drive them with", field="effort_limits")
-    effort[np.asarray(robot.hand_indices)] *= params.grip_effort_fraction
+    hand = np.asarray(robot.hand_indices)
+    effort[hand] *= params.grip_effort_fraction
     world.reset_joints(schedule.q_target[0])
+    step_effort = effort.copy()
     for step, (q_target, qd_target) in enumerate(zip(schedule.q_target, schedule.qd_target)):
+        step_effort[hand] = effort[hand] * schedule.grip_scale[step]
         if step == schedule.start_step:
             T_world_obj_start = world.object_pose()
         if step == schedule.close_step:
             p_world_obj_close = world.object_pose()[:3, 3]
-        world.command(q_target, qd_target, effort)
+        world.command(q_target, qd_target, step_effort)
         world.step()
         if step == schedule.grasp_step:
             T_world_palm_grasp = world.palm_pose()
