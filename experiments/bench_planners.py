@@ -31,7 +31,8 @@ timing step (toppra transit, ruckig approach/close/lift), both run again on thei
 
     python experiments/bench_planners.py --quick   # tabletop_clutter, three-finger hand, 3 seeds
 
-The last stdout line is one JSON object; per-run records go to experiments/results/bench_planners.json.
+The last stdout line is one JSON object; per-run records go to experiments/results/bench_planners.json
+(and, as each run ends, one JSON line each to bench_planners.runs.jsonl beside it).
 """
 
 from __future__ import annotations
@@ -95,6 +96,21 @@ def settings_for(quick: bool, scenes: tuple[str, ...]) -> Settings:
                         probes=200, synthesis_hypotheses=150)
     return Settings(scenes=scenes, hands=HANDS, seeds=20, time_limit=5.0, motion_scenes=scenes,
                     motion_queries=20, motion_time_limit=5.0, probes=1000, synthesis_hypotheses=None)
+
+
+class RunLog:
+    """Every run's record as one JSON line, written as it happens (a crash keeps what ran)."""
+
+    def __init__(self, path: Path | None):
+        self.path = path
+        if path is not None:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text("")
+
+    def write(self, record: dict) -> None:
+        if self.path is not None:
+            with self.path.open("a") as stream:
+                stream.write(json.dumps(record) + "\n")
 
 
 # ----- statistics --------------------------------------------------------------------------------
@@ -209,9 +225,11 @@ def grasp_record(prepared, result, call_s: float) -> dict:
     return record
 
 
-def run_grasp_planners(settings: Settings) -> tuple[dict, list[dict]]:
+def run_grasp_planners(settings: Settings, run_log: RunLog) -> tuple[dict, list[dict]]:
     """Both planners through graspplan's pipeline on every scene x hand x seed: summaries per
-    planner ({"scene/hand": summary}) and the raw records."""
+    planner ({"scene/hand": summary}, or {"error": message} for a scene and hand that could not be
+    set up) and the raw records."""
+    from graspplan.errors import GraspPlanError
     from graspplan.experiment.pipeline import prepare, run_planner
 
     summaries: dict[str, dict] = {planner: {} for planner in PLANNERS}
@@ -219,20 +237,28 @@ def run_grasp_planners(settings: Settings) -> tuple[dict, list[dict]]:
     for scene_name in settings.scenes:
         for hand in settings.hands:
             key = f"{scene_name}/{hand}"
-            prepared = prepare(experiment_config(settings, hand), robot=hand, scene_file=scene_name)
-            prepared, ranking_s, set_size = with_ranking(prepared)
+            try:
+                prepared = prepare(experiment_config(settings, hand), robot=hand, scene_file=scene_name)
+                prepared, ranking_s, set_size = with_ranking(prepared)
+            except GraspPlanError as exc:
+                log.warning("%s: cannot set up: %s", key, exc)
+                for planner in PLANNERS:
+                    summaries[planner][key] = {"error": str(exc)}
+                continue
             runs: dict[str, list[dict]] = {planner: [] for planner in PLANNERS}
             for seed in range(settings.seeds):
                 for planner in PLANNERS:
                     t0 = time.perf_counter()
                     result = run_planner(prepared, planner, seed=seed, time_limit=settings.time_limit)
-                    runs[planner].append(grasp_record(prepared, result, time.perf_counter() - t0))
+                    record = {"scene": scene_name, "hand": hand, "planner": planner, "seed": seed,
+                              **grasp_record(prepared, result, time.perf_counter() - t0)}
+                    runs[planner].append(record)
+                    records.append(record)
+                    run_log.write(record)
                     log.info("%s %s seed %d: %s in %.2f s", key, planner, seed, result.status.value,
                              result.stats.planning_time_s)
             for planner in PLANNERS:
                 summaries[planner][key] = summarize(runs[planner])
-                records += [{"scene": scene_name, "hand": hand, "planner": planner, "seed": i, **r}
-                            for i, r in enumerate(runs[planner])]
             summaries["ranked_rrtconnect"][key].update(ranking_s=ranking_s, grasp_set_size=set_size,
                                                        valid_ranked_grasps=len(prepared.ranking.valid))
     return summaries, records
@@ -375,7 +401,7 @@ def run_mplib(python: Path, request: dict) -> dict:
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
-def run_motion_only(settings: Settings, python: Path) -> tuple[dict, list[dict]]:
+def run_motion_only(settings: Settings, python: Path, run_log: RunLog) -> tuple[dict, list[dict]]:
     """graspplan's RRTConnect and MPlib's on the same arm queries: summary and raw records."""
     import graspplan
     from graspplan.experiment.config import load_config
@@ -426,6 +452,7 @@ def run_motion_only(settings: Settings, python: Path) -> tuple[dict, list[dict]]
                 "mplib_start_colliding": mp["start_colliding"], "mplib_goal_colliding": mp["goal_colliding"],
                 "mplib_topp_ms": mp["topp_ms"],
             })
+            run_log.write(records[-1])
             log.info("motion %s seed %d: graspplan %s %.3f s, MPlib %s %.3f s", scene_name, seed,
                      records[-1]["graspplan_ok"], plan.stats.planning_time_s, mp_free, mp["plan_s"])
     summary = motion_summary(records)
@@ -488,8 +515,9 @@ def main(argv: list[str] | None = None) -> int:
 
     t0 = time.perf_counter()
     python = ensure_mplib_venv()
-    motion, motion_records = run_motion_only(settings, python)
-    grasp, grasp_records = run_grasp_planners(settings)
+    run_log = RunLog(args.out.with_suffix(".runs.jsonl"))
+    grasp, grasp_records = run_grasp_planners(settings, run_log)
+    motion, motion_records = run_motion_only(settings, python, run_log)
 
     def percentile_of(key: str, q: float = 50) -> float | None:
         values = [r[key] for r in grasp_records if r.get(key) is not None]
