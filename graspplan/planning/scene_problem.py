@@ -107,11 +107,19 @@ class HandGraspEvaluator:
         centring_range, centring_tolerance: when only one jaw of a parallel-jaw hand touches, the
             palm shift (m) along the jaw axis that makes both touch is searched within +-range to
             the tolerance; the arm moves there (collision-checked) and closes again.
+        load_factor: the grasp must hold this multiple of the object's weight (lift accelerations,
+            squeeze imbalance) with contact forces the fingers can push: each contact's normal force
+            at most the finger's force limit (its first joint's effort over the lever to the
+            contact, or the effort of a prismatic jaw). 0 disables the check.
+
+    Grasps whose contacts lie on fewer distinct fingers than ``required_contacts`` (two links of
+    one finger do not oppose each other) or that fail the load check are returned like grasps
+    without force closure (``force_closure=False``, score 0), so planners drop them.
     """
 
     def __init__(self, scene, model: RobotPlanningModel, *, contact_model: str | None = None,
                  epsilon_ref: float = 0.1, clearance_scale: float = 0.05, weights=None,
-                 centring_range: float = 0.02, centring_tolerance: float = 1e-4):
+                 centring_range: float = 0.02, centring_tolerance: float = 1e-4, load_factor: float = 2.0):
         from graspplan.grasps.params import RankingWeights
         from graspplan.grasps.ranking import obstacle_world, reach_model
 
@@ -131,6 +139,51 @@ class HandGraspEvaluator:
         self._space = ConfigSpace(model.coordinate_names, model.lower, model.upper,
                                   lambda x: not world.in_collision(model.full_q(x)), resolution=0.01)
         self._manipulability_ref = reach_model(scene.robot).manipulability_ref
+        if not load_factor >= 0.0:
+            raise InputError(f"expected a number >= 0, got {load_factor!r}", source="HandGraspEvaluator",
+                             field="load_factor")
+        self.load_factor = load_factor
+        self._weight_world = np.array([0.0, 0.0, -9.81 * target.mass, 0.0, 0.0, 0.0])  # [N, N m about the com]
+        self._finger_drive = self._finger_drives(scene.robot)
+
+    def _finger_drives(self, robot) -> dict[str, tuple[str, float, bool]]:
+        """Per finger name: (its first link, the effort limit of the joint moving it [N m or N],
+        whether that joint is prismatic)."""
+        from graspplan.robot.urdf import parse_urdf
+
+        joint_of_child = {j.child: j for j in parse_urdf(robot.urdf_path).joints}
+        drives = {}
+        for finger in self.hand.fingers:
+            joint = joint_of_child[finger.link_names[0]]
+            effort = float(robot.effort_limits[robot.joint_names.index(joint.name)])
+            drives[finger.name] = (finger.link_names[0], effort, joint.kind == "prismatic")
+        return drives
+
+    def force_limits(self, contacts, u: np.ndarray, T_world_palm: np.ndarray) -> np.ndarray:
+        """Largest normal force (N) each contact's finger can push at hand coordinates u, shape
+        (len(contacts),): a revolute finger joint's effort over the lever from its axis origin to
+        the contact, a prismatic jaw's effort as it is."""
+        T_world_link = self.hand.link_transforms(u, T_world_palm)
+        limits = []
+        for contact in contacts:
+            link, effort, prismatic = self._finger_drive[contact.finger]
+            if prismatic:
+                limits.append(effort)
+                continue
+            origin = T_world_link[self.hand.link_names.index(link), :3, 3]
+            limits.append(effort / max(float(np.linalg.norm(np.asarray(contact.position) - origin)), 1e-3))
+        return np.array(limits)
+
+    def holds_load(self, grasp_contacts, force_limits: np.ndarray) -> bool:
+        """Whether contact forces within the friction cones and the fingers' force limits hold
+        ``load_factor`` times the object's weight."""
+        from graspplan.grasp import grasp_forces
+
+        if self.load_factor == 0.0:
+            return True
+        result = grasp_forces(grasp_contacts, self.load_factor * self._weight_world, center_of_mass=self._com_world,
+                              torque_scale=self._torque_scale)
+        return result.feasible and result.max_normal_force <= float(np.min(force_limits))
 
     def _jaw_axis(self, u0: np.ndarray) -> np.ndarray | None:
         """Unit axis (3,), palm frame, from the second jaw to the first, for a two-finger hand; else
@@ -222,16 +275,23 @@ class HandGraspEvaluator:
         if len(contacts) < self.required_contacts:
             return GraspOutcome(x_closed=x_closed, n_contacts=len(contacts), force_closure=False, epsilon=0.0,
                                 score=0.0, adjustment=adjustment)
+        rejected = GraspOutcome(x_closed=x_closed, n_contacts=len(contacts), force_closure=False, epsilon=0.0,
+                                score=0.0, adjustment=adjustment)
+        if len({c.finger for c in contacts}) < min(self.required_contacts, len(self.hand.fingers)):
+            log.debug("grasp rejected: the contacts are on too few fingers")
+            return rejected  # two links of one finger do not oppose each other
+        grasp_contacts = [c.to_grasp_contact(self.contact_model, friction=target.friction,
+                                             torsional_friction=target.torsional_friction) for c in contacts]
         try:
-            analysis = analyze(
-                [c.to_grasp_contact(self.contact_model, friction=target.friction,
-                                    torsional_friction=target.torsional_friction) for c in contacts],
-                center_of_mass=self._com_world, torque_scale=self._torque_scale, metrics={"epsilon_l1"},
-            )
+            analysis = analyze(grasp_contacts, center_of_mass=self._com_world, torque_scale=self._torque_scale,
+                               metrics={"epsilon_l1"})
+            if analysis.force_closure and not self.holds_load(
+                    grasp_contacts, self.force_limits(contacts, closing.u, model.palm_pose(x_from))):
+                log.debug("grasp rejected: the fingers cannot hold %.1f x the object's weight", self.load_factor)
+                return rejected
         except (ContactError, InputError) as exc:  # e.g. coincident contacts
             log.debug("grasp analysis rejected the contacts: %s", exc)
-            return GraspOutcome(x_closed=x_closed, n_contacts=len(contacts), force_closure=False, epsilon=0.0,
-                                score=0.0, adjustment=adjustment)
+            return rejected
         epsilon = float(analysis.epsilon_l1 or 0.0)
         q_closed = model.full_q(x_closed)
         quality = min(epsilon / self.epsilon_ref, 1.0)

@@ -175,3 +175,14 @@ def test_bad_params_name_the_field():
         ValidationParams(min_lift_fraction=1.5)
     with pytest.raises(InputError, match="WorldParams: time_step_s"):
         WorldParams(time_step_s=0.0)
+
+
+def test_squeeze_ramp_rises_to_full_torque_at_the_grasp_moment(box_scene, side_grasp):
+    params = ValidationParams(grip_start_fraction=0.2)
+    schedule = build_schedule(box_scene.robot, side_grasp, params)
+    scale = schedule.grip_scale
+    assert scale.shape == (schedule.q_target.shape[0],)
+    assert np.all(scale[: schedule.close_step] == 1.0) and np.all(scale[schedule.grasp_step :] == 1.0)
+    ramp = scale[schedule.close_step : schedule.grasp_step]
+    assert ramp[0] == pytest.approx(0.2)
+    assert np.all(np.diff(ramp) > 0.0) and ramp[-1] < 1.0

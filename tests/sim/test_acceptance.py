@@ -1,0 +1,67 @@
+"""Grasp acceptance that predicts physical holding (HandGraspEvaluator's edge, squeeze-balance and
+load checks) and the squeeze ramp of the replay."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from graspplan.planning.scene_problem import problem_from_scene
+from graspplan.robot.hand import HandContact
+from graspplan.scene import load_scene
+
+MUG_SCENE = "envs/scenes/tabletop_clutter.yaml"
+
+
+@pytest.fixture(scope="module")
+def mug():
+    from pathlib import Path
+
+    scene = load_scene(Path(__file__).parents[2] / MUG_SCENE, robot="panda_barrett")
+    evaluator = problem_from_scene(scene, preshape="spherical", lift=False).evaluator
+    return scene, evaluator
+
+
+def _on_mug(scene, p_obj: np.ndarray) -> np.ndarray:
+    """The mug surface point (world frame) nearest to p_obj (object frame)."""
+    import trimesh
+
+    T = np.asarray(scene.target.T_world_obj)
+    p_world = T[:3, :3] @ p_obj + T[:3, 3]
+    return trimesh.proximity.closest_point(scene.target.mesh_world, p_world[None])[0][0]
+
+
+def _contact(scene, p_obj, finger="f1"):
+    p = _on_mug(scene, np.asarray(p_obj, dtype=float))
+    centre = np.asarray(scene.target.T_world_obj)[:3, 3]
+    inward = centre - p
+    inward[2] = 0.0
+    return HandContact(position=p, normal=inward / np.linalg.norm(inward), link=f"bh_{finger}_dist", finger=finger)
+
+
+def test_load_check_matches_coulomb_friction(mug):
+    """Three horizontal contacts 120 deg apart hold load_factor x m g with normal forces of
+    load_factor m g / (3 mu) each (friction alone carries the weight)."""
+    scene, evaluator = mug
+    contacts = [_contact(scene, [np.cos(a) * 0.031, np.sin(a) * 0.031, 0.035], f)
+                for a, f in zip(np.radians([0.0, 120.0, 240.0]), ("f1", "f2", "f3"))]
+    target = scene.target
+    grasp_contacts = [c.to_grasp_contact("point_friction", friction=target.friction) for c in contacts]
+    needed = evaluator.load_factor * 9.81 * target.mass / (3 * target.friction)
+    # the LP's inscribed 8-edge cone may be up to cos(pi/8) narrower than the true cone
+    assert evaluator.holds_load(grasp_contacts, np.full(3, 1.1 * needed / np.cos(np.pi / 8)))
+    assert not evaluator.holds_load(grasp_contacts, np.full(3, 0.95 * needed))
+
+
+def test_finger_force_limit_is_the_joint_effort_over_the_lever(mug):
+    scene, evaluator = mug
+    hand = scene.hand
+    u = np.asarray(hand.preshapes["spherical"], dtype=float)
+    T_world_link = hand.link_transforms(u, np.eye(4))
+    origin = T_world_link[hand.link_names.index("bh_f1_prox"), :3, 3]
+    contact = HandContact(position=origin + [0.0, 0.0, 0.1], normal=np.array([1.0, 0.0, 0.0]), link="bh_f1_dist",
+                          finger="f1")
+    effort = scene.robot.effort_limits[scene.robot.joint_names.index("bh_f1_prox_joint")]
+    np.testing.assert_allclose(evaluator.force_limits([contact], u, np.eye(4)), [effort / 0.1])
+    assert 10.0 <= effort / 0.13 <= 20.0  # about the BH8-280's 15 N fingertip force at full finger length
+
