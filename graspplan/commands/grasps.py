@@ -49,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
     json_path, csv_path = write_outputs(outcome, args.out)
 
     grasp_set, ranking = outcome.cached.grasp_set, outcome.ranking
-    console = Console()
+    console = Console(highlight=False, soft_wrap=True)  # paths must not wrap
     origin = "loaded from cache" if outcome.cached.hit else "built"
     console.print(
         f"{outcome.scene.target.name} / {grasp_set.hand_name}: {len(grasp_set)} grasps from "
