@@ -21,6 +21,7 @@ from __future__ import annotations
 import logging
 import math
 import time
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -69,6 +70,22 @@ class GraspRRTParams:
         anytime: keep searching for the time budget and return the best grasp by score.
         lift_height: height of the lift after closing, m (0: no lift).
         lift_direction: lift direction in the world frame, shape (3,) (normalised here).
+        p_pregrasp: share of grasp steps, in [0, 1], that enter along a free side: the approach
+            axis is the direction from the node to the object centre (turned to the nearest open
+            side when the target gives ``clearance``, see ``open_fraction``); the tcp moves to the
+            pre-grasp point ``pregrasp_distance`` before the centre on that axis, then straight
+            along it, so that a bin or a shelf compartment is entered through its opening. The other
+            grasp steps move straight from the node toward the hypothesis, turning toward it
+            (Vahrenkamp et al.), which is faster in the open (a tabletop). This is the share at the
+            start; then each kind is chosen in proportion to its (Laplace-smoothed) rate of
+            closings in force closure, so the kind that works in the scene takes over.
+        pregrasp_distance: m, > 0.
+        open_fraction: a direction is open when the ray from the object centre along it keeps at
+            least this fraction of the best ray's clearance to the obstacles (in (0, 1]); the
+            pre-grasp axis is the mean of the open directions around the one nearest the node's.
+        blocked_penalty: a direction bin whose approaches were trapped before reaching the object
+            counts as used this many extra times per failure, so grasp steps move on to free
+            directions (0: bins are chosen by use alone).
     """
 
     p_grasp: float = 0.1
@@ -87,19 +104,29 @@ class GraspRRTParams:
     anytime: bool = False
     lift_height: float = 0.1
     lift_direction: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    p_pregrasp: float = 0.5
+    pregrasp_distance: float = 0.15
+    open_fraction: float = 0.5
+    blocked_penalty: float = 3.0
 
     def __post_init__(self) -> None:
-        if not 0.0 <= self.p_grasp <= 1.0:
-            raise ValueError(f"p_grasp: expected a probability in [0, 1], got {self.p_grasp}")
-        for name in ("step_size", "resolution", "near_radius", "grasp_distance", "position_tolerance"):
+        for name in ("p_grasp", "p_pregrasp"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(f"{name}: expected a probability in [0, 1], got {getattr(self, name)}")
+        for name in ("step_size", "resolution", "near_radius", "grasp_distance", "position_tolerance",
+                     "pregrasp_distance"):
             value = getattr(self, name)
             if not (value > 0 and math.isfinite(value)):
                 raise ValueError(f"{name}: expected a finite value > 0, got {value}")
         for name in ("approach_steps", "direction_bins"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name}: expected an integer >= 1, got {getattr(self, name)}")
-        if not (self.min_epsilon >= 0 and self.lift_height >= 0 and self.approach_depth >= 0):
-            raise ValueError("min_epsilon, lift_height and approach_depth: expected values >= 0")
+        for name in ("min_epsilon", "lift_height", "approach_depth", "blocked_penalty"):
+            value = getattr(self, name)
+            if not (value >= 0 and math.isfinite(value)):
+                raise ValueError(f"{name}: expected a finite value >= 0, got {value}")
+        if not 0.0 < self.open_fraction <= 1.0:
+            raise ValueError(f"open_fraction: expected a value in (0, 1], got {self.open_fraction}")
         if self.aim not in ("surface", "center"):
             raise ValueError(f"aim: expected 'surface' or 'center', got {self.aim!r}")
         if np.linalg.norm(self.lift_direction) == 0:
@@ -118,6 +145,43 @@ def approach_frame(z: np.ndarray, roll_ref: np.ndarray | None):
         norm = float(np.linalg.norm(x_axis))
     x_axis = x_axis / norm
     return np.column_stack([x_axis, np.cross(z, x_axis), z])
+
+
+OPEN_DIRECTIONS = 200  # candidate approach axes when rays are tested
+RAY_RANGE_M = (0.02, 0.25)  # the part of each ray (from the object centre) whose clearance counts
+RAY_SAMPLES = 8
+# Ray clearances per target (they depend on the scene only): repeated queries on one problem, as in
+# a benchmark over seeds, test the rays once.
+_RAY_CLEARANCE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def open_directions(target, fraction: float) -> np.ndarray | None:
+    """Unit directions (k, 3) from the object centre along which the ray keeps at least
+    ``fraction`` of the best ray's clearance to the obstacles (the free sides of a bin or a shelf
+    compartment); None when the target gives no ``clearance(points (m, 3)) -> (m,)``."""
+    clearance = getattr(target, "clearance", None)
+    if clearance is None:
+        return None
+    directions = sphere_directions(OPEN_DIRECTIONS)
+    openness = _RAY_CLEARANCE.get(target)
+    if openness is None:
+        t = np.linspace(*RAY_RANGE_M, RAY_SAMPLES)
+        points = np.asarray(target.center)[None, None, :] + t[None, :, None] * directions[:, None, :]
+        openness = clearance(points.reshape(-1, 3)).reshape(len(directions), len(t)).min(axis=1)
+        _RAY_CLEARANCE[target] = openness
+    return directions[openness >= fraction * openness.max()]
+
+
+OPEN_CONE_COS = math.cos(math.radians(30.0))
+
+
+def open_axis(open_dirs: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    """The open side (unit (3,), from the object outward) nearest ``direction`` (3,): the mean of
+    the open directions (k, 3) within 30 degrees of the open direction nearest it, so that the
+    axis points into the middle of an opening rather than along its rim."""
+    nearest = open_dirs[int(np.argmax(open_dirs @ direction))]
+    mean = open_dirs[open_dirs @ nearest >= OPEN_CONE_COS].sum(axis=0)
+    return mean / np.linalg.norm(mean)
 
 
 def sphere_directions(n: int) -> np.ndarray:
@@ -230,6 +294,7 @@ class GraspRRT(ob.Planner):
         self._tree = _Tree(self._cspace.dim)
         self._bin_of = np.zeros(1024, dtype=int)
         self._bin_uses = np.zeros(len(self._bins), dtype=int)
+        self._bin_blocked = np.zeros(len(self._bins), dtype=int)
         self._tried = np.zeros(1024, dtype=bool)
         self._candidates: list[_Candidate] = []
         self._hypotheses = 0
@@ -239,6 +304,12 @@ class GraspRRT(ob.Planner):
         self._held = HeldChecks(self._cspace, self._problem)
         self._elapsed = 0.0
         self._start_valid = True
+        # grasp steps and force-closure closings per kind of approach: [direct, pre-grasp]
+        self._kind_tries = np.zeros(2)
+        self._kind_closures = np.zeros(2)
+        self._open = None
+        if self._params.p_pregrasp > 0:
+            self._open = open_directions(self._problem.target, self._params.open_fraction)
 
     def solve(self, ptc) -> ob.PlannerStatus:
         if isinstance(ptc, (int, float)):
@@ -310,7 +381,8 @@ class GraspRRT(ob.Planner):
             return int(candidates[np.argmin(dist[candidates])])
         bins = self._bin_of[near]
         used = np.unique(bins)
-        least = used[self._bin_uses[used] == self._bin_uses[used].min()]
+        load = self._bin_uses[used] + self._params.blocked_penalty * self._bin_blocked[used]
+        least = used[load == load.min()]
         chosen_bin = int(self._rng.choice(least))
         self._bin_uses[chosen_bin] += 1
         return int(self._rng.choice(near[bins == chosen_bin]))
@@ -320,40 +392,39 @@ class GraspRRT(ob.Planner):
         if i is None:
             return
         self._tried[i] = True
-        problem, params = self._problem, self._params
+        params = self._params
         x = self._tree.X[i].copy()
         p_target = self._hypothesis(self._tree.p_tcp[i])
         # A random roll about the approach axis (as a reference direction the hand's x axis follows).
         roll_ref = self._rng.normal(size=3) if params.random_roll else None
         self._hypotheses += 1
-        node, previous, touched = i, math.inf, False
-        for _ in range(params.approach_steps):
-            error = p_target - problem.model.tcp_pose(x)[:3, 3]
-            dist = float(np.linalg.norm(error))
-            if dist <= params.position_tolerance or dist > previous:
-                break  # reached, or the distance grows: trapped
-            previous = dist
-            # Turn the hand toward the target; near it the direction is ill-defined, keep the axis.
-            orientation = None
-            if dist > 5 * params.position_tolerance:
-                orientation = approach_frame(error / dist, roll_ref)
-            x_new = cartesian_step(problem.model, x, p_target, orientation, params.limits)
-            if not self._cspace.within_bounds(x_new):
-                break  # trapped by a joint limit
-            if not self._cspace.motion_valid(x, x_new):
-                # The hand reaching the object is the arrival; anything else traps the approach.
-                touched = problem.touches_target is not None and bool(problem.touches_target(x_new))
-                break
-            node = self._add(x_new, node)
-            x = x_new
+        node, axis = i, None
+        kind = int(self._rng.random() < self._pregrasp_share())
+        self._kind_tries[kind] += 1
+        if kind:
+            offset = self._tree.p_tcp[i] - p_target
+            axis = -offset / max(float(np.linalg.norm(offset)), 1e-12)
+            if self._open is not None and len(self._open):
+                axis = -open_axis(self._open, -axis)
+            p_pre = p_target - params.pregrasp_distance * axis
+            node, x, _ = self._approach(node, x, p_pre, approach_frame(axis, roll_ref), roll_ref)
+            if np.linalg.norm(self._tree.p_tcp[node] - p_pre) > params.grasp_distance:
+                self._bin_blocked[self._bin_of[i]] += 1
+                return
+        orientation = None if axis is None else approach_frame(axis, roll_ref)
+        node, x, touched = self._approach(node, x, p_target, orientation, roll_ref)
+        problem = self._problem
         p_tcp = self._tree.p_tcp[node]
         if not touched and np.linalg.norm(problem.target.closest_point(p_tcp) - p_tcp) > params.grasp_distance:
+            self._bin_blocked[self._bin_of[i]] += 1
             return
         self._tried[node] = True
         self._evaluated += 1
         outcome = problem.evaluator.close_and_score(x)
-        if not (outcome.n_contacts >= problem.evaluator.required_contacts and outcome.force_closure
-                and outcome.epsilon >= params.min_epsilon):
+        if not (outcome.n_contacts >= problem.evaluator.required_contacts and outcome.force_closure):
+            return
+        self._kind_closures[kind] += 1
+        if outcome.epsilon < params.min_epsilon:
             return
         lift = self._lift(outcome.x_closed)
         if lift is None:
@@ -365,6 +436,43 @@ class GraspRRT(ob.Planner):
         log.debug("grasp found at node %d: %d contacts, epsilon %.4f, score %.4f",
                   node, outcome.n_contacts, outcome.epsilon, outcome.score)
         self._candidates.append(_Candidate(node=node, approach_start=i, outcome=outcome, lift=lift))
+
+    def _pregrasp_share(self) -> float:
+        """Probability that the next grasp step enters along a free side (see ``p_pregrasp``)."""
+        p = self._params.p_pregrasp
+        if p in (0.0, 1.0) or not self._kind_tries.all():
+            return p
+        rate = (self._kind_closures + 1.0) / (self._kind_tries + 2.0)
+        weighted = np.array([1.0 - p, p]) * rate
+        return float(weighted[1] / weighted.sum())
+
+    def _approach(self, node: int, x: np.ndarray, p_target: np.ndarray, orientation, roll_ref):
+        """Jacobian steps of the tcp from tree node ``node`` (configuration x) toward p_target (3,),
+        each collision-free step joining the tree. ``orientation`` (a fixed target frame, see
+        :func:`approach_frame`) or None: turn the hand toward the target on the way. Stops at the
+        target, at a joint limit, at a collision or when the distance grows. Returns the last
+        node, its configuration and whether the step that stopped it touched only the target."""
+        problem, params = self._problem, self._params
+        previous = math.inf
+        for _ in range(params.approach_steps):
+            error = p_target - problem.model.tcp_pose(x)[:3, 3]
+            dist = float(np.linalg.norm(error))
+            if dist <= params.position_tolerance or dist > previous:
+                break  # reached, or the distance grows: trapped
+            previous = dist
+            target_frame = orientation
+            # Near the target the direction to it is ill-defined: keep the axis.
+            if target_frame is None and dist > 5 * params.position_tolerance:
+                target_frame = approach_frame(error / dist, roll_ref)
+            x_new = cartesian_step(problem.model, x, p_target, target_frame, params.limits)
+            if not self._cspace.within_bounds(x_new):
+                break  # trapped by a joint limit
+            if not self._cspace.motion_valid(x, x_new):
+                # The hand reaching the object is the arrival; anything else traps the approach.
+                return node, x, problem.touches_target is not None and bool(problem.touches_target(x_new))
+            node = self._add(x_new, node)
+            x = x_new
+        return node, x, False
 
     def _hypothesis(self, p_tcp: np.ndarray) -> np.ndarray:
         """The point (3,) the tcp approaches from p_tcp (3,): the closest surface point (pushed

@@ -71,9 +71,14 @@ class RobotPlanningModel:
 
 
 class MeshTarget:
-    """:class:`~graspplan.planning.problem.GraspTarget` of a scene object (surface from its mesh)."""
+    """:class:`~graspplan.planning.problem.GraspTarget` of a scene object (surface from its mesh).
 
-    def __init__(self, obj):
+    ``clearance(points (m, 3)) -> (m,)``: distance of world points to the nearest obstacle (the
+    target excluded), m; Grasp-RRT aims its approaches along the free sides with it.
+    """
+
+    def __init__(self, obj, clearance=None):
+        self.clearance = clearance
         T = np.asarray(obj.T_world_obj, dtype=float)
         self.center = T[:3, :3] @ obj.center_of_mass + T[:3, 3]
         self._query = trimesh.proximity.ProximityQuery(obj.mesh_world)
@@ -355,7 +360,7 @@ def problem_from_scene(scene, *, preshape: str | None = None, lift: bool = True,
         model=model,
         is_valid=lambda x: not world.in_collision(full_q(x)),
         is_valid_batch=lambda X: ~world.in_collision_batch(model.full_q_batch(X)),
-        target=MeshTarget(scene.target),
+        target=MeshTarget(scene.target, clearance=world.clearance),
         evaluator=HandGraspEvaluator(scene, model, **evaluator_options),
         x_start=x_start,
         held_validity=HeldObjectValidity(scene, model) if lift else None,
