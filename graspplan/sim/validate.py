@@ -63,7 +63,7 @@ class ValidationParams:
     min_lift_fraction: float = 0.5
     min_palm_lift_m: float = 0.01
     grip_effort_fraction: float = 1.0
-    grip_start_fraction: float = 0.1
+    grip_start_fraction: float = 0.3
 
     def __post_init__(self):
         source = "ValidationParams"
