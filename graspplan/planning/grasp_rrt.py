@@ -83,6 +83,8 @@ class GraspRRTParams:
         open_fraction: a direction is open when the ray from the object centre along it keeps at
             least this fraction of the best ray's clearance to the obstacles (in (0, 1]); the
             pre-grasp axis is the mean of the open directions around the one nearest the node's.
+        roll_retries: after a failed entry from a pre-grasp point, enter again from it this many
+            times, each with a new random roll (with ``random_roll``).
         blocked_penalty: a direction bin whose approaches were trapped before reaching the object
             counts as used this many extra times per failure, so grasp steps move on to free
             directions (0: bins are chosen by use alone).
@@ -107,6 +109,7 @@ class GraspRRTParams:
     p_pregrasp: float = 0.5
     pregrasp_distance: float = 0.15
     open_fraction: float = 0.5
+    roll_retries: int = 2
     blocked_penalty: float = 3.0
 
     def __post_init__(self) -> None:
@@ -118,6 +121,8 @@ class GraspRRTParams:
             value = getattr(self, name)
             if not (value > 0 and math.isfinite(value)):
                 raise ValueError(f"{name}: expected a finite value > 0, got {value}")
+        if self.roll_retries < 0:
+            raise ValueError(f"roll_retries: expected an integer >= 0, got {self.roll_retries}")
         for name in ("approach_steps", "direction_bins"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name}: expected an integer >= 1, got {getattr(self, name)}")
@@ -411,24 +416,38 @@ class GraspRRT(ob.Planner):
             if np.linalg.norm(self._tree.p_tcp[node] - p_pre) > params.grasp_distance:
                 self._bin_blocked[self._bin_of[i]] += 1
                 return
-        orientation = None if axis is None else approach_frame(axis, roll_ref)
+            # Another roll at the same pre-grasp is cheap and often fits where the last did not
+            # (a finger toward a wall or toward a corner).
+            for attempt in range(1 + (params.roll_retries if params.random_roll else 0)):
+                if attempt:
+                    roll_ref = self._rng.normal(size=3)
+                    self._kind_tries[kind] += 1
+                if self._enter(i, kind, node, x, p_target, approach_frame(axis, roll_ref), roll_ref):
+                    return
+            return
+        self._enter(i, kind, node, x, p_target, None, roll_ref)
+
+    def _enter(self, i: int, kind: int, node: int, x: np.ndarray, p_target: np.ndarray, orientation,
+               roll_ref) -> bool:
+        """Approach p_target from tree node ``node`` (configuration x; the grasp step began at node
+        i), close the hand, score the grasp and plan the lift; True if it became a candidate."""
+        problem, params = self._problem, self._params
         node, x, touched = self._approach(node, x, p_target, orientation, roll_ref)
-        problem = self._problem
         p_tcp = self._tree.p_tcp[node]
         if not touched and np.linalg.norm(problem.target.closest_point(p_tcp) - p_tcp) > params.grasp_distance:
             self._bin_blocked[self._bin_of[i]] += 1
-            return
+            return False
         self._tried[node] = True
         self._evaluated += 1
         outcome = problem.evaluator.close_and_score(x)
         if not (outcome.n_contacts >= problem.evaluator.required_contacts and outcome.force_closure):
-            return
+            return False
         self._kind_closures[kind] += 1
         if outcome.epsilon < params.min_epsilon:
-            return
+            return False
         lift = self._lift(outcome.x_closed)
         if lift is None:
-            return
+            return False
         if outcome.adjustment is not None:
             for x_adjusted in outcome.adjustment:  # collision-free (the evaluator checked them)
                 node = self._add(x_adjusted, node)
@@ -436,6 +455,7 @@ class GraspRRT(ob.Planner):
         log.debug("grasp found at node %d: %d contacts, epsilon %.4f, score %.4f",
                   node, outcome.n_contacts, outcome.epsilon, outcome.score)
         self._candidates.append(_Candidate(node=node, approach_start=i, outcome=outcome, lift=lift))
+        return True
 
     def _pregrasp_share(self) -> float:
         """Probability that the next grasp step enters along a free side (see ``p_pregrasp``)."""
