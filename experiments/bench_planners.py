@@ -279,6 +279,12 @@ class ArmOnly:
         q[self.arm] = x_arm
         return q
 
+    def q_batch(self, X_arm: np.ndarray) -> np.ndarray:
+        """Full joint vectors (m, n_dof) of arm configurations (m, 7)."""
+        Q = np.tile(self.q_fixed, (len(X_arm), 1))
+        Q[:, self.arm] = X_arm
+        return Q
+
 
 def motion_queries(scene, arm: ArmOnly, x_start: np.ndarray, count: int, rng: np.random.Generator,
                    max_draws: int = 200_000) -> np.ndarray:
@@ -415,8 +421,10 @@ def run_motion_only(settings: Settings, python: Path, run_log: RunLog) -> tuple[
         robot, world = scene.robot, scene.collision
         arm = ArmOnly(robot, scene.q_start)
         names = [robot.joint_names[i] for i in arm.arm]
+        # Motions checked in batches, as the pipeline's planners do (scene_problem's is_valid_batch).
         cspace = ConfigSpace(names, robot.lower[arm.arm], robot.upper[arm.arm],
-                             lambda x: not world.in_collision(arm.q(x)), resolution=resolution)
+                             lambda x: not world.in_collision(arm.q(x)), resolution=resolution,
+                             is_valid_batch=lambda X: ~world.in_collision_batch(arm.q_batch(X)))
         x_start = scene.q_start[arm.arm]
         goals = motion_queries(scene, arm, x_start, settings.motion_queries, np.random.default_rng(1000 + index))
         urdf, srdf = write_mplib_robot(robot, world.acm, RESULTS / "mplib-robot" / robot.name)

@@ -191,3 +191,10 @@ def test_driver_failure_is_reported_with_its_stderr(tmp_path, monkeypatch):
     assert bench.run_mplib(Path(sys.executable), {"x": 3}) == {"echo": 3}
     with pytest.raises(RuntimeError, match="no robot here"):
         bench.run_mplib(Path(sys.executable), {"fail": True})
+
+
+def test_arm_only_space_holds_every_other_joint_at_its_fixed_value():
+    arm = bench.ArmOnly(SimpleNamespace(arm_indices=np.array([0, 2])), q_fixed=np.array([9.0, 0.5, 9.0, 0.7]))
+    X = np.array([[1.0, 2.0], [3.0, 4.0]])
+    np.testing.assert_array_equal(arm.q_batch(X), [[1.0, 0.5, 2.0, 0.7], [3.0, 0.5, 4.0, 0.7]])
+    np.testing.assert_array_equal(arm.q(X[1]), arm.q_batch(X)[1])
