@@ -5,7 +5,10 @@
      Finger 3 is fixed to the palm; fingers 1 and 2 turn about the palm normal by the spread joint
      (0..pi, finger 2 mirrored). Each finger flexes 0..140 deg; its distal joint is coupled to the
      proximal one by the ratio 48/140 (BH8 ranges: inner link 140 deg, outer link 48 deg), declared in
-     envs/robots/panda_barrett.yaml. Knuckle frames: x = closing direction, y = flexion axis, z up. -->
+     envs/robots/panda_barrett.yaml. Knuckle frames: x = closing direction, y = flexion axis, z up.
+     Limits after the BH8-280: about 15 N active fingertip force, so 2 N m at the proximal joint
+     (0.13 m to the fingertip) and 1 N m at the distal one; a finger closes its 140 deg in about
+     1.2 s (2.0 rad/s proximal, 0.7 rad/s distal, the 48/140 coupling). -->
 <robot name="barrett_bh8">
   <material name="bh_dark"><color rgba="0.25 0.25 0.28 1"/></material>
   <link name="bh_palm">
