@@ -65,3 +65,29 @@ def test_finger_force_limit_is_the_joint_effort_over_the_lever(mug):
     np.testing.assert_allclose(evaluator.force_limits([contact], u, np.eye(4)), [effort / 0.1])
     assert 10.0 <= effort / 0.13 <= 20.0  # about the BH8-280's 15 N fingertip force at full finger length
 
+
+
+@pytest.mark.parametrize("factor", [2.0, 0.5])
+def test_load_check_agrees_with_physics_on_a_side_grasp_of_a_box(box_scene, factor):
+    """The jaws squeeze the box with a force ``factor`` times what friction needs against its
+    weight: the evaluator accepts the grasp exactly when pybullet holds it."""
+    from graspplan.sim import ValidationParams, validate_grasp
+
+    from .conftest import side_grasp_trajectory
+
+    evaluator = problem_from_scene(box_scene, preshape="open", lift=False, load_factor=1.0).evaluator
+    target = box_scene.target
+    centre = np.asarray(target.T_world_obj)[:3, 3]
+    contacts = [HandContact(position=centre + [0.0, side * 0.025, 0.0], normal=np.array([0.0, -side, 0.0]),
+                            link=link, finger=finger)
+                for side, link, finger in ((1.0, "panda_leftfinger", "left"), (-1.0, "panda_rightfinger", "right"))]
+    grasp_contacts = [c.to_grasp_contact(evaluator.contact_model, friction=target.friction,
+                                         torsional_friction=target.torsional_friction) for c in contacts]
+    jaw_force = evaluator.force_limits(contacts, np.zeros(1), np.eye(4))
+    np.testing.assert_allclose(jaw_force, box_scene.robot.effort_limits[box_scene.robot.hand_indices[0]])
+    fraction = factor * target.mass * 9.81 / (2.0 * target.friction) / jaw_force[0]
+    accepted = evaluator.holds_load(grasp_contacts, fraction * jaw_force)
+    verdict = validate_grasp(box_scene, side_grasp_trajectory(box_scene),
+                             params=ValidationParams(grip_effort_fraction=fraction))
+    assert accepted is (factor > 1.0)
+    assert verdict.success is accepted, verdict.reason
