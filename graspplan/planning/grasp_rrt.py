@@ -160,10 +160,11 @@ RAY_SAMPLES = 8
 _RAY_CLEARANCE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
-def open_directions(target, fraction: float) -> np.ndarray | None:
-    """Unit directions (k, 3) from the object centre along which the ray keeps at least
-    ``fraction`` of the best ray's clearance to the obstacles (the free sides of a bin or a shelf
-    compartment); None when the target gives no ``clearance(points (m, 3)) -> (m,)``."""
+def open_directions(target, fraction: float) -> tuple[np.ndarray, np.ndarray] | None:
+    """The open directions from the object centre: unit vectors (k, 3) along which the ray keeps
+    at least ``fraction`` of the best ray's clearance to the obstacles (the free sides of a bin or
+    a shelf compartment), and by how much each exceeds that threshold, m (k,). None when the target
+    gives no ``clearance(points (m, 3)) -> (m,)``."""
     clearance = getattr(target, "clearance", None)
     if clearance is None:
         return None
@@ -174,18 +175,22 @@ def open_directions(target, fraction: float) -> np.ndarray | None:
         points = np.asarray(target.center)[None, None, :] + t[None, :, None] * directions[:, None, :]
         openness = clearance(points.reshape(-1, 3)).reshape(len(directions), len(t)).min(axis=1)
         _RAY_CLEARANCE[target] = openness
-    return directions[openness >= fraction * openness.max()]
+    margin = openness - fraction * openness.max()
+    keep = margin >= 0
+    return directions[keep], margin[keep]
 
 
 OPEN_CONE_COS = math.cos(math.radians(30.0))
 
 
-def open_axis(open_dirs: np.ndarray, direction: np.ndarray) -> np.ndarray:
+def open_axis(open_dirs: np.ndarray, margins: np.ndarray, direction: np.ndarray) -> np.ndarray:
     """The open side (unit (3,), from the object outward) nearest ``direction`` (3,): the mean of
-    the open directions (k, 3) within 30 degrees of the open direction nearest it, so that the
-    axis points into the middle of an opening rather than along its rim."""
+    the open directions (k, 3) within 30 degrees of the open direction nearest it, weighted by
+    their margins (k,) (see :func:`open_directions`), so that the axis points into the middle of
+    an opening rather than along its rim."""
     nearest = open_dirs[int(np.argmax(open_dirs @ direction))]
-    mean = open_dirs[open_dirs @ nearest >= OPEN_CONE_COS].sum(axis=0)
+    cone = open_dirs @ nearest >= OPEN_CONE_COS
+    mean = (margins[cone] + 1e-9) @ open_dirs[cone]
     return mean / np.linalg.norm(mean)
 
 
@@ -409,8 +414,8 @@ class GraspRRT(ob.Planner):
         if kind:
             offset = self._tree.p_tcp[i] - p_target
             axis = -offset / max(float(np.linalg.norm(offset)), 1e-12)
-            if self._open is not None and len(self._open):
-                axis = -open_axis(self._open, -axis)
+            if self._open is not None:
+                axis = -open_axis(*self._open, -axis)
             p_pre = p_target - params.pregrasp_distance * axis
             node, x, _ = self._approach(node, x, p_pre, approach_frame(axis, roll_ref), roll_ref)
             if np.linalg.norm(self._tree.p_tcp[node] - p_pre) > params.grasp_distance:

@@ -71,12 +71,12 @@ class _Tube:
 
 def test_open_directions_of_a_tube_point_up_its_opening_and_are_tested_once_per_target():
     tube = _Tube()
-    open_dirs = open_directions(tube, 0.8)
-    assert len(open_dirs) > 0
+    open_dirs, margins = open_directions(tube, 0.8)
+    assert len(open_dirs) > 0 and np.all(margins >= 0)
     # a ray that leaves the tube (0.07 m radius) before 0.25 m has no clearance left
     assert np.all(open_dirs[:, 2] > math.cos(math.atan2(0.07, 0.25)))
-    axis = open_axis(open_dirs, np.array([1.0, 0.0, 0.2]))  # a node off to the side
-    assert axis @ [0.0, 0.0, 1.0] > math.cos(math.radians(5.0))
+    axis = open_axis(open_dirs, margins, np.array([1.0, 0.0, 0.2]))  # a node off to the side
+    assert axis @ [0.0, 0.0, 1.0] > math.cos(math.radians(3.0))
     np.testing.assert_allclose(np.linalg.norm(axis), 1.0)
     open_directions(tube, 0.5)
     assert tube.queries == 1
