@@ -12,6 +12,13 @@ collision-free step joins the tree. At the object the hand closes until contact 
 scored: enough contacts, force closure, epsilon at least a threshold. The planner stops at the first
 grasp that passes, or in anytime mode keeps the best by combined score for the whole budget.
 
+In confined places (a bin, a shelf compartment) most such approaches run into the walls. A share
+of the grasp steps therefore enters along a free side: rays from the object centre, tested once
+against the obstacles, tell the open directions; the approach axis is the middle of the opening
+nearest the node; the tcp moves to a pre-grasp point out on that axis, then straight in. The share
+follows the rate at which each kind of step closes in force closure, and direction bins whose
+approaches were trapped are used less.
+
 :class:`GraspRRT` is an ``ompl.base.Planner``; :func:`plan_grasp_rrt` runs one query and returns a
 :class:`~graspplan.planning.result.PlanResult`.
 """
@@ -59,11 +66,6 @@ class GraspRRTParams:
         random_roll: turn the hand to a random roll about its approach axis on each hypothesis
             (False keeps the roll of the tree node the approach starts from; a planar arm, which
             cannot roll, needs False).
-
-    The defaults (aim at the centre, random roll, candidates within 25 cm, closing within 6 cm,
-    0.04 rad resolution) are the ones that worked for the Panda on the tabletop scene: with the
-    three-finger hand in the spherical pre-shape 39 of 40 seeds within 5 s (median 0.21 s), with
-    the gripper (jaws centred by the scene evaluator) 20 of 20, measured on a shared 2-core machine.
         position_tolerance: the approach has reached its target within this distance, m.
         direction_bins: number of approach-direction bins on the sphere around the object.
         min_epsilon: smallest epsilon a grasp may have (unit-free, >= 0).
@@ -88,6 +90,12 @@ class GraspRRTParams:
         blocked_penalty: a direction bin whose approaches were trapped before reaching the object
             counts as used this many extra times per failure, so grasp steps move on to free
             directions (0: bins are chosen by use alone).
+
+    The defaults (aim at the centre, random roll, candidates within 25 cm, closing within 6 cm,
+    0.04 rad resolution, half the grasp steps entering from a pre-grasp point 15 cm out on an open
+    side at first) are the ones that worked for the Panda in the shipped scenes (tabletop, shelf
+    compartment, narrow bin) with both hands; figures in the commit log, measured on a shared
+    2-core machine.
     """
 
     p_grasp: float = 0.1
