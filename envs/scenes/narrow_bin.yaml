@@ -34,5 +34,5 @@ obstacles:
     primitive: {type: box, extents: [0.14, 0.01, 0.12]}
     pose: {xyz: [0.55, -0.075, 0.07]}
   - name: lego
-    mesh: {path: "pybullet_data:lego/lego.obj", scale: 0.1}
+    mesh: {path: "pybullet_data:lego/lego.obj", scale: 0.1, convex_hull: true}  # not watertight
     pose: {xyz: [0.485, -0.068, 0.0428]}
