@@ -82,7 +82,13 @@ def test_clearance_worked_examples(tabletop):
     assert clearance[0] == pytest.approx(0.3, abs=1e-6)
     assert clearance[1] == 0.0  # inside the table
     duck = next(o for o in tabletop.obstacles if o.name == "duck")
-    inside = trimesh.sample.volume_mesh(duck.mesh_world, 200)[:5]
+    # points well inside the duck (signed distance > 2 mm; the duck is a union of convex parts, so
+    # a parity "contains" test is no oracle for points near where the parts overlap)
+    rng = np.random.default_rng(3)
+    lo, hi = duck.mesh_world.bounds
+    candidates = rng.uniform(lo, hi, size=(400, 3))
+    inside = candidates[trimesh.proximity.signed_distance(duck.mesh_world, candidates) > 2e-3][:5]
+    assert len(inside) == 5
     np.testing.assert_array_equal(world.clearance(inside), 0.0)  # inside a mesh obstacle
     # the mug is the target, so a point inside it is not at clearance 0
     assert clearance[2] > 0.0
