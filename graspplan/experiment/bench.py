@@ -334,6 +334,7 @@ def write_plots(runs: tuple[BenchRun, ...], out_dir: Path) -> list[Path]:
     groups = {(p, k): [r for r in runs if r.planner == p and f"{r.scene}/{r.robot}" == k] for p in planners for k in keys}
     width = 0.8 / len(planners)
     x = np.arange(len(keys))
+    labels = [k.replace("/", "\n") for k in keys]  # scene over robot: long names would overlap
     paths = []
 
     figure = _figure()
@@ -341,7 +342,7 @@ def write_plots(runs: tuple[BenchRun, ...], out_dir: Path) -> list[Path]:
     for i, planner in enumerate(planners):
         rates = [np.mean([r.solved for r in groups[planner, k]]) if groups[planner, k] else 0.0 for k in keys]
         ax.bar(x + (i - (len(planners) - 1) / 2) * width, rates, width, label=planner)
-    ax.set_xticks(x, keys)
+    ax.set_xticks(x, labels)
     ax.set_ylim(0, 1.2)  # room for the legend above the bars
     ax.set_ylabel("success rate")
     ax.legend(loc="upper center", ncol=len(planners))
@@ -363,7 +364,7 @@ def write_plots(runs: tuple[BenchRun, ...], out_dir: Path) -> list[Path]:
                 for box in parts["boxes"]:
                     box.set_facecolor(f"C{i}")
             ax.plot([], [], color=f"C{i}", linewidth=8, label=planner)
-        ax.set_xticks(x, keys)
+        ax.set_xticks(x, labels)
         ax.set_ylabel(ylabel)
         ax.legend()
         paths.append(out_dir / name)
