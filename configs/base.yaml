@@ -6,7 +6,7 @@ planner:
     p_grasp: 0.3               # share of iterations that are grasp steps
     aim: center                # approach the object centre: the hand closes around it
     random_roll: true          # a random hand roll about the approach axis per hypothesis
-    min_epsilon: 0.02          # weaker grasps mostly slip in physics (3 of 6 tabletop seeds held vs 1 of 6 without)
+    min_epsilon: 0.02          # smallest accepted epsilon_l1 (unit-free); weaker grasps tended to slip in physics
   ranked_rrtconnect:
     approach_distance: 0.08    # pre-grasp stand-off along the approach [m]
 ranking:
