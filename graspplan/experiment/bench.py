@@ -337,7 +337,7 @@ def write_plots(runs: tuple[BenchRun, ...], out_dir: Path) -> list[Path]:
     labels = [k.replace("/", "\n") for k in keys]  # scene over robot: long names would overlap
     paths = []
 
-    figure = _figure()
+    figure = _figure(width=max(7.0, 1.4 * len(keys)))
     ax = figure.add_subplot()
     for i, planner in enumerate(planners):
         rates = [np.mean([r.solved for r in groups[planner, k]]) if groups[planner, k] else 0.0 for k in keys]
@@ -352,7 +352,7 @@ def write_plots(runs: tuple[BenchRun, ...], out_dir: Path) -> list[Path]:
     for name, ylabel, value, solved_only in (
             ("planning_time.png", "planning time [s]", lambda r: r.planning_time_s, False),
             ("grasp_quality.png", "grasp epsilon (Ferrari-Canny, L1)", lambda r: r.epsilon, True)):
-        figure = _figure()
+        figure = _figure(width=max(7.0, 1.4 * len(keys)))
         ax = figure.add_subplot()
         for i, planner in enumerate(planners):
             data = [[value(r) for r in groups[planner, k] if r.solved or not solved_only] for k in keys]
