@@ -1,5 +1,5 @@
 # The full sweep: both planners on every shipped scene with both hands, 20 seeds each, physics on.
-# graspplan bench configs/bench_scenes.yaml --out out/bench_scenes   (about 3 minutes on 2 cores once the grasp sets are cached)
+# graspplan bench configs/bench_scenes.yaml --out out/bench_scenes   (about 2 minutes on 2 cores once the grasp sets are cached)
 extends: base.yaml
 bench:
   planners: [grasp_rrt, ranked_rrtconnect]
