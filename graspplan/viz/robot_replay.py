@@ -20,6 +20,7 @@ from graspplan.viz.replay import (
     check_rgba,
     check_transforms,
     contact_visuals,
+    default_camera,
     frame_times,
 )
 
@@ -80,7 +81,7 @@ def robot_replay_scene(robot, trajectory, objects: Sequence = (), grasp: GraspRe
             e.g. :class:`graspplan.scene.SceneObject`; they stay put unless grasped.
         grasp: the grasp, or None for a motion-only replay.
         fps: animation frame rate [1/s]; the robot is sampled at these times.
-        camera: the initial view, None to frame everything.
+        camera: the initial view, None to frame the robot's motion and the grasped object.
         target_rgba, obstacle_rgba: colours of the grasped object and of the other objects.
     """
     if trajectory.q.shape[1] != robot.n_dof:
@@ -104,6 +105,7 @@ def robot_replay_scene(robot, trajectory, objects: Sequence = (), grasp: GraspRe
     Ts_world_link = robot.link_transforms_batch(trajectory.sample(times)[0])  # (m, n_links, 4, 4)
 
     bodies = list(_link_bodies(robot, times, Ts_world_link))
+    n_robot_bodies = len(bodies)
     for obj in objects:
         T_world_obj = check_transforms(obj.T_world_obj, f"{obj.name}.T_world_obj")
         grasped = grasp is not None and obj.name == grasp.object_name
@@ -117,6 +119,11 @@ def robot_replay_scene(robot, trajectory, objects: Sequence = (), grasp: GraspRe
             n_obj = grasp.n_world @ T_obj_world[:3, :3].T
             bodies.append(ReplayBody(CONTACTS_BODY, contact_visuals(p_obj, n_obj, grasp.mu), track,
                                      visible_from=grasp.t_grasp))
+    if camera is None:
+        # Frame what moves (the robot and the grasped object), not the whole table and its walls.
+        framed = bodies[:n_robot_bodies] + [b for b in bodies[n_robot_bodies:] if grasp is not None
+                                            and b.name == body_name(grasp.object_name)]
+        camera = default_camera(ReplayScene(tuple(framed), fps=fps))
     return ReplayScene(tuple(bodies), fps=fps, camera=camera)
 
 
