@@ -7,7 +7,7 @@ floats, strings, ints), so a result can be written to disk and read back unchang
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -155,25 +155,12 @@ class PlanStats:
     iterations: int = 0
 
     def to_dict(self) -> dict[str, Any]:
-        return {
-            "planning_time_s": self.planning_time_s,
-            "tree_size": self.tree_size,
-            "collision_checks": self.collision_checks,
-            "grasp_hypotheses": self.grasp_hypotheses,
-            "grasps_evaluated": self.grasps_evaluated,
-            "iterations": self.iterations,
-        }
+        return {f.name: getattr(self, f.name) for f in fields(self)}
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> PlanStats:
-        return cls(
-            planning_time_s=float(data["planning_time_s"]),
-            tree_size=int(data["tree_size"]),
-            collision_checks=int(data["collision_checks"]),
-            grasp_hypotheses=int(data["grasp_hypotheses"]),
-            grasps_evaluated=int(data["grasps_evaluated"]),
-            iterations=int(data["iterations"]),
-        )
+        # every field is a float or an int, as its default says: convert each by that type
+        return cls(**{f.name: type(f.default)(data[f.name]) for f in fields(cls)})
 
 
 @dataclass(frozen=True)
