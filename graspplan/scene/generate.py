@@ -510,7 +510,7 @@ class _Builder:
         self.family, self.seed, self.split = family, seed, split
         self.robot, self.rng = robot, rng
         self.draw = _Draw(split, robot.aperture.width_m, rng, fixed_target)
-        self.placed: list[tuple[PlacedObject, fcl.CollisionObject]] = []
+        self.placed: list[tuple[PlacedObject, _Body]] = []
         self.layout: dict = {}
         self.counts: dict[str, int] = {}
 
@@ -531,8 +531,9 @@ class _Builder:
         return _Support(T_top, np.array(TABLE_EXTENTS[:2]) / 2, "table")
 
     def structure_clear_of_robot(self) -> None:
-        for placed, obj in self.placed:
-            if placed.role == "structure" and placed.name != "table" and not self.robot.clear_of_start(obj):
+        """_Retry unless every structure but the table keeps clear of the robot's start."""
+        for placed, body in self.placed:
+            if placed.role == "structure" and placed.name != "table" and not self.robot.clear_of_start(body):
                 raise _Retry(f"{placed.name} is in the robot's way at the start")
 
     def _placed(self, name: str, role: str, entry: str | None, scale: float, spec: dict) -> PlacedObject:
@@ -553,7 +554,7 @@ class _Builder:
         for _ in range(_OBJECT_TRIES):
             candidate = self.draw.candidate(target=role == "target")
             for _ in range(_PLACEMENT_TRIES):
-                xy = support_xy(self.rng, support.half) if region is None else region(self.rng)
+                xy = self.rng.uniform(-support.half, support.half) if region is None else region(self.rng)
                 placed = self._try(candidate, support, np.asarray(xy, dtype=float), role, fits)
                 if placed is not None:
                     return placed
@@ -599,15 +600,9 @@ class _Builder:
     def scene(self) -> GeneratedScene:
         objects = [p for p, _ in self.placed]
         target = next(p for p in objects if p.role == "target")
-        target = PlacedObject(target.name, "target", target.entry, target.scale, target.spec,
-                              build_object(parse_model(ObjectSpec, target.spec), source=target.name))
         obstacles = tuple(p for p in objects if p.role == "structure") + tuple(p for p in objects if p.role == "object")
         return GeneratedScene(self.family, self.seed, self.split, self.robot.name, self.robot.aperture.width_m,
                               self.robot.aperture.preshape, target, obstacles, dict(self.layout))
-
-
-def support_xy(rng: np.random.Generator, half: np.ndarray) -> np.ndarray:
-    return rng.uniform(-half, half)
 
 
 def _world_region(support: _Support, x_range, y_range):
