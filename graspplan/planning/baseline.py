@@ -94,12 +94,16 @@ class _GoalPreparer:
         self.prepared: list[_Prepared] = []
         self.tried = 0
         self.closed = 0
+        # where each grasp's preparation ended (PlanStats' failure counters)
+        self.ends = dict.fromkeys(("approaches_blocked", "closings_failed", "closings_weak", "lifts_blocked",
+                                   "grasp_goals"), 0)
 
     def pregrasps(self, goals: Iterable[GraspGoal]) -> Iterator[np.ndarray]:
         for goal in goals:
             self.tried += 1
             prepared = self._prepare(goal)
             if prepared is not None:
+                self.ends["grasp_goals"] += 1
                 self.prepared.append(prepared)
                 yield prepared.approach[0]
 
@@ -107,6 +111,7 @@ class _GoalPreparer:
         problem, params, cspace = self.problem, self.params, self.cspace
         x_grasp = check_configuration(goal.x_grasp, cspace.dim, "x_grasp")
         if not cspace.is_valid(x_grasp):
+            self.ends["approaches_blocked"] += 1
             return None
         T = problem.model.tcp_pose(x_grasp)
         z = T[:3, 2]
@@ -114,11 +119,15 @@ class _GoalPreparer:
                                  params.limits, tolerance=params.position_tolerance,
                                  max_steps=params.approach_steps)
         if retreat is None:
+            self.ends["approaches_blocked"] += 1
             return None
         self.closed += 1
         outcome = problem.evaluator.close_and_score(x_grasp)
-        if not (outcome.n_contacts >= problem.evaluator.required_contacts and outcome.force_closure
-                and outcome.epsilon >= params.min_epsilon):
+        if not (outcome.n_contacts >= problem.evaluator.required_contacts and outcome.force_closure):
+            self.ends["closings_failed"] += 1
+            return None
+        if outcome.epsilon < params.min_epsilon:
+            self.ends["closings_weak"] += 1
             return None
         lift = outcome.x_closed[None, :]
         space = None if params.lift_height == 0 else self.held.space_for(outcome.x_closed)
@@ -127,6 +136,7 @@ class _GoalPreparer:
                              direction=params.lift_direction, limits=params.limits,
                              tolerance=params.position_tolerance, max_steps=params.approach_steps)
             if lift is None:
+                self.ends["lifts_blocked"] += 1
                 return None
         approach = retreat[::-1]
         if outcome.adjustment is not None and len(outcome.adjustment):
@@ -172,7 +182,7 @@ def plan_ranked_rrtconnect(problem: GraspProblem, goals: Iterable[GraspGoal], *,
     def stats(motion_stats: PlanStats) -> PlanStats:
         return PlanStats(planning_time_s=time.perf_counter() - t0, tree_size=motion_stats.tree_size,
                          collision_checks=cspace.checks + held.total, grasp_hypotheses=preparer.tried,
-                         grasps_evaluated=preparer.closed, iterations=motion_stats.iterations)
+                         grasps_evaluated=preparer.closed, iterations=motion_stats.iterations, **preparer.ends)
 
     if not preparer.prepared:
         return unsolved(PlanStatus.NO_GRASP_FOUND, f"none of {preparer.tried} ranked grasps gives a usable "

@@ -317,6 +317,9 @@ class GraspRRT(ob.Planner):
         self._candidates: list[_Candidate] = []
         self._hypotheses = 0
         self._evaluated = 0
+        # where grasp attempts ended (PlanStats' failure counters)
+        self._ends = dict.fromkeys(("approaches_unreachable", "approaches_blocked", "closings_failed", "closings_weak",
+                                    "lifts_blocked", "grasp_goals"), 0)
         self._iterations = 0
         self._checks_before = self._cspace.checks
         self._held = HeldChecks(self._cspace, self._problem)
@@ -425,9 +428,10 @@ class GraspRRT(ob.Planner):
             if self._open is not None:
                 axis = -open_axis(*self._open, -axis)
             p_pre = p_target - params.pregrasp_distance * axis
-            node, x, _ = self._approach(node, x, p_pre, approach_frame(axis, roll_ref), roll_ref)
+            node, x, stop = self._approach(node, x, p_pre, approach_frame(axis, roll_ref), roll_ref)
             if np.linalg.norm(self._tree.p_tcp[node] - p_pre) > params.grasp_distance:
                 self._bin_blocked[self._bin_of[i]] += 1
+                self._count_stopped(stop)
                 return
             # Another roll at the same pre-grasp is cheap and often fits where the last did not
             # (a finger toward a wall or toward a corner).
@@ -445,21 +449,25 @@ class GraspRRT(ob.Planner):
         """Approach p_target from tree node ``node`` (configuration x; the grasp step began at node
         i), close the hand, score the grasp and plan the lift; True if it became a candidate."""
         problem, params = self._problem, self._params
-        node, x, touched = self._approach(node, x, p_target, orientation, roll_ref)
+        node, x, stop = self._approach(node, x, p_target, orientation, roll_ref)
         p_tcp = self._tree.p_tcp[node]
-        if not touched and np.linalg.norm(problem.target.closest_point(p_tcp) - p_tcp) > params.grasp_distance:
+        if stop != "target" and np.linalg.norm(problem.target.closest_point(p_tcp) - p_tcp) > params.grasp_distance:
             self._bin_blocked[self._bin_of[i]] += 1
+            self._count_stopped(stop)
             return False
         self._tried[node] = True
         self._evaluated += 1
         outcome = problem.evaluator.close_and_score(x)
         if not (outcome.n_contacts >= problem.evaluator.required_contacts and outcome.force_closure):
+            self._ends["closings_failed"] += 1
             return False
         self._kind_closures[kind] += 1
         if outcome.epsilon < params.min_epsilon:
+            self._ends["closings_weak"] += 1
             return False
         lift = self._lift(outcome.x_closed)
         if lift is None:
+            self._ends["lifts_blocked"] += 1
             return False
         if outcome.adjustment is not None:
             for x_adjusted in outcome.adjustment:  # collision-free (the evaluator checked them)
@@ -468,7 +476,13 @@ class GraspRRT(ob.Planner):
         log.debug("grasp found at node %d: %d contacts, epsilon %.4f, score %.4f",
                   node, outcome.n_contacts, outcome.epsilon, outcome.score)
         self._candidates.append(_Candidate(node=node, approach_start=i, outcome=outcome, lift=lift))
+        self._ends["grasp_goals"] += 1
         return True
+
+    def _count_stopped(self, stop: str) -> None:
+        """Count an approach that stopped short of its target: blocked by an obstacle, or out of
+        the arm's reach (a joint limit, no progress)."""
+        self._ends["approaches_blocked" if stop == "collision" else "approaches_unreachable"] += 1
 
     def _pregrasp_share(self) -> float:
         """Probability that the next grasp step enters along a free side (see ``p_pregrasp``)."""
@@ -484,7 +498,9 @@ class GraspRRT(ob.Planner):
         each collision-free step joining the tree. ``orientation`` (a fixed target frame, see
         :func:`approach_frame`) or None: turn the hand toward the target on the way. Stops at the
         target, at a joint limit, at a collision or when the distance grows. Returns the last
-        node, its configuration and whether the step that stopped it touched only the target."""
+        node, its configuration and why it stopped: "target" (the step that stopped it touched only
+        the target), "collision" (it touched something else), "limit" (a joint limit) or
+        "stopped" (arrived, the distance grew, or the steps ran out)."""
         problem, params = self._problem, self._params
         previous = math.inf
         for _ in range(params.approach_steps):
@@ -499,13 +515,14 @@ class GraspRRT(ob.Planner):
                 target_frame = approach_frame(error / dist, roll_ref)
             x_new = cartesian_step(problem.model, x, p_target, target_frame, params.limits)
             if not self._cspace.within_bounds(x_new):
-                break  # trapped by a joint limit
+                return node, x, "limit"  # trapped by a joint limit
             if not self._cspace.motion_valid(x, x_new):
                 # The hand reaching the object is the arrival; anything else traps the approach.
-                return node, x, problem.touches_target is not None and bool(problem.touches_target(x_new))
+                touched = problem.touches_target is not None and bool(problem.touches_target(x_new))
+                return node, x, "target" if touched else "collision"
             node = self._add(x_new, node)
             x = x_new
-        return node, x, False
+        return node, x, "stopped"
 
     def _hypothesis(self, p_tcp: np.ndarray) -> np.ndarray:
         """The point (3,) the tcp approaches from p_tcp (3,): the closest surface point (pushed
@@ -540,6 +557,7 @@ class GraspRRT(ob.Planner):
             grasp_hypotheses=self._hypotheses,
             grasps_evaluated=self._evaluated,
             iterations=self._iterations,
+            **self._ends,
         )
 
     def result(self, seed: int | None = None) -> PlanResult:

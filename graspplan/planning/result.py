@@ -145,6 +145,22 @@ class PlanStats:
         grasp_hypotheses: number of grasp hypotheses (approach targets) tried.
         grasps_evaluated: number of times the hand was closed and the grasp scored.
         iterations: planner iterations (exploration plus grasp steps).
+
+    Where the grasp attempts ended (each attempt counts once, at the stage that stopped it; see
+    :func:`failure_of`):
+
+    Attributes:
+        approaches_unreachable: approaches stopped short of the object by a joint limit or because
+            the arm could not get closer (Grasp-RRT); 0 for the baseline, whose grasps come solved
+            by IK.
+        approaches_blocked: approaches that ran into an obstacle before reaching the object
+            (Grasp-RRT), or ranked grasps whose configuration collides or whose straight approach
+            from the pre-grasp is blocked (baseline).
+        closings_failed: closings with too few contacts, on too few fingers, not in force
+            closure, or unable to hold the load.
+        closings_weak: closings in force closure with an epsilon below the planner's minimum.
+        lifts_blocked: grasps that passed but whose lift was blocked.
+        grasp_goals: grasps that passed every test and became candidates or goals.
     """
 
     planning_time_s: float = 0.0
@@ -153,6 +169,12 @@ class PlanStats:
     grasp_hypotheses: int = 0
     grasps_evaluated: int = 0
     iterations: int = 0
+    approaches_unreachable: int = 0
+    approaches_blocked: int = 0
+    closings_failed: int = 0
+    closings_weak: int = 0
+    lifts_blocked: int = 0
+    grasp_goals: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         return {f.name: getattr(self, f.name) for f in fields(self)}
@@ -161,6 +183,37 @@ class PlanStats:
     def from_dict(cls, data: dict[str, Any]) -> PlanStats:
         # every field is a float or an int, as its default says: convert each by that type
         return cls(**{f.name: type(f.default)(data[f.name]) for f in fields(cls)})
+
+
+FAILURES = ("no_reachable_grasp", "no_collision_free_approach", "not_force_closure", "grasp_too_weak",
+            "lift_blocked", "timeout", "path_invalid", "start_invalid", "invalid_input", "goal_invalid")
+"""The failure taxonomy of unsolved plans (see :func:`failure_of`)."""
+
+
+def failure_of(status: PlanStatus, stats: PlanStats) -> str:
+    """Why a plan failed, as one of :data:`FAILURES` ("" when it is solved).
+
+    A search that found no grasp is labelled by the furthest stage any of its attempts reached, so
+    that one attempt closing not in force closure outweighs many that were blocked on the way:
+    lift blocked > grasp too weak (force closure below the minimum epsilon) > not in force closure
+    > no collision-free approach > no reachable grasp (every approach stopped short of the object
+    by the arm's reach, or no grasp candidate at all). A search that had usable grasps but no
+    collision-free transit to them in time, or never got to try one, timed out.
+    """
+    if status is PlanStatus.SOLVED:
+        return ""
+    if status in (PlanStatus.PATH_INVALID, PlanStatus.START_INVALID, PlanStatus.INVALID_INPUT,
+                  PlanStatus.GOAL_INVALID):
+        return status.value
+    if stats.grasp_goals > 0:
+        return "timeout"  # goals existed: the motion to them was not found in time
+    for count, failure in ((stats.lifts_blocked, "lift_blocked"), (stats.closings_weak, "grasp_too_weak"),
+                           (stats.closings_failed, "not_force_closure"),
+                           (stats.approaches_blocked, "no_collision_free_approach"),
+                           (stats.approaches_unreachable, "no_reachable_grasp")):
+        if count > 0:
+            return failure
+    return "no_reachable_grasp" if status is PlanStatus.NO_GRASP_FOUND else "timeout"
 
 
 @dataclass(frozen=True)
@@ -206,6 +259,11 @@ class PlanResult:
     @property
     def solved(self) -> bool:
         return self.status is PlanStatus.SOLVED
+
+    @property
+    def failure(self) -> str:
+        """Why it is unsolved (:func:`failure_of`), "" when solved."""
+        return failure_of(self.status, self.stats)
 
     @property
     def path(self) -> np.ndarray:
