@@ -15,7 +15,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "90th-percentile planning time, trajectory duration, grasp quality, physics success), PNG plots "
         "(success_rate, planning_time, grasp_quality) and DIR/ompl/<scene>_<robot>.log in OMPL's benchmark "
         "format (`ompl_benchmark_statistics DIR/ompl/*.log -d bench.db` makes a Planner Arena database). "
-        "Exit status: 0 done (whatever the success rate), 2 bad input.",
+        "Entries `{generate: FAMILY, split: S, count: N, robot: R}` first generate scenes into DIR/scenes/ and keep "
+        "the first N the feasibility oracle finds feasible (answers cached under $GRASPPLAN_CACHE/oracle). The "
+        "report groups runs by family (a scene file's family is its name) and robot: success, planning time, "
+        "physics hold and why runs failed. Exit status: 0 done (whatever the success rate), 2 bad input.",
     )
     parser.add_argument("config", metavar="CONFIG.yaml", help="experiment config with a bench section")
     parser.add_argument("--out", required=True, metavar="DIR", help="output directory")
@@ -28,6 +31,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
     from graspplan.experiment.quiet import fd_silenced, quiet_cli
 
     quiet_cli()
@@ -55,19 +60,28 @@ def run(args: argparse.Namespace) -> int:
                 def progress(done: int, total: int) -> None:
                     bar.update(task, completed=done, total=total)
 
-                outcome = run_bench(config, workers=args.workers, progress=progress, cache_dir=args.cache_dir)
+                outcome = run_bench(config, workers=args.workers, progress=progress, cache_dir=args.cache_dir,
+                                    scenes_dir=Path(args.out) / "scenes", oracle_progress=progress)
         else:
-            outcome = run_bench(config, workers=args.workers, cache_dir=args.cache_dir)
+            outcome = run_bench(config, workers=args.workers, cache_dir=args.cache_dir,
+                                scenes_dir=Path(args.out) / "scenes")
         paths = write_bench_outputs(outcome, args.out, setup=f"graspplan bench {args.config}")
 
-    from graspplan.experiment.bench import summarize
+    from graspplan.experiment.bench import feasibility_summary, summarize_families
 
     console = Console(highlight=False, soft_wrap=True)
-    for planner, by_scene in summarize(outcome.runs).items():
-        for key, s in by_scene.items():
-            quality = "-" if s["quality"] is None else f"{s['quality']:.4f}"
-            physics = "" if s["physics_success_rate"] is None else f", physics held {s['physics_success_rate']:.0%}"
-            console.print(f"{planner} on {key}: {s['success_rate']:.0%} of {s['runs']} solved, planning time median "
-                          f"{s['median_s']:.3f} s (p90 {s['p90_s']:.3f} s), epsilon median {quality}{physics}")
-    console.print(f"{len(outcome.runs)} runs in {outcome.wall_s:.1f} s; wrote {len(paths)} files to {args.out}")
+    generated = feasibility_summary(outcome.generated)
+    if generated is not None:
+        for g in outcome.generated:
+            console.print(f"generated {g.family} ({g.split}) for {g.robot}: {len(g.feasible)} feasible of {g.tried} "
+                          "scenes checked by the oracle")
+    for planner, by_group in summarize_families(outcome.runs).items():
+        for key, s in by_group.items():
+            held = "" if s["hold_rate"] is None else f", {s['hold_rate']:.0%} of them held in physics"
+            failures = ", ".join(f"{n} {name}" for name, n in s["failures"].items())
+            console.print(f"{planner} on {key}: {s['success_rate']:.0%} of {s['runs']} runs solved{held}, planning "
+                          f"time median {s['median_s']:.3f} s" + (f"; failed: {failures}" if failures else ""))
+    console.print(f"{len(outcome.runs)} runs in {outcome.wall_s:.1f} s" +
+                  (f" (after {outcome.expand_s:.1f} s generating and checking scenes)" if generated else "") +
+                  f"; wrote {len(paths)} files to {args.out}")
     return 0

@@ -47,13 +47,15 @@ STATUS_ENUM = tuple(status.value for status in PlanStatus)
 @dataclass(frozen=True)
 class BenchCase:
     """One query of a sweep: planner, scene file, robot (None: the scene's), seed, pre-shape (None:
-    the config's)."""
+    the config's), and for a generated scene its family and split (None for a scene file)."""
 
     planner: str
     scene: str
     robot: str | None
     seed: int
     preshape: str | None = None
+    family: str | None = None
+    split: str | None = None
 
 
 @dataclass(frozen=True)
@@ -72,6 +74,14 @@ class BenchRun:
         physics: "held", "failed" or "" (not validated).
         physics_reason: the verdict's reason ("" when not validated).
         message: the reason for an unsolved status.
+        family: the generated scene's family, or the scene's name for a scene file (runs are
+            grouped by family and robot in the report).
+        split: the object split of a generated scene ("" for a scene file).
+        failure: why the run did not end in a held grasp: a planner failure
+            (:data:`graspplan.planning.result.FAILURES`), "physics_failed" (solved, dropped in
+            physics: see ``physics_reason``), or "" (solved and held, or solved and not validated).
+        approaches_unreachable, approaches_blocked, closings_failed, closings_weak, lifts_blocked,
+            grasp_goals: where the planner's grasp attempts ended (PlanStats).
     """
 
     planner: str
@@ -93,17 +103,157 @@ class BenchRun:
     physics: str
     physics_reason: str
     message: str
+    family: str = ""
+    split: str = ""
+    failure: str = ""
+    approaches_unreachable: int = 0
+    approaches_blocked: int = 0
+    closings_failed: int = 0
+    closings_weak: int = 0
+    lifts_blocked: int = 0
+    grasp_goals: int = 0
 
 
 COLUMNS = tuple(f.name for f in dataclasses.fields(BenchRun))
+FAILURE_COUNTERS = ("approaches_unreachable", "approaches_blocked", "closings_failed", "closings_weak", "lifts_blocked",
+                    "grasp_goals")
 
 
-def bench_cases(config: ExperimentConfig) -> list[BenchCase]:
-    """The sweep of ``config.bench``, ordered scene-major (then planner, then seed)."""
+def bench_cases(config: ExperimentConfig, generated: tuple[GeneratedScenes, ...] = ()) -> list[BenchCase]:
+    """The sweep of ``config.bench``, ordered entry-major (then scene, planner, seed). Generated
+    entries come from ``generated`` (:func:`expand_generated`, in the order of the config's)."""
     bench = config.bench
-    scenes = [(e.scene, e.robot, e.preshape) for e in bench.scenes] or [(config.scene, config.robot, None)]
-    return [BenchCase(planner, str(scene_path(scene, config.source).resolve()), robot, seed, preshape)
-            for scene, robot, preshape in scenes for planner in bench.planners for seed in bench.seed_list]
+    if not bench.scenes:
+        scenes = [(str(scene_path(config.scene, config.source).resolve()), config.robot, None, None, None)]
+    else:
+        expanded = iter(generated)
+        scenes = []
+        for entry in bench.scenes:
+            if entry.generate is None:
+                scenes.append((str(scene_path(entry.scene, config.source).resolve()), entry.robot, entry.preshape,
+                               None, None))
+                continue
+            g = next(expanded)
+            scenes += [(str(path), entry.robot, entry.preshape, g.family, g.split) for path in g.feasible]
+    return [BenchCase(planner, scene, robot, seed, preshape, family, split)
+            for scene, robot, preshape, family, split in scenes
+            for planner in bench.planners for seed in bench.seed_list]
+
+
+# -- generated scenes -------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class SeedVerdict:
+    """The oracle's answer for one generated scene: its seed, file, and FeasibilityVerdict fields
+    (feasible, reason, wall_s)."""
+
+    seed: int
+    scene: str
+    feasible: bool
+    reason: str
+    wall_s: float
+
+
+@dataclass(frozen=True)
+class GeneratedScenes:
+    """A ``generate`` entry of a sweep, expanded.
+
+    Attributes:
+        family, split, robot: what was asked for.
+        verdicts: the oracle's answer per seed tried, in seed order (up to the count-th feasible).
+        feasible: the scene files kept (the first ``count`` feasible), in seed order.
+    """
+
+    family: str
+    split: str
+    robot: str
+    verdicts: tuple[SeedVerdict, ...]
+    feasible: tuple[Path, ...]
+
+    @property
+    def tried(self) -> int:
+        return len(self.verdicts)
+
+    def to_dict(self) -> dict:
+        return {"family": self.family, "split": self.split, "robot": self.robot, "tried": self.tried,
+                "feasible": len(self.feasible), "verdicts": [dataclasses.asdict(v) for v in self.verdicts]}
+
+
+def _generate_and_check(config: ExperimentConfig, family: str, split: str, robot: str, preshape: str | None,
+                        seed: int, scenes_dir: str, cache_dir) -> SeedVerdict:
+    """Generate one scene, write it under scenes_dir/<robot>/ and ask the oracle about it."""
+    from graspplan.experiment.oracle import check_feasible
+    from graspplan.scene.generate import generate_scene, write_scene
+
+    scene = generate_scene(family, seed, robot=robot, split=split)
+    path = write_scene(scene, Path(scenes_dir) / Path(robot).stem / f"{scene.name}.yaml")
+    if preshape is not None:
+        config = config.model_copy(update={"planner": config.planner.model_copy(update={"preshape": preshape})})
+    verdict = check_feasible(path, config, robot=robot, oracle=config.bench.oracle, cache_dir=cache_dir)
+    return SeedVerdict(seed, str(path.resolve()), verdict.feasible, verdict.reason, verdict.wall_s)
+
+
+def _oracle_job(job: tuple) -> SeedVerdict:
+    return _generate_and_check(_worker_config, *job, _worker_cache.get("cache_dir"))
+
+
+def expand_generated(config: ExperimentConfig, scenes_dir: str | os.PathLike, *, workers: int | None = None,
+                     cache_dir: str | os.PathLike | None = None,
+                     progress: ProgressCallback | None = None) -> tuple[GeneratedScenes, ...]:
+    """Generate the scenes of every ``generate`` entry of ``config.bench`` into ``scenes_dir`` and
+    keep, per entry, the first ``count`` the feasibility oracle accepts, trying seeds in order.
+
+    Seeds are checked ``workers`` at a time (the oracle's answers are cached, so a rerun pays only
+    for new scenes); the scenes kept do not depend on the worker count. ``progress(done, total)``
+    counts scenes checked against the most an entry may need.
+    """
+    entries = [e for e in config.bench.scenes if e.generate is not None]
+    if not entries:
+        return ()
+    workers = config.bench.workers if workers is None else workers
+    total = sum(len(e.seeds) for e in entries)
+    done = 0
+    out = []
+    pool = None
+    if workers > 1:
+        pool = concurrent.futures.ProcessPoolExecutor(
+            workers, mp_context=multiprocessing.get_context("spawn"), initializer=_init_worker,
+            initargs=(config, cache_dir, logging.getLogger().getEffectiveLevel()))
+    else:
+        _init_worker(config, cache_dir)
+    try:
+        for entry in entries:
+            verdicts: list[SeedVerdict] = []
+            seeds = list(entry.seeds)
+            while seeds and sum(v.feasible for v in verdicts) < entry.count:
+                batch, seeds = seeds[:workers], seeds[workers:]
+                jobs = [(entry.generate, entry.split, entry.robot, entry.preshape, seed, str(scenes_dir)) for seed in batch]
+                results = list(pool.map(_oracle_job, jobs)) if pool is not None else [_oracle_job(j) for j in jobs]
+                for verdict in results:  # in seed order: keep up to the count-th feasible
+                    if sum(v.feasible for v in verdicts) < entry.count:
+                        verdicts.append(verdict)
+                done += len(batch)
+                if progress:
+                    progress(done, total)
+            feasible = tuple(Path(v.scene) for v in verdicts if v.feasible)
+            if len(feasible) < entry.count:
+                log.warning("bench: only %d of %d %s scenes for %s were feasible in %d seeds", len(feasible),
+                            entry.count, entry.generate, entry.robot, len(verdicts))
+            out.append(GeneratedScenes(entry.generate, entry.split, entry.robot, tuple(verdicts), feasible))
+    finally:
+        if pool is not None:
+            pool.shutdown(cancel_futures=True)
+    return tuple(out)
+
+
+def feasibility_summary(generated: tuple[GeneratedScenes, ...]) -> dict | None:
+    """The feasible fraction over all generated scenes checked, and per entry; None without any."""
+    if not generated:
+        return None
+    tried = sum(g.tried for g in generated)
+    feasible = sum(len(g.feasible) for g in generated)
+    return {"feasible_fraction": feasible / tried if tried else None, "tried": tried, "feasible": feasible,
+            "entries": [g.to_dict() for g in generated]}
 
 
 # -- running ----------------------------------------------------------------------------------
@@ -155,6 +305,7 @@ def run_case(case: BenchCase) -> BenchRun:
         physics, reason = ("held" if verdict.success else "failed"), verdict.reason
     grasp, stats = result.grasp, result.stats
     path = result.path
+    failure = result.failure or ("physics_failed" if physics == "failed" else "")
     return BenchRun(
         planner=case.planner, scene=prepared.scene.name, robot=prepared.scene.robot.name, seed=case.seed,
         status=result.status.value, solved=result.solved, planning_time_s=stats.planning_time_s,
@@ -163,24 +314,39 @@ def run_case(case: BenchCase) -> BenchRun:
         epsilon=grasp.epsilon if grasp is not None else nan, score=grasp.score if grasp is not None else nan,
         tree_size=stats.tree_size, collision_checks=stats.collision_checks, grasp_hypotheses=stats.grasp_hypotheses,
         grasps_evaluated=stats.grasps_evaluated, iterations=stats.iterations, physics=physics,
-        physics_reason=reason, message=result.message)
+        physics_reason=reason, message=result.message, family=case.family or prepared.scene.name,
+        split=case.split or "", failure=failure, **{name: getattr(stats, name) for name in FAILURE_COUNTERS})
 
 
 @dataclass(frozen=True)
 class BenchOutcome:
-    """The runs of a sweep (in case order) and its wall-clock time [s]."""
+    """The runs of a sweep (in case order), their wall-clock time [s] and time limit [s], the
+    generated entries' expansion and its wall-clock time [s] (generation and oracle)."""
 
     runs: tuple[BenchRun, ...]
     wall_s: float
     time_limit: float
+    generated: tuple[GeneratedScenes, ...] = ()
+    expand_s: float = 0.0
 
 
 def run_bench(config: ExperimentConfig, *, workers: int | None = None, progress: ProgressCallback | None = None,
-              cache_dir: str | os.PathLike | None = None) -> BenchOutcome:
+              cache_dir: str | os.PathLike | None = None, scenes_dir: str | os.PathLike | None = None,
+              oracle_progress: ProgressCallback | None = None) -> BenchOutcome:
     """Run the sweep of ``config.bench``: on ``workers`` processes (default the config's), or in this
-    process when workers is 1. Results do not depend on the worker count."""
-    cases = bench_cases(config)
+    process when workers is 1. Results do not depend on the worker count.
+
+    Generated entries are expanded first (:func:`expand_generated`) into ``scenes_dir`` (default
+    ``<cache>/generated``), reporting to ``oracle_progress``; ``progress`` follows the runs."""
     workers = config.bench.workers if workers is None else workers
+    if scenes_dir is None:
+        from graspplan.grasps.cache import resolve_cache_dir
+
+        scenes_dir = resolve_cache_dir(cache_dir) / "generated"
+    t_expand = time.perf_counter()
+    generated = expand_generated(config, scenes_dir, workers=workers, cache_dir=cache_dir, progress=oracle_progress)
+    expand_s = time.perf_counter() - t_expand
+    cases = bench_cases(config, generated)
     t0 = time.perf_counter()
     runs: list[BenchRun | None] = [None] * len(cases)
     done = 0
@@ -207,7 +373,7 @@ def run_bench(config: ExperimentConfig, *, workers: int | None = None, progress:
                 for future in futures:
                     future.cancel()
                 raise
-    return BenchOutcome(tuple(runs), time.perf_counter() - t0, float(config.time_limit))
+    return BenchOutcome(tuple(runs), time.perf_counter() - t0, float(config.time_limit), generated, expand_s)
 
 
 # -- summary ----------------------------------------------------------------------------------
@@ -240,6 +406,63 @@ def summarize(runs: tuple[BenchRun, ...]) -> dict:
                 "quality": _median([r.epsilon for r in solved]),
                 "physics_success_rate": (sum(r.physics == "held" for r in validated) / len(validated)
                                          if validated else None),
+            }
+    return out
+
+
+def group_key(run: BenchRun) -> str:
+    """The report's group of a run: "family/robot" (a scene file's family is its scene name)."""
+    return f"{run.family or run.scene}/{run.robot}"
+
+
+def reason_kind(reason: str) -> str:
+    """A physics reason without its numbers, for counting ("object slipped 0.012 m relative to the
+    palm" -> "object slipped"): the text before the first digit, colon, parenthesis or semicolon."""
+    for i, char in enumerate(reason):
+        if char.isdigit() or char in ":(;":
+            return reason[:i].strip() or reason
+    return reason.strip()
+
+
+def summarize_families(runs: tuple[BenchRun, ...]) -> dict:
+    """Per planner, per "family/robot" (:func:`group_key`):
+
+    - runs, scenes: queries and distinct scenes;
+    - success_rate: solved / runs; median_s: planning time over all runs [s];
+    - hold_rate: held / validated solved runs (None when none was validated); held_rate: held /
+      runs (success and hold together); robust_hold_rate: None (the physics verdict has no
+      perturbed trials yet);
+    - failures: runs per :attr:`BenchRun.failure` (planner failures and "physics_failed");
+      physics_failures: failed verdicts per :func:`reason_kind`.
+    """
+    groups: dict = {}
+    for run in runs:
+        groups.setdefault(run.planner, {}).setdefault(group_key(run), []).append(run)
+    out: dict = {}
+    for planner, by_group in groups.items():
+        out[planner] = {}
+        for key, group in by_group.items():
+            validated = [r for r in group if r.solved and r.physics]
+            held = sum(r.physics == "held" for r in validated)
+            failures: dict[str, int] = {}
+            for r in group:
+                if r.failure:
+                    failures[r.failure] = failures.get(r.failure, 0) + 1
+            physics: dict[str, int] = {}
+            for r in validated:
+                if r.physics != "held":
+                    kind = reason_kind(r.physics_reason)
+                    physics[kind] = physics.get(kind, 0) + 1
+            out[planner][key] = {
+                "runs": len(group),
+                "scenes": len({r.scene for r in group}),
+                "success_rate": sum(r.solved for r in group) / len(group),
+                "median_s": float(np.median([r.planning_time_s for r in group])),
+                "hold_rate": held / len(validated) if validated else None,
+                "held_rate": held / len(group) if validated else None,
+                "robust_hold_rate": None,
+                "failures": dict(sorted(failures.items(), key=lambda kv: -kv[1])),
+                "physics_failures": dict(sorted(physics.items(), key=lambda kv: -kv[1])),
             }
     return out
 
@@ -328,24 +551,36 @@ def _save(figure, path: Path) -> None:
 
 
 def write_plots(runs: tuple[BenchRun, ...], out_dir: Path) -> list[Path]:
-    """success_rate.png, planning_time.png and grasp_quality.png (matplotlib, Agg, no display)."""
-    keys = list(dict.fromkeys(f"{r.scene}/{r.robot}" for r in runs))
+    """success_rate.png, planning_time.png and grasp_quality.png (matplotlib, Agg, no display), one
+    group of bars per family (a scene file's family is its scene) and robot.
+
+    The success plot shows, per planner, the share of runs solved (light bar) and, inside it, the
+    share whose grasp held in physics (dark bar), so a planner that solves every run but drops
+    every object reads as such."""
+    keys = list(dict.fromkeys(group_key(r) for r in runs))
     planners = list(dict.fromkeys(r.planner for r in runs))
-    groups = {(p, k): [r for r in runs if r.planner == p and f"{r.scene}/{r.robot}" == k] for p in planners for k in keys}
+    groups = {(p, k): [r for r in runs if r.planner == p and group_key(r) == k] for p in planners for k in keys}
     width = 0.8 / len(planners)
     x = np.arange(len(keys))
-    labels = [k.replace("/", "\n") for k in keys]  # scene over robot: long names would overlap
+    labels = [k.replace("/", "\n") for k in keys]  # family over robot: long names would overlap
     paths = []
 
     figure = _figure(width=max(7.0, 1.4 * len(keys)))
     ax = figure.add_subplot()
+    validated = any(r.physics for r in runs)
     for i, planner in enumerate(planners):
-        rates = [np.mean([r.solved for r in groups[planner, k]]) if groups[planner, k] else 0.0 for k in keys]
-        ax.bar(x + (i - (len(planners) - 1) / 2) * width, rates, width, label=planner)
+        position = x + (i - (len(planners) - 1) / 2) * width
+        solved = [np.mean([r.solved for r in groups[planner, k]]) if groups[planner, k] else 0.0 for k in keys]
+        ax.bar(position, solved, width, color=f"C{i}", alpha=0.35 if validated else 1.0,
+               label=f"{planner} solved")
+        if validated:
+            held = [np.mean([r.physics == "held" for r in groups[planner, k]]) if groups[planner, k] else 0.0
+                    for k in keys]
+            ax.bar(position, held, width * 0.6, color=f"C{i}", label=f"{planner} held in physics")
     ax.set_xticks(x, labels)
-    ax.set_ylim(0, 1.2)  # room for the legend above the bars
-    ax.set_ylabel("success rate")
-    ax.legend(loc="upper center", ncol=len(planners))
+    ax.set_ylim(0, 1.25)  # room for the legend above the bars
+    ax.set_ylabel("share of runs")
+    ax.legend(loc="upper center", ncol=2 * len(planners) if validated else len(planners), fontsize="small")
     paths.append(out_dir / "success_rate.png")
     _save(figure, paths[-1])
 
@@ -383,7 +618,10 @@ def write_bench_outputs(outcome: BenchOutcome, out_dir: str | os.PathLike, *, se
     try:
         write_text_atomic(paths[0], results_csv(runs))
         summary = {"runs": len(runs), "wall_s": outcome.wall_s, "time_limit_s": outcome.time_limit,
-                   "planners": summarize(runs)}
+                   "planners": summarize(runs), "families": summarize_families(runs)}
+        generated = feasibility_summary(outcome.generated)
+        if generated is not None:
+            summary["generated"] = {**generated, "expand_s": outcome.expand_s}
         write_text_atomic(paths[1], json.dumps(summary, indent=1) + "\n")
         paths += write_plots(runs, out)
         for key in dict.fromkeys((r.scene, r.robot) for r in runs):

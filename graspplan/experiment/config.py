@@ -31,6 +31,8 @@ from graspplan.grasps.params import RankingParams, SynthesisParams
 from graspplan.planning.baseline import BaselineParams
 from graspplan.planning.cartesian import StepLimits
 from graspplan.planning.grasp_rrt import GraspRRTParams
+from graspplan.scene.generate import FAMILIES
+from graspplan.scene.pools import SPLITS
 from graspplan.schema import StrictModel, read_yaml, validation_error
 
 SCENES_DIR = Path(__file__).resolve().parents[2] / "envs" / "scenes"
@@ -164,12 +166,72 @@ class OutputsConfig(StrictModel):
 
 
 class BenchScene(StrictModel):
-    """One scene of a sweep: a scene file (or shipped scene name), a robot overriding its own and
-    a hand pre-shape overriding ``planner.preshape`` (hands differ in their pre-shapes)."""
+    """One entry of a sweep: a scene file (or shipped scene name), or generated scenes, with a
+    robot overriding the scene's and a hand pre-shape overriding ``planner.preshape`` (hands differ
+    in their pre-shapes).
 
-    scene: str = Field(min_length=1)
+    Generated scenes (``generate: FAMILY``): ``count`` scenes of the family for the robot, drawn
+    from the ``split`` of the object pools (required: the splits are never mixed), that the
+    feasibility oracle (``bench.oracle``) finds feasible; seeds ``first_seed``, ``first_seed + 1``,
+    ... are tried in order, at most ``max_seeds`` of them (default ``3 * count``), and the first
+    ``count`` feasible ones are kept. The robot is required (objects are scaled for its hand).
+
+    Attributes:
+        scene: a scene file or shipped scene name (give this or ``generate``).
+        generate: a family of :data:`graspplan.scene.generate.FAMILIES`.
+        split: "development" or "evaluation" (with ``generate``).
+        count, first_seed, max_seeds: how many feasible scenes, from which seeds (with ``generate``).
+        robot, preshape: as above.
+    """
+
+    scene: str | None = Field(default=None, min_length=1)
+    generate: Literal[FAMILIES] | None = None  # type: ignore[valid-type]
+    split: Literal[SPLITS] | None = None  # type: ignore[valid-type]
+    count: int = Field(default=20, ge=1)
+    first_seed: int = Field(default=0, ge=0)
+    max_seeds: int | None = Field(default=None, ge=1)
     robot: str | None = None
     preshape: str | None = None
+
+    @model_validator(mode="after")
+    def _scene_or_generated(self) -> BenchScene:
+        if (self.scene is None) == (self.generate is None):
+            raise ValueError("give exactly one of 'scene' or 'generate'")
+        if self.generate is None:
+            given = [k for k in ("split", "max_seeds") if getattr(self, k) is not None]
+            given += [k for k in ("count", "first_seed") if k in self.model_fields_set]
+            if given:
+                raise ValueError(f"{', '.join(given)}: only with 'generate'")
+        else:
+            if self.split is None:
+                raise ValueError("'generate' needs 'split' (development or evaluation)")
+            if self.robot is None:
+                raise ValueError("'generate' needs 'robot' (objects are scaled for its hand)")
+            if self.max_seeds is not None and self.max_seeds < self.count:
+                raise ValueError(f"max_seeds {self.max_seeds} is below count {self.count}")
+        return self
+
+    @property
+    def seeds(self) -> range:
+        """The seeds a generated entry may try, in order."""
+        return range(self.first_seed, self.first_seed + (self.max_seeds or 3 * self.count))
+
+
+class OracleConfig(StrictModel):
+    """The feasibility oracle of generated scenes (:mod:`graspplan.experiment.oracle`).
+
+    Attributes:
+        time_limit: planning budget per scene [s], summed over its searches.
+        max_validations: physics verdicts tried (on distinct grasps) before a scene is given up.
+        synthesis: the large grasp set it searches: about three times the default set's
+            hypotheses (half again as many surface rays and rolls, and a third stand-off, so that
+            fingertips can close on a low object without the palm on it).
+    """
+
+    time_limit: PositiveFloat = 30.0
+    max_validations: int = Field(default=6, ge=1)
+    synthesis: SynthesisParams = Field(default_factory=lambda: SynthesisParams(
+        n_normal=96, n_rolls=6, standoffs=[0.0, 0.01, 0.025]))
 
 
 class BenchConfig(StrictModel):
@@ -181,6 +243,7 @@ class BenchConfig(StrictModel):
         seeds: a count n (seeds 0..n-1) or an explicit list.
         workers: local worker processes.
         validate: replay each solved plan in physics.
+        oracle: the feasibility oracle deciding which generated scenes count.
     """
 
     planners: list[PlannerName] = Field(default_factory=lambda: list(PLANNERS), min_length=1)
@@ -188,6 +251,7 @@ class BenchConfig(StrictModel):
     seeds: int | list[int] = 10
     workers: int = Field(default=2, ge=1)
     validate_physics: bool = Field(default=False, alias="validate")
+    oracle: OracleConfig = Field(default_factory=OracleConfig)
 
     @field_validator("seeds")
     @classmethod
@@ -360,9 +424,11 @@ def load_config(path: str | os.PathLike) -> ExperimentConfig:
     origin = _origin(("scene",), provenance, path)
     scene_path(config.scene, origin, "scene")
     for i, entry in enumerate(config.bench.scenes):
-        scene_path(entry.scene, _origin(("bench", "scenes"), provenance, path), f"bench.scenes[{i}].scene")
+        if entry.scene is not None:
+            scene_path(entry.scene, _origin(("bench", "scenes"), provenance, path), f"bench.scenes[{i}].scene")
     return config
 
 
-__all__ = ["PLANNERS", "BenchConfig", "ExperimentConfig", "OutputsConfig", "PlannerConfig", "TimingConfig",
+__all__ = ["PLANNERS", "BenchConfig", "BenchScene", "ExperimentConfig", "OracleConfig", "OutputsConfig",
+           "PlannerConfig", "TimingConfig",
            "available_scenes", "deep_merge", "load_config", "scene_path", "section_model"]

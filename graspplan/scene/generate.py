@@ -68,7 +68,7 @@ GENERATOR_VERSION = 1  # written into each scene file's header; raise it when th
 
 WIDTH_FRACTION = (0.35, 0.75)  # graspable width / the hand's widest aperture
 MIN_WIDTH_M = 0.02  # no object is narrower than this (a finger must find something to hold)
-MIN_HEIGHT_M = 0.02
+MIN_HEIGHT_M = 0.03  # as low as the shipped tabletop's block: the jaws close on it above the table
 MAX_EXTENT_M = 0.25
 MIN_GAP_M = 0.005
 MIN_TIP_ANGLE_RAD = math.radians(10.0)
