@@ -550,21 +550,23 @@ def _save(figure, path: Path) -> None:
         figure.savefig(tmp, format="png", dpi=110)
 
 
-def write_plots(runs: tuple[BenchRun, ...], out_dir: Path) -> list[Path]:
-    """success_rate.png, planning_time.png and grasp_quality.png (matplotlib, Agg, no display), one
-    group of bars per family (a scene file's family is its scene) and robot.
-
-    The success plot shows, per planner, the share of runs solved (light bar) and, inside it, the
-    share whose grasp held in physics (dark bar), so a planner that solves every run but drops
-    every object reads as such."""
+def _plot_groups(runs: tuple[BenchRun, ...]):
+    """(group keys, planners, runs per (planner, key), bar width, group positions (k,), tick labels)."""
     keys = list(dict.fromkeys(group_key(r) for r in runs))
     planners = list(dict.fromkeys(r.planner for r in runs))
     groups = {(p, k): [r for r in runs if r.planner == p and group_key(r) == k] for p in planners for k in keys}
     width = 0.8 / len(planners)
     x = np.arange(len(keys))
     labels = [k.replace("/", "\n") for k in keys]  # family over robot: long names would overlap
-    paths = []
+    return keys, planners, groups, width, x, labels
 
+
+def success_figure(runs: tuple[BenchRun, ...]):
+    """The success plot as a matplotlib Figure: per family and robot and per planner, the share of
+    runs solved (light bar) and, inside it, the share whose grasp held in physics (dark bar), so a
+    planner that solves every run but drops every object reads as such. Labels are family over
+    robot on two lines, the figure 1.4 inches wide per group, so that they do not overlap."""
+    keys, planners, groups, width, x, labels = _plot_groups(runs)
     figure = _figure(width=max(7.0, 1.4 * len(keys)))
     ax = figure.add_subplot()
     validated = any(r.physics for r in runs)
@@ -581,6 +583,17 @@ def write_plots(runs: tuple[BenchRun, ...], out_dir: Path) -> list[Path]:
     ax.set_ylim(0, 1.25)  # room for the legend above the bars
     ax.set_ylabel("share of runs")
     ax.legend(loc="upper center", ncol=2 * len(planners) if validated else len(planners), fontsize="small")
+    return figure
+
+
+def write_plots(runs: tuple[BenchRun, ...], out_dir: Path) -> list[Path]:
+    """success_rate.png (:func:`success_figure`), planning_time.png and grasp_quality.png
+    (matplotlib, Agg, no display), one group of bars per family (a scene file's family is its
+    scene) and robot."""
+    keys, planners, groups, width, x, labels = _plot_groups(runs)
+    paths = []
+
+    figure = success_figure(runs)
     paths.append(out_dir / "success_rate.png")
     _save(figure, paths[-1])
 

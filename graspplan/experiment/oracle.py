@@ -161,7 +161,8 @@ def _search(scene_file: Path, config: ExperimentConfig, robot: str | None, oracl
     ranked = len(remaining)
     plans = validations = 0
     planning_s = 0.0
-    last = "no collision-free, reachable grasp in the large grasp set"
+    planner_failure = "no collision-free, reachable grasp in the large grasp set" if not remaining else ""
+    physics_failure = ""
     seed = 0
     while remaining and planning_s < oracle.time_limit and validations < oracle.max_validations:
         attempt = dataclasses.replace(prepared, ranking=dataclasses.replace(ranking, grasps=tuple(remaining)))
@@ -169,7 +170,7 @@ def _search(scene_file: Path, config: ExperimentConfig, robot: str | None, oracl
         planning_s += result.stats.planning_time_s
         seed += 1
         if not result.solved:
-            last = f"no plan within {oracle.time_limit:g} s ({result.failure}: {result.message})"
+            planner_failure = f"no plan within {oracle.time_limit:g} s ({result.failure}: {result.message})"
             if result.status.value in ("timeout", "no_grasp_found"):
                 break  # the whole remaining set was tried, or the budget is spent
             continue  # path_invalid: try again with another seed
@@ -179,12 +180,17 @@ def _search(scene_file: Path, config: ExperimentConfig, robot: str | None, oracl
         if verdict.success:
             return FeasibilityVerdict(True, "held", ranked, plans, validations, planning_s,
                                       time.perf_counter() - t0, key)
-        last = f"every plan failed in physics (last: {verdict.reason})"
+        physics_failure = verdict.reason
+        planner_failure = ""
         # set the grasp of this plan aside: the ranked grasp whose configuration it started from
         q = np.asarray(result.grasp.q_grasp)
         nearest = int(np.argmin([np.linalg.norm(np.asarray(g.q) - q) for g in remaining]))
         del remaining[nearest]
-    if remaining and planning_s >= oracle.time_limit and plans == 0:
-        last = f"no plan within {oracle.time_limit:g} s"
+    if plans:
+        last = f"every plan failed in physics ({plans} plans; last: {physics_failure})"
+        if planner_failure:
+            last += f"; then {planner_failure}"
+    else:
+        last = planner_failure or f"no plan within {oracle.time_limit:g} s"
     log.info("oracle: %s: infeasible (%s)", scene_file, last)
     return FeasibilityVerdict(False, last, ranked, plans, validations, planning_s, time.perf_counter() - t0, key)
