@@ -23,7 +23,12 @@ The bench's own outputs (results.csv, summary.json, plots, the generated scenes)
 ``experiments/results/bench_generated[_quick]/``; the last stdout line is one JSON object with
 keys ``feasible_fraction``, ``split``, ``grasp_rrt`` and ``ranked_rrtconnect`` (each ``{family/robot:
 {success_rate, median_s, hold_rate, robust_hold_rate}}``), ``failures`` (per planner and group, the
-failure taxonomy), ``quick``, ``runs``, ``scenes_checked``, ``expand_s`` and ``wall_s``.
+failure taxonomy), ``quick``, ``oracle_set``, ``runs``, ``scenes_checked``, ``expand_s`` and
+``wall_s``.
+
+``--oracle-set default`` gives the oracle the planners' default grasp set instead of its large one
+(the baseline then reuses it): several times cheaper, and conservative (a scene it accepts has a
+plan that held; it may reject scenes the large set would accept, so the scenes kept lean easier).
 """
 
 from __future__ import annotations
@@ -66,6 +71,8 @@ def _configure(args):
     if args.seeds is not None or args.quick:
         changes["seeds"] = args.seeds or 1
     top: dict = {}
+    if args.oracle_set == "default":
+        changes["oracle"] = bench.oracle.model_copy(update={"synthesis": config.synthesis})
     if args.quick:
         small = SynthesisParams(n_normal=32, box_step=None, n_rolls=4)
         changes["oracle"] = bench.oracle.model_copy(update={"time_limit": 5.0, "max_validations": 1, "synthesis": small})
@@ -84,6 +91,10 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--count", type=int, help="feasible scenes per family and robot (default: the config's)")
     parser.add_argument("--seeds", type=int, help="planner seeds per scene (default: the config's)")
     parser.add_argument("--workers", type=int, help="worker processes (default: the config's)")
+    parser.add_argument("--oracle-set", choices=("large", "default"), default="large",
+                        help="the oracle's grasp set: its large one (the config's) or the planners' default set, "
+                        "which the baseline then shares (a cheaper, stricter oracle: it may reject scenes the large set "
+                        "would accept, never accept one without a plan that held)")
     parser.add_argument("--out", type=Path, help="output directory (default experiments/results/bench_generated[_quick])")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
@@ -105,6 +116,7 @@ def main(argv: list[str] | None = None) -> dict:
         "scenes_checked": generated.get("tried", 0),
         "runs": len(outcome.runs),
         "quick": args.quick,
+        "oracle_set": "small (quick)" if args.quick else args.oracle_set,
     }
     for planner in config.bench.planners:
         figures[planner] = {key: {name: s[name] for name in ("success_rate", "median_s", "hold_rate", "robust_hold_rate")}

@@ -198,6 +198,7 @@ def run_planner(prepared: PreparedExperiment, planner: str | None = None, *, see
             ranking = _ranking(config, prepared.scene, None)
         result = plan_ranked_rrtconnect(prepared.problem, ranked_goals(ranking, prepared.problem.model),
                                         time_limit=time_limit, seed=seed, params=config.baseline_params())
+        result = _with_ranking_failures(result, ranking)
     # prepare() already refuses such queries; a planner that still finds them bad reports bad input
     if result.status is PlanStatus.START_INVALID:
         raise InputError(result.message, source=prepared.scene.path, field="q_start")
@@ -206,6 +207,17 @@ def run_planner(prepared: PreparedExperiment, planner: str | None = None, *, see
     if not result.solved:
         return result
     return _timed(prepared, result)
+
+
+def _with_ranking_failures(result: PlanResult, ranking) -> PlanResult:
+    """The baseline's failure counters with the grasps the ranking already dropped: a hand in
+    collision at the grasp or on its approach counts as a blocked approach, a grasp out of reach or
+    without IK as unreachable (the planner itself only sees the grasps that passed)."""
+    statuses = [g.status for g in ranking.grasps]
+    blocked, unreachable = statuses.count("hand_in_collision"), statuses.count("out_of_reach") + statuses.count("no_ik")
+    stats = dataclasses.replace(result.stats, approaches_blocked=result.stats.approaches_blocked + blocked,
+                                approaches_unreachable=result.stats.approaches_unreachable + unreachable)
+    return dataclasses.replace(result, stats=stats)
 
 
 def _timed(prepared: PreparedExperiment, result: PlanResult) -> PlanResult:

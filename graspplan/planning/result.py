@@ -151,10 +151,12 @@ class PlanStats:
 
     Attributes:
         approaches_unreachable: approaches stopped short of the object by a joint limit or because
-            the arm could not get closer (Grasp-RRT); 0 for the baseline, whose grasps come solved
-            by IK.
+            the arm could not get closer (Grasp-RRT); for the baseline, grasps of the set the
+            ranking found out of reach or without IK (the pipeline adds them: the planner only sees
+            the grasps that passed).
         approaches_blocked: approaches that ran into an obstacle before reaching the object
-            (Grasp-RRT), or ranked grasps whose configuration collides or whose straight approach
+            (Grasp-RRT), or grasps whose hand collides at the grasp or on its approach (ranking,
+            added by the pipeline), whose arm configuration collides or whose straight approach
             from the pre-grasp is blocked (baseline).
         closings_failed: closings with too few contacts, on too few fingers, not in force
             closure, or unable to hold the load.

@@ -118,7 +118,7 @@ def test_plans_that_fail_in_physics_are_set_aside_grasp_by_grasp(cache_dir, conf
             assert np.linalg.norm(grasps[i] - grasps[j]) > 1e-6
 
 
-def test_a_target_walled_in_is_infeasible(tmp_path, cache_dir, config):
+def _caged_scene(tmp_path: Path) -> Path:
     data = yaml.safe_load(BOX_SCENE.read_text())
     data["name"] = "caged"
     # a closed cage 2 cm around the box: no hand gets near it
@@ -131,9 +131,29 @@ def test_a_target_walled_in_is_infeasible(tmp_path, cache_dir, config):
                           for n, e, p in cage]
     scene = tmp_path / "caged.yaml"
     scene.write_text(yaml.safe_dump(data))
-    verdict = check_feasible(scene, config, oracle=SMALL, cache_dir=cache_dir)
+    return scene
+
+
+def test_a_target_walled_in_is_infeasible(tmp_path, cache_dir, config):
+    verdict = check_feasible(_caged_scene(tmp_path), config, oracle=SMALL, cache_dir=cache_dir)
     assert not verdict.feasible and verdict.plans == 0 and verdict.validations == 0
     assert verdict.ranked_grasps == 0 and "no collision-free, reachable grasp" in verdict.reason
+
+
+def test_the_baseline_reports_grasps_the_ranking_dropped(tmp_path, cache_dir, config):
+    """Walled in, every grasp's hand collides in the ranking: the baseline's failure is a blocked
+    approach, each grasp of the set counted once."""
+    from graspplan.experiment.pipeline import prepare, run_planner
+
+    small = config.model_copy(update={"synthesis": SMALL.synthesis})
+    prepared = prepare(small, scene_file=str(_caged_scene(tmp_path)), planner="ranked_rrtconnect",
+                       cache_dir=cache_dir)
+    result = run_planner(prepared, "ranked_rrtconnect", seed=0, time_limit=5.0)
+    ranking = prepared.ranking
+    assert len(ranking) > 0 and not ranking.valid
+    assert result.failure == "no_collision_free_approach"
+    assert result.stats.approaches_blocked + result.stats.approaches_unreachable == len(ranking)
+    assert result.stats.approaches_blocked == sum(g.status == "hand_in_collision" for g in ranking.grasps) > 0
 
 
 # -- expanding generated entries ------------------------------------------------------------------
