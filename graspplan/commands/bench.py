@@ -79,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
         for key, s in by_group.items():
             held = "" if s["hold_rate"] is None else f", {s['hold_rate']:.0%} of them held in physics"
             failures = ", ".join(f"{n} {name}" for name, n in s["failures"].items())
-            console.print(f"{planner} on {key}: {s['success_rate']:.0%} of {s['runs']} runs solved{held}, planning "
+            console.print(f"{planner} on {key}: {s['success_rate']:.0%} of {s['runs']} solved{held}, planning "
                           f"time median {s['median_s']:.3f} s" + (f"; failed: {failures}" if failures else ""))
     console.print(f"{len(outcome.runs)} runs in {outcome.wall_s:.1f} s" +
                   (f" (after {outcome.expand_s:.1f} s generating and checking scenes)" if generated else "") +

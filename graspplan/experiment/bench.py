@@ -8,7 +8,15 @@ distribution, grasp quality) and one benchmark log per scene in OMPL's format
 (``ompl/<scene>_<robot>.log``), which OMPL's ``ompl_benchmark_statistics.py`` turns into an SQLite
 database for Planner Arena.
 
-Each worker process loads a scene and builds its problem once and reuses it for every seed.
+Every scene of the sweep is loaded and checked in the calling process before the first run (bad
+input fails in seconds); each worker process then loads a scene and builds its problem once and
+reuses it for every seed and planner.
+
+Generated entries (``{generate: FAMILY, split, count, robot}``) are expanded first: scenes are
+generated seed after seed and kept when the feasibility oracle (:mod:`graspplan.experiment.oracle`)
+accepts them (:func:`expand_generated`). The report groups runs by family (a scene file's family is
+its name) and robot (:func:`summarize_families`): success, planning time, physics hold and the
+failure taxonomy of the runs that did not end in a held grasp.
 """
 
 from __future__ import annotations
@@ -28,10 +36,12 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from graspplan.atomic import atomic_path, write_text_atomic
+from graspplan.errors import InputError
 from graspplan.experiment.config import ExperimentConfig, scene_path
 from graspplan.planning.result import PlanStatus
 
@@ -119,25 +129,101 @@ FAILURE_COUNTERS = ("approaches_unreachable", "approaches_blocked", "closings_fa
                     "grasp_goals")
 
 
+def _sweep_entries(config: ExperimentConfig, generated: tuple[GeneratedScenes, ...] | None = ()
+                   ) -> list[tuple[str, str, str | None, str | None, str | None, str | None]]:
+    """(key path of the entry, resolved scene file, robot, pre-shape, family, split) of each scene of
+    the sweep, in entry order. Generated entries give their feasible scenes from ``generated``
+    (:func:`expand_generated`, in the config's order); with ``generated`` None they are left out
+    (for checks before the expansion), otherwise it must cover every generated entry."""
+    bench = config.bench
+    if not bench.scenes:
+        return [("", str(scene_path(config.scene, config.source).resolve()), config.robot, None, None, None)]
+    expanded = iter(() if generated is None else generated)
+    out = []
+    for i, e in enumerate(bench.scenes):
+        where = f"bench.scenes[{i}]"
+        if e.generate is None:
+            out.append((where, str(scene_path(e.scene, config.source, f"{where}.scene").resolve()), e.robot,
+                        e.preshape, None, None))
+        elif generated is not None:
+            g = next(expanded, None)
+            if g is None:
+                raise ValueError(f"{where}: generated entry not expanded (call expand_generated first)")
+            out += [(where, str(path), e.robot, e.preshape, g.family, g.split) for path in g.feasible]
+    return out
+
+
 def bench_cases(config: ExperimentConfig, generated: tuple[GeneratedScenes, ...] = ()) -> list[BenchCase]:
     """The sweep of ``config.bench``, ordered entry-major (then scene, planner, seed). Generated
     entries come from ``generated`` (:func:`expand_generated`, in the order of the config's)."""
     bench = config.bench
-    if not bench.scenes:
-        scenes = [(str(scene_path(config.scene, config.source).resolve()), config.robot, None, None, None)]
-    else:
-        expanded = iter(generated)
-        scenes = []
-        for entry in bench.scenes:
-            if entry.generate is None:
-                scenes.append((str(scene_path(entry.scene, config.source).resolve()), entry.robot, entry.preshape,
-                               None, None))
-                continue
-            g = next(expanded)
-            scenes += [(str(path), entry.robot, entry.preshape, g.family, g.split) for path in g.feasible]
     return [BenchCase(planner, scene, robot, seed, preshape, family, split)
-            for scene, robot, preshape, family, split in scenes
+            for _, scene, robot, preshape, family, split in _sweep_entries(config, generated)
             for planner in bench.planners for seed in bench.seed_list]
+
+
+def _with_preshape(config: ExperimentConfig, preshape: str | None) -> ExperimentConfig:
+    if preshape is None:
+        return config
+    return config.model_copy(update={"planner": config.planner.model_copy(update={"preshape": preshape})})
+
+
+def check_sweep_robots(config: ExperimentConfig) -> None:
+    """Every entry's robot exists, and a generated entry's pre-shape is one of its robot's (checked
+    before any scene is generated: generating and the oracle take minutes). InputError naming the
+    config and the entry (``bench.scenes[i].robot`` / ``.preshape``)."""
+    from graspplan.errors import ConfigError
+    from graspplan.robot import load_robot
+    from graspplan.robot.registry import spec_path_of
+
+    for i, e in enumerate(config.bench.scenes):
+        where = f"bench.scenes[{i}]"
+        if e.robot is None:
+            continue
+        try:
+            spec_path_of(e.robot)
+        except InputError as exc:
+            raise type(exc)(exc.message, source=config.source, field=f"{where}.robot") from None
+        if e.generate is not None and e.preshape is not None:
+            hand = load_robot(e.robot).hand
+            if e.preshape not in hand.preshapes:
+                raise ConfigError(f"unknown pre-shape {e.preshape!r}; available: {', '.join(hand.preshapes)} "
+                                  f"(hand '{hand.name}')", source=config.source, field=f"{where}.preshape")
+
+def prepare_sweep(config: ExperimentConfig, cache_dir: str | os.PathLike | None = None,
+                  generated: tuple[GeneratedScenes, ...] = ()) -> dict[tuple, Any]:
+    """Load every scene of the sweep with its robot and build its planning problem with its
+    pre-shape, in this process, before any run: bad input anywhere in the sweep (an unknown robot or
+    pre-shape, a scene file that cannot be loaded, a start in collision, a target out of reach)
+    raises here, within seconds, not after the runs of the scenes before it.
+
+    Generated entries are checked with the scenes ``generated`` holds (:func:`expand_generated`).
+
+    Returns:
+        The prepared experiments (without rankings) by ``(scene file, robot, pre-shape)``.
+
+    Raises:
+        InputError: naming the config and the sweep entry (``bench.scenes[i].robot``,
+            ``.preshape``, ``.scene``), or the scene file and its field at fault.
+    """
+    from graspplan.errors import ConfigError
+    from graspplan.experiment.pipeline import prepare
+
+    check_sweep_robots(config)
+    prepared = {}
+    for where, scene, robot, preshape, _, _ in _sweep_entries(config, generated):
+        key = (scene, robot, preshape)
+        if key in prepared:
+            continue
+        try:
+            prepared[key] = prepare(_with_preshape(config, preshape), robot=robot, scene_file=scene,
+                                    cache_dir=cache_dir)
+        except ConfigError as exc:
+            if preshape is None or exc.field != "planner.preshape":
+                raise
+            raise ConfigError(exc.message, source=config.source, field=f"{where}.preshape") from None
+    log.info("bench: %d scene setups loaded and checked", len(prepared))
+    return prepared
 
 
 # -- generated scenes -------------------------------------------------------------------------
@@ -187,9 +273,8 @@ def _generate_and_check(config: ExperimentConfig, family: str, split: str, robot
 
     scene = generate_scene(family, seed, robot=robot, split=split)
     path = write_scene(scene, Path(scenes_dir) / Path(robot).stem / f"{scene.name}.yaml")
-    if preshape is not None:
-        config = config.model_copy(update={"planner": config.planner.model_copy(update={"preshape": preshape})})
-    verdict = check_feasible(path, config, robot=robot, oracle=config.bench.oracle, cache_dir=cache_dir)
+    verdict = check_feasible(path, _with_preshape(config, preshape), robot=robot, oracle=config.bench.oracle,
+                             cache_dir=cache_dir)
     return SeedVerdict(seed, str(path.resolve()), verdict.feasible, verdict.reason, verdict.wall_s)
 
 
@@ -262,7 +347,8 @@ _worker_config: ExperimentConfig | None = None
 _worker_cache: dict = {}
 
 
-def _init_worker(config: ExperimentConfig, cache_dir, log_level: int | None = None) -> None:
+def _init_worker(config: ExperimentConfig, cache_dir, log_level: int | None = None,
+                 prepared: dict | None = None) -> None:
     """Set up a worker process. Pool workers get the parent's log level (their records reach
     stderr formatted as the parent's) and their C libraries' output muted."""
     global _worker_config
@@ -275,20 +361,24 @@ def _init_worker(config: ExperimentConfig, cache_dir, log_level: int | None = No
             os.dup2(devnull.fileno(), 1)
     _worker_config = config
     _worker_cache.clear()
+    _worker_cache.update(prepared or {})
     _worker_cache["cache_dir"] = cache_dir
 
 
 def _prepared(case: BenchCase):
-    from graspplan.experiment.pipeline import prepare
+    """The case's prepared experiment, built once per worker (with the ranking once the baseline needs it)."""
+    from graspplan.experiment.pipeline import prepare, with_ranking
 
-    key = (case.scene, case.robot, case.planner, case.preshape)
-    if key not in _worker_cache:
-        config = _worker_config
-        if case.preshape is not None:
-            config = config.model_copy(update={"planner": config.planner.model_copy(update={"preshape": case.preshape})})
-        _worker_cache[key] = prepare(config, robot=case.robot, scene_file=case.scene, planner=case.planner,
-                                     cache_dir=_worker_cache.get("cache_dir"))
-    return _worker_cache[key]
+    key = (case.scene, case.robot, case.preshape)
+    cache_dir = _worker_cache.get("cache_dir")
+    prepared = _worker_cache.get(key)
+    if prepared is None:
+        prepared = prepare(_with_preshape(_worker_config, case.preshape), robot=case.robot, scene_file=case.scene,
+                           cache_dir=cache_dir)
+    if case.planner == "ranked_rrtconnect":
+        prepared = with_ranking(prepared, cache_dir)
+    _worker_cache[key] = prepared
+    return prepared
 
 
 def run_case(case: BenchCase) -> BenchRun:
@@ -337,27 +427,33 @@ def run_bench(config: ExperimentConfig, *, workers: int | None = None, progress:
     process when workers is 1. Results do not depend on the worker count.
 
     Generated entries are expanded first (:func:`expand_generated`) into ``scenes_dir`` (default
-    ``<cache>/generated``), reporting to ``oracle_progress``; ``progress`` follows the runs."""
+    ``<cache>/generated``), reporting to ``oracle_progress``, after a check of their robots and
+    pre-shapes; then every scene of the sweep is loaded and checked (:func:`prepare_sweep`), so bad
+    input raises before the first run; in this process the runs reuse what that built.
+    ``progress`` follows the runs."""
     workers = config.bench.workers if workers is None else workers
     if scenes_dir is None:
         from graspplan.grasps.cache import resolve_cache_dir
 
         scenes_dir = resolve_cache_dir(cache_dir) / "generated"
+    check_sweep_robots(config)
     t_expand = time.perf_counter()
     generated = expand_generated(config, scenes_dir, workers=workers, cache_dir=cache_dir, progress=oracle_progress)
     expand_s = time.perf_counter() - t_expand
     cases = bench_cases(config, generated)
     t0 = time.perf_counter()
+    prepared = prepare_sweep(config, cache_dir, generated)
     runs: list[BenchRun | None] = [None] * len(cases)
     done = 0
     if workers <= 1:
-        _init_worker(config, cache_dir)
+        _init_worker(config, cache_dir, prepared=prepared)
         for i, case in enumerate(cases):
             runs[i] = run_case(case)
             done += 1
             if progress:
                 progress(done, len(cases))
     else:
+        del prepared  # workers build their own (scenes hold fcl and pybullet objects that do not pickle)
         # spawn: workers start clean (no forked OMPL or pybullet state, no inherited threads)
         context = multiprocessing.get_context("spawn")
         with concurrent.futures.ProcessPoolExecutor(workers, mp_context=context, initializer=_init_worker,

@@ -13,8 +13,8 @@ budget (``time_limit``, summed over the searches) is spent, ``max_validations`` 
 or no grasp is left.
 
 The answer is cached by content (:func:`feasibility_key`: the scene file's resolved content with
-every mesh file's bytes, the robot, the experiment settings the search uses and the oracle's
-parameters), so each scene is paid for once: ``$GRASPPLAN_CACHE/oracle/<key>.json``.
+every mesh file's bytes, the robot, the experiment settings the search uses, the oracle's
+parameters and the physics verdict's code), so each scene is paid for once: ``$GRASPPLAN_CACHE/oracle/<key>.json``.
 """
 
 from __future__ import annotations
@@ -85,8 +85,10 @@ def feasibility_key(scene_file: str | os.PathLike, robot: str | None, config: Ex
     """The content key of an oracle question: SHA-256 over the scene file's content (parsed; each
     mesh path replaced by the SHA-256 of the file it resolves to; the scene's name left out), the
     robot (its description as the grasp-set cache fingerprints it, home configuration and base),
-    the experiment settings the search uses (planner parameters, pre-shape, synthesis, ranking,
-    timing, lift) and the oracle's parameters."""
+    the experiment settings the search uses (the baseline's parameters, the pre-shape, ranking,
+    timing, lift; the config's own grasp set is replaced by the oracle's), the oracle's parameters,
+    and the physics verdict's code (the sources of :mod:`graspplan.sim`, which has no version
+    number of its own: a changed verdict asks again)."""
     from graspplan.grasps.cache import hand_fingerprint
     from graspplan.robot import load_robot
     from graspplan.scene.objects import resolve_mesh_path, transform_from_pose
@@ -102,16 +104,31 @@ def feasibility_key(scene_file: str | os.PathLike, robot: str | None, config: Ex
     robot_name = spec.robot if robot is None else robot
     data["robot"] = robot_name
     model = load_robot(robot_name, T_world_base=transform_from_pose(spec.base))
-    settings = config.model_dump(mode="json", exclude={"scene", "robot", "seed", "time_limit", "outputs", "bench"})
+    settings = {
+        "preshape": config.planner.preshape,
+        "ranked_rrtconnect": config.planner.ranked_rrtconnect.model_dump(mode="json"),
+        **config.model_dump(mode="json", include={"ranking", "timing", "lift_height"}),
+    }
     payload = {
         "oracle_version": ORACLE_VERSION,
         "scene": data,
         "robot": {**hand_fingerprint(model), "q_home": np.asarray(model.q_home, float).round(12).tolist()},
         "settings": settings,
         "oracle": oracle.model_dump(mode="json"),
+        "physics": _verdict_digest(),
     }
     text = json.dumps(payload, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _verdict_digest() -> str:
+    """SHA-256 over the source files of graspplan.sim (the physics verdict and its worlds)."""
+    import graspplan.sim
+
+    h = hashlib.sha256()
+    for path in sorted(Path(graspplan.sim.__file__).parent.glob("*.py")):
+        h.update(path.name.encode() + b"\0" + path.read_bytes())
+    return h.hexdigest()
 
 
 def _cache_path(key: str, cache_dir) -> Path:
@@ -161,7 +178,7 @@ def _search(scene_file: Path, config: ExperimentConfig, robot: str | None, oracl
     ranked = len(remaining)
     plans = validations = 0
     planning_s = 0.0
-    planner_failure = "no collision-free, reachable grasp in the large grasp set" if not remaining else ""
+    planner_failure = "no collision-free, reachable grasp in the oracle's grasp set" if not remaining else ""
     physics_failure = ""
     seed = 0
     while remaining and planning_s < oracle.time_limit and validations < oracle.max_validations:
