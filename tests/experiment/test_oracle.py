@@ -207,6 +207,21 @@ def test_generated_entries_are_checked_at_load(tmp_path):
     assert BenchScene(generate="wall", split="evaluation", robot="x", count=4).seeds == range(0, 12)
 
 
+@pytest.mark.parametrize("change, field", [({"robot": "ur10"}, "bench.scenes[1].robot"),
+                                           ({"preshape": "fist"}, "bench.scenes[1].preshape")])
+def test_a_bad_generated_entry_fails_before_any_scene_is_generated(tmp_path, change, field):
+    from graspplan.errors import InputError
+    from graspplan.experiment.bench import run_bench
+
+    entry = {"generate": "shelf", "split": "evaluation", "count": 2, "robot": "panda_barrett", **change}
+    config = ExperimentConfig(scene=str(BOX_SCENE), bench={"planners": ["grasp_rrt"], "seeds": 1, "workers": 1,
+                                                           "scenes": [{"scene": str(BOX_SCENE)}, entry]})
+    with pytest.raises(InputError) as raised:
+        run_bench(config, scenes_dir=tmp_path / "scenes")
+    assert raised.value.field == field
+    assert not (tmp_path / "scenes").exists()
+
+
 # -- the per-family report ----------------------------------------------------------------------
 
 def _run(planner, family, robot, solved, physics="", failure="", reason="", t=1.0, scene="s0"):
