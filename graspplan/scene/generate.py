@@ -57,7 +57,7 @@ from graspplan.robot.geometry import LinkShape, fcl_geometry, fcl_transform, pri
 from graspplan.scene.geometry import fcl_object_geometry
 from graspplan.scene.objects import Primitive, SceneObject, build_object
 from graspplan.scene.shapes import enclosing_sphere
-from graspplan.scene.pools import PoolEntry, check_split, get_entry, min_width, pool_entries
+from graspplan.scene.pools import SPLITS, PoolEntry, check_split, get_entry, pool_entries
 from graspplan.scene.schema import ObjectSpec, SceneSpec
 from graspplan.schema import parse_model
 
@@ -202,19 +202,21 @@ def check_seed(seed: Any, field: str = "seed") -> int:
 
 # -- geometry helpers ---------------------------------------------------------------------------
 
+def _rotation(angle: float, axis) -> np.ndarray:
+    """(3, 3) rotation by ``angle`` [rad] about a unit axis (3,)."""
+    return trimesh.transformations.rotation_matrix(angle, axis)[:3, :3]
+
+
 def _rz(angle: float) -> np.ndarray:
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return _rotation(angle, [0.0, 0.0, 1.0])
 
 
 def _rx(angle: float) -> np.ndarray:
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+    return _rotation(angle, [1.0, 0.0, 0.0])
 
 
 def _ry(angle: float) -> np.ndarray:
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+    return _rotation(angle, [0.0, 1.0, 0.0])
 
 
 def _pose_spec(T: np.ndarray) -> dict:
@@ -810,7 +812,7 @@ def generate_scene(family: str, seed: int, *, robot: str = "panda_gripper", spli
             "aperture, so none fits", field="robot")
     if fixed is not None:
         stable_rotations(fixed)  # a target that cannot be used fails now, with its own reason
-    rng = np.random.default_rng([seed, FAMILIES.index(family), ("development", "evaluation").index(split)])
+    rng = np.random.default_rng([seed, FAMILIES.index(family), SPLITS.index(split)])
     reasons = []
     for attempt in range(_SCENE_ATTEMPTS):
         builder = _Builder(family, seed, split, context, rng, fixed)
