@@ -22,8 +22,11 @@ Every object from the pools is:
 
 - graspable in principle by the hand under test: scaled so that its smallest width across a
   horizontal axis, as it rests, is a fraction (``WIDTH_FRACTION``) of the widest aperture of the
-  hand's pre-shapes (:func:`graspplan.robot.aperture.widest_aperture`), and at least
-  ``MIN_HEIGHT_M`` tall and at most ``MAX_EXTENT_M`` long;
+  hand's pre-shapes (:func:`graspplan.robot.aperture.widest_aperture`), at least
+  ``MIN_HEIGHT_FRACTION`` of that aperture tall (and ``MIN_HEIGHT_M``), and at most
+  ``MAX_EXTENT_M`` long. (Generator version 1 drew 35-75% of the aperture and 3 cm tall: on the
+  development split the oracle then found no plan for 6 of 6 tabletop scenes with the three-finger
+  hand, whose fingers could not close on such small, low objects above the table.);
 - resting in a stable pose: a mesh in one of trimesh's stable poses whose centre of mass lies
   inside its support polygon by at least a ``MIN_TIP_ANGLE_RAD`` tipping angle; a box on a face,
   a cylinder upright or on its side, a capsule on its side, a sphere as it is; then a random yaw;
@@ -64,11 +67,12 @@ from graspplan.schema import parse_model
 log = logging.getLogger(__name__)
 
 FAMILIES = ("tabletop", "shelf", "bin", "wall")
-GENERATOR_VERSION = 1  # written into each scene file's header; raise it when the same seed changes meaning
+GENERATOR_VERSION = 2  # written into each scene file's header; raise it when the same seed changes meaning
 
-WIDTH_FRACTION = (0.35, 0.75)  # graspable width / the hand's widest aperture
+WIDTH_FRACTION = (0.5, 0.85)  # graspable width / the hand's widest aperture
 MIN_WIDTH_M = 0.02  # no object is narrower than this (a finger must find something to hold)
-MIN_HEIGHT_M = 0.03  # as low as the shipped tabletop's block: the jaws close on it above the table
+MIN_HEIGHT_FRACTION = 0.5  # of the aperture: fingers as long as the hand is wide close above the support
+MIN_HEIGHT_M = 0.03  # and never lower than the shipped tabletop's block
 MAX_EXTENT_M = 0.25
 MIN_GAP_M = 0.005
 MIN_TIP_ANGLE_RAD = math.radians(10.0)
@@ -457,6 +461,7 @@ class _Draw:
         self.by_pool = by_pool
         lo = max(WIDTH_FRACTION[0], MIN_WIDTH_M / aperture_m)
         self.fraction = (lo, WIDTH_FRACTION[1])
+        self.min_height = max(MIN_HEIGHT_M, MIN_HEIGHT_FRACTION * aperture_m)
 
     def candidate(self, target: bool = False) -> _Candidate:
         for _ in range(_OBJECT_TRIES):
@@ -485,7 +490,7 @@ class _Draw:
             extent = np.ptp(vertices, axis=0)
             depth = -float(vertices[:, 2].min()) if obj.primitive is None else primitive_depth(obj.primitive, R)
             height = float(extent[2]) if obj.primitive is None else 2.0 * depth  # primitives: centred
-            if height < MIN_HEIGHT_M or extent.max() > MAX_EXTENT_M:
+            if height < self.min_height or extent.max() > MAX_EXTENT_M:
                 continue
             return _Candidate(entry, scale, R, vertices, depth, height, float(obj.mesh.volume), obj,
                               fcl_object_geometry(obj))

@@ -19,7 +19,8 @@ from graspplan.robot import load_robot
 from graspplan.robot.aperture import hand_aperture, widest_aperture
 from graspplan.scene import load_scene
 from graspplan.scene.generate import (
-    FAMILIES, MIN_GAP_M, MIN_WIDTH_M, WALL_GAP_RANGE_M, WIDTH_FRACTION, generate_scene, scene_name, write_scene)
+    FAMILIES, MIN_GAP_M, MIN_HEIGHT_FRACTION, MIN_HEIGHT_M, MIN_WIDTH_M, WALL_GAP_RANGE_M, WIDTH_FRACTION,
+    generate_scene, scene_name, write_scene)
 from graspplan.scene.pools import SPLITS, get_entry, min_width, pool_entries, pool_summary
 from graspplan.sim.bullet_world import BulletWorld
 
@@ -252,8 +253,9 @@ def test_every_object_is_reachable(generated):
 
 
 def test_objects_fit_the_hand(generated):
-    """The target's narrowest horizontal width (brute force over directions) is a fraction of the
-    hand's widest aperture in the generator's range, never below its floor."""
+    """Every pool object's narrowest horizontal width (brute force over directions) is a fraction
+    of the hand's widest aperture in the generator's range, never below its floor, and its height
+    at least the generator's minimum for that hand."""
     scene, loaded = generated
     aperture = widest_aperture(loaded.robot).width_m
     assert scene.aperture_m == pytest.approx(aperture)
@@ -265,6 +267,8 @@ def test_objects_fit_the_hand(generated):
         xy = obj.mesh_world.convex_hull.vertices[:, :2]
         width = float(np.ptp(xy @ directions, axis=0).min())
         assert max(MIN_WIDTH_M, WIDTH_FRACTION[0] * aperture) * 0.999 <= width <= WIDTH_FRACTION[1] * aperture * 1.001
+        height = float(np.ptp(obj.mesh_world.vertices[:, 2]))
+        assert height >= max(MIN_HEIGHT_M, MIN_HEIGHT_FRACTION * aperture) * 0.999, (obj.name, height)
 
 
 def test_family_layouts_keep_to_their_ranges(generated):
