@@ -1,305 +1,408 @@
-"""Physics validation: replay a timed grasp trajectory in pybullet, close, lift, hold, judge.
+"""The physics verdict: run a timed grasp plan in a physics engine and judge, strictly, whether the
+grasp holds.
 
-The arm follows the trajectory with torque-bounded position control at the simulation rate (the
-trajectory is resampled to the time step). From the start of the "close" segment the fingers no
-longer follow the planned hand values, which stop at the object's surface and would not squeeze:
-every closing joint is driven towards its closing limit at its velocity limit, its torque bound
-ramping up from a fraction of its effort limit to the full limit at the grasp moment, and keeps
-squeezing through the lift and the hold. pybullet ignores URDF mimic
-joints, so each coupled joint gets its own target consistent with the coupling (``hand.expand``),
-and :class:`~graspplan.sim.bullet_world.BulletWorld` gears the coupled joints together.
+The protocol talks to the engine only through :class:`~graspplan.sim.world.PhysicsWorld`, so the
+same rules judge in pybullet (the default) and in MuJoCo. The rules, in the order they apply:
 
-The replay has four phases: settle (the object comes to rest on its support, robot at the first
-trajectory point), the trajectory up to the end of "close", a grip dwell (the arm waits while the
-fingers build up force), the rest of the trajectory (the lift), then a hold. The grasp is judged
-between the end of the dwell (the grasp moment) and the end of the hold:
+1. **The plan matches the scene** (bad input otherwise, :class:`InputError` naming the field): the
+   trajectory has the robot's joints, every sample lies within the joint limits, its hand joints
+   follow the hand's coupling (q_hand = coupling u), and its first sample is the scene's start
+   configuration (the arm exactly, the hand in the start's values or in one of the hand's
+   pre-shapes, which the planner may put it in before it moves). A plan that starts elsewhere
+   would be judged from a state the robot is not in.
+2. **No penetration before anything moves**: with the robot at the first sample and the object as
+   placed, the engine's closest points between robot and object, robot and obstacles, object and
+   obstacles, and between hand links not joined by a joint, must be above ``-penetration_tol_m``
+   (1 mm: resting contact and mesh tessellation stay well inside it; a finger inside the object
+   does not, and the engine would fling the object out at the first step, so the rest of the run
+   would judge nothing the plan did).
+3. **No push before closing**: from the end of the settle phase to the start of "close", the
+   object's centre of mass must move no more than ``max_push_m`` (5 mm) and the object turn no
+   more than ``max_push_deg`` (5 deg). A hand that shoves the object while approaching grasps it
+   somewhere the plan did not compute; a grasp that then holds anyway is luck, not a plan.
+4. **The plan is what runs** (:mod:`graspplan.sim.schedule`): the arm follows the samples with
+   torque-limited position control; the hand follows the plan's own actuated coordinates, one motor
+   per actuator bounded by the squeeze effort (default: ``squeeze_effort_fraction`` of
+   :func:`~graspplan.sim.world.actuator_effort_limits`; or the efforts the caller passes, e.g. the
+   torques J^T f a grasp needs), its target running past the plan's closed values by a bounded
+   overshoot. A plan whose fingers never close never squeezes anything.
+5. **No penetration at the grasp moment** (the end of the grip dwell), as in rule 2: a finger or
+   the palm driven into the object or into an obstacle means the plan's grasp is not where it
+   says (the engine resolves the overlap with forces the hand cannot really apply).
+6. **The hand lifts**: the palm must rise at least ``min_palm_lift_m`` (1 cm) from the grasp moment
+   to the end of the trajectory, or there is no lift to judge.
+7. **lift_hold**: from the grasp moment through the lift and a hold of ``hold_s`` (2 s) with the arm
+   still, at every step the object stays within ``lift_limits`` of its pose in the palm frame at
+   the grasp moment (1 cm, 10 deg: about a fingertip's width; 10 deg turns a point 5 cm from the
+   centre of mass by about 1 cm, so neither allows the contacts to wander off the planned ones),
+   and the hand still touches it at the end.
+8. **gravity_6dir** (the protocol of DexGraspNet and BODex): from the state after the lift, with
+   gravity off and the arm holding still, a force m g through the object's centre of mass along
+   each of -z, +z, +x, -x, +y, -y of the world in turn, ``gravity_s`` (1 s) each, each direction from
+   the same state; held when the object stays within ``disturbed_limits`` (2 cm, 15 deg; looser than
+   lift_hold because a load along the fingers' opening is the hardest a grasp meets, and these are
+   the limits of those benchmarks) of its in-hand pose at the test's start in every direction.
+9. **held** = rules 2-8 pass: lift_hold and gravity_6dir hold. shake and transport are reported
+   beside it.
+10. **shake**: from the state after the lift, the palm moved +-``shake_amplitude_m`` (5 cm) along each
+    world axis at ``shake_frequency_hz`` (2 Hz) for ``shake_s`` (1 s) through the arm's inverse
+    kinematics and torque-limited motors, each axis from the same state; judged as rule 8.
+11. **transport**: from the state after the lift, the tcp moved ``transport_distance_m`` (30 cm) in a
+    straight line back along the grasp's approach direction (the way the hand came in, free of
+    obstacles at least over the approach), or straight up when the arm cannot follow that line
+    (a side grasp close to the robot's base), timed within the plan's velocity and acceleration
+    limits, then held for ``transport_settle_s``; judged as rule 8.
+12. **Robustness** (:mod:`graspplan.sim.trials`): ``trials`` N >= 1 runs: the nominal one and N - 1 with
+    the object shifted +-5 mm, turned +-5 deg, its friction scaled by 0.7..1.0 and its mass by
+    1.0..1.5, drawn from the seed; the robust hold rate is the share of the perturbed runs held (rules
+    2-9; shake and transport do not decide ``held`` and are not rerun).
 
-- the object must rise with the hand: at least ``min_lift_fraction`` of the palm's rise;
-- it must not slip relative to the palm by more than ``max_slip_m``;
-- the hand must still touch it.
+Hold tests 8, 10 and 11 run only when the object is still in the hand after the lift (rule 7 has
+not failed during the lift); an earlier failure (rules 2, 3, 5, 6) ends the run.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import logging
-from dataclasses import asdict, dataclass, field, fields
+import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from graspplan.errors import InputError, RobotError
-from graspplan.sim.bullet_world import BulletWorld, WorldParams
-from graspplan.tolerances import TOL
+from graspplan.errors import InputError
+from graspplan.sim.engines import DEFAULT_ENGINE, check_engine, world_class
+from graspplan.sim.hold_tests import (
+    HeldState,
+    InHandLimits,
+    InHandTracker,
+    gravity_6dir,
+    pose_change,
+    shake,
+    transport,
+)
+from graspplan.sim.schedule import ReplaySchedule, build_schedule, n_steps
+from graspplan.sim.trials import PerturbationRanges, draw_trials
+from graspplan.sim.verdict import (
+    GRAVITY_6DIR,
+    HELD,
+    LIFT_HOLD,
+    HoldTest,
+    PhysicsVerdict,
+    Trial,
+    penetration_summary,
+)
+from graspplan.sim.world import WorldParams, actuator_effort_limits
 
 log = logging.getLogger(__name__)
 
-CLOSE_SEGMENT = "close"
+UP = np.array([0.0, 0.0, 1.0])
+# A sample may exceed a joint limit by this much [rad or m] (timing rounding), or the coupling.
+JOINT_TOL = 1e-6
 
 
 @dataclass(frozen=True)
 class ValidationParams:
-    """Settings of :func:`validate_grasp`.
+    """Settings of :func:`validate_grasp` (the rule numbers are the module docstring's).
 
     Attributes:
         world: physics settings (time step, gravity, solver).
+        engine: "pybullet" or "mujoco".
         settle_s: time the object gets to come to rest before the robot moves [s].
         grip_dwell_s: pause of the arm after the "close" segment while the fingers squeeze [s].
-        hold_s: time the lifted object is held still at the end [s].
-        max_slip_m: largest allowed displacement of the object relative to the palm between the
-            grasp moment and the end of the hold [m].
-        min_lift_fraction: the object must rise by at least this fraction of the palm's rise.
-        min_palm_lift_m: a trajectory whose palm rises less than this [m] lifts nothing to judge.
-        grip_effort_fraction: finger torque bound as a fraction of the joints' effort limits.
-        grip_start_fraction: the finger torque bound starts at this fraction of its full value when
-            the "close" segment begins and rises linearly to full at the grasp moment (a squeeze
-            ramp): fingers that touch first push the free-standing object only gently until the
-            others arrive, instead of tipping it over at full torque.
+        squeeze_effort_fraction: default squeeze effort as a fraction of the actuators' effort limits.
+        squeeze_start_fraction: the hand effort at the start of "close" as a fraction of the
+            squeeze effort, rising linearly to 1 at the grasp moment (the squeeze ramp).
+        overshoot_fraction: how far past the plan's closed values each closing actuator's target
+            runs, as a fraction of its range (rule 4).
+        penetration_tol_m: rules 2 and 5 [m].
+        max_push_m, max_push_deg: rule 3 [m], [deg].
+        min_palm_lift_m: rule 6 [m].
+        hold_s: rule 7's hold [s].
+        lift_limits: rule 7.
+        gravity_s: rule 8, per direction [s].
+        disturbed_limits: rules 8, 10, 11.
+        shake_amplitude_m, shake_frequency_hz, shake_s: rule 10 [m], [Hz], [s].
+        transport_distance_m, transport_settle_s: rule 11 [m], [s].
+        velocity_scale, acceleration_scale: the plan's fractions of the robot's joint velocity and
+            acceleration limits (rule 11 moves at them), in (0, 1].
+        perturbations: rule 12's ranges.
     """
 
     world: WorldParams = field(default_factory=WorldParams)
+    engine: str = DEFAULT_ENGINE
     settle_s: float = 0.25
     grip_dwell_s: float = 0.5
-    hold_s: float = 2.0
-    max_slip_m: float = 0.01
-    min_lift_fraction: float = 0.5
+    squeeze_effort_fraction: float = 1.0
+    squeeze_start_fraction: float = 0.3
+    overshoot_fraction: float = 0.05
+    penetration_tol_m: float = 0.001
+    max_push_m: float = 0.005
+    max_push_deg: float = 5.0
     min_palm_lift_m: float = 0.01
-    grip_effort_fraction: float = 1.0
-    grip_start_fraction: float = 0.3
+    hold_s: float = 2.0
+    lift_limits: InHandLimits = InHandLimits(0.01, 10.0)
+    gravity_s: float = 1.0
+    disturbed_limits: InHandLimits = InHandLimits(0.02, 15.0)
+    shake_amplitude_m: float = 0.05
+    shake_frequency_hz: float = 2.0
+    shake_s: float = 1.0
+    transport_distance_m: float = 0.3
+    transport_settle_s: float = 0.5
+    velocity_scale: float = 1.0
+    acceleration_scale: float = 1.0
+    perturbations: PerturbationRanges = field(default_factory=PerturbationRanges)
 
     def __post_init__(self):
         source = "ValidationParams"
-        for name in ("settle_s", "grip_dwell_s", "hold_s"):
-            if not getattr(self, name) >= 0.0:
-                raise InputError(f"expected a duration >= 0 s, got {getattr(self, name)!r}", source=source, field=name)
-        for name in ("max_slip_m", "min_palm_lift_m", "grip_effort_fraction"):
-            if not getattr(self, name) > 0.0:
-                raise InputError(f"expected a number > 0, got {getattr(self, name)!r}", source=source, field=name)
-        if not 0.0 < self.grip_start_fraction <= 1.0:
-            raise InputError(f"expected a fraction in (0, 1], got {self.grip_start_fraction!r}", source=source,
-                             field="grip_start_fraction")
-        if not 0.0 < self.min_lift_fraction <= 1.0:
-            raise InputError(f"expected a fraction in (0, 1], got {self.min_lift_fraction!r}", source=source,
-                             field="min_lift_fraction")
+        check_engine(self.engine, source=source)
+        for name in ("settle_s", "grip_dwell_s", "hold_s", "transport_settle_s"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise InputError(f"expected a duration >= 0 s, got {value!r}", source=source, field=name)
+        for name in ("penetration_tol_m", "max_push_m", "max_push_deg", "min_palm_lift_m", "gravity_s",
+                     "shake_amplitude_m", "shake_frequency_hz", "shake_s", "transport_distance_m"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise InputError(f"expected a finite number > 0, got {value!r}", source=source, field=name)
+        for name in ("squeeze_effort_fraction", "squeeze_start_fraction", "velocity_scale", "acceleration_scale"):
+            value = getattr(self, name)
+            if not 0.0 < value <= 1.0:
+                raise InputError(f"expected a fraction in (0, 1], got {value!r}", source=source, field=name)
+        if not 0.0 <= self.overshoot_fraction <= 1.0:
+            raise InputError(f"expected a fraction in [0, 1], got {self.overshoot_fraction!r}", source=source,
+                             field="overshoot_fraction")
 
 
-@dataclass(frozen=True)
-class PhysicsVerdict:
-    """The outcome of a physics validation.
+# -- rule 1 -------------------------------------------------------------------------------------------
 
-    Attributes:
-        success: the object rose with the hand, slipped no more than allowed and is still touched.
-        reason: why it failed, or "held" on success.
-        slip_m: displacement of the object origin in the palm frame from the grasp moment to the
-            end of the hold [m].
-        lift_height_m: rise of the object origin from its settled pose to the end of the hold [m].
-        palm_lift_m: rise of the palm from the grasp moment to the end of the hold [m].
-        n_contacts: hand-object contact points at the end of the hold.
-        n_touching_links: hand links touching the object at the end of the hold.
-        disturbance_m: how far the object moved before the fingers started closing [m] (a
-            large value means the approach pushed it).
-        simulated_s: simulated time of the whole replay [s].
-    """
-
-    success: bool
-    reason: str
-    slip_m: float
-    lift_height_m: float
-    palm_lift_m: float
-    n_contacts: int
-    n_touching_links: int
-    disturbance_m: float
-    simulated_s: float
-
-    def to_dict(self) -> dict:
-        """Plain JSON-ready values (for plan.json and bench tables)."""
-        return asdict(self)
-
-    @classmethod
-    def from_dict(cls, data: dict, *, source=None) -> PhysicsVerdict:
-        """Inverse of :meth:`to_dict`; a missing or unknown key raises :class:`InputError`
-        naming ``source`` (e.g. the plan.json file)."""
-        names = {f.name for f in fields(cls)}
-        if not isinstance(data, dict) or set(data) != names:
-            got = sorted(data) if isinstance(data, dict) else type(data).__name__
-            raise InputError(f"expected keys {sorted(names)}, got {got}", source=source, field="physics")
-        return cls(**data)
-
-
-@dataclass(frozen=True)
-class ReplaySchedule:
-    """Per-step targets of a replay, one row per simulation step.
-
-    Attributes:
-        q_target: (m, n_dof) joint targets [rad or m] (hand joints already squeezing).
-        qd_target: (m, n_dof) velocity feed-forward [rad/s or m/s]; 0 while the arm waits.
-        start_step: index of the first step after the settle phase (the robot starts moving).
-        close_step: index of the first step of the "close" segment.
-        grasp_step: index of the last step of the grip dwell (the grasp moment).
-        grip_scale: (m,) factor on the finger torque bounds per step (the squeeze ramp): 1 before
-            the "close" segment, ``grip_start_fraction`` at its start, rising linearly to 1 at the
-            grasp moment.
-    """
-
-    q_target: np.ndarray
-    qd_target: np.ndarray
-    start_step: int
-    close_step: int
-    grasp_step: int
-    grip_scale: np.ndarray
-
-
-def closing_targets(robot) -> tuple[np.ndarray, np.ndarray]:
-    """Which way each hand joint closes, and the limit it closes towards.
-
-    Returns:
-        (direction (len(hand_indices),) in {-1, 0, +1}, limit (len(hand_indices),) [rad or m]);
-        joints with direction 0 (e.g. a spread) keep their planned value.
-    """
-    hand = robot.hand
-    u_mid = 0.5 * (np.asarray(hand.u_lower, dtype=float) + np.asarray(hand.u_upper, dtype=float))
-    u_step = 1e-3 * (np.asarray(hand.u_upper, dtype=float) - np.asarray(hand.u_lower, dtype=float))
-    u_close = np.sum([np.asarray(f.closing_direction, dtype=float) for f in hand.fingers], axis=0)
-    dq = np.asarray(hand.expand(u_mid + u_step * np.sign(u_close))) - np.asarray(hand.expand(u_mid))
-    direction = np.sign(np.where(np.abs(dq) > TOL.zero, dq, 0.0))
-    hand_indices = np.asarray(robot.hand_indices)
-    lower = np.asarray(robot.lower, dtype=float)[hand_indices]
-    upper = np.asarray(robot.upper, dtype=float)[hand_indices]
-    return direction, np.where(direction > 0, upper, lower)
-
-
-def _n_steps(duration_s: float, dt: float) -> int:
-    return int(round(duration_s / dt))
-
-
-def build_schedule(robot, trajectory, params: ValidationParams) -> ReplaySchedule:
-    """Resample a timed trajectory to the simulation step and add settle, dwell and hold.
-
-    Args:
-        robot: the robot model (``hand_indices``, ``velocity_limits``, limits, ``hand``).
-        trajectory: a :class:`graspplan.timing.Trajectory` over ``robot.joint_names`` with a
-            "close" segment; it is sampled with its own (cubic Hermite) interpolation.
-        params: replay settings.
-
-    Raises:
-        InputError: the trajectory has the wrong number of joints or no "close" segment.
-    """
+def check_plan(scene, trajectory) -> None:
+    """Rule 1: InputError (field ``trajectory.q[i]``) when the trajectory does not belong to the
+    scene's robot and start, leaves the joint limits or breaks the hand's coupling."""
+    robot = scene.robot
+    source = "validate_grasp"
     if trajectory.dof != robot.n_dof:
-        raise InputError(
-            f"has {trajectory.dof} joints, robot '{robot.name}' has {robot.n_dof}", source="validate_grasp",
-            field="trajectory.q",
-        )
-    close = trajectory.segment(CLOSE_SEGMENT)
-    t_close_start, t_close_end = float(trajectory.t[close.start]), float(trajectory.t[close.end])
+        raise InputError(f"has {trajectory.dof} joints, robot '{robot.name}' has {robot.n_dof}", source=source,
+                         field="trajectory.q")
+    q = trajectory.q
+    lower, upper = np.asarray(robot.lower), np.asarray(robot.upper)
+    outside = (q < lower - JOINT_TOL) | (q > upper + JOINT_TOL)
+    if np.any(outside):
+        i, j = (int(v) for v in np.argwhere(outside)[0])
+        raise InputError(f"joint {robot.joint_names[j]} = {q[i, j]:.6g} is outside its limits "
+                         f"[{lower[j]:.6g}, {upper[j]:.6g}] at t = {trajectory.t[i]:.3f} s", source=source,
+                         field=f"trajectory.q[{i}]")
+    hand = robot.hand
+    coupling = np.asarray(hand.coupling, dtype=float)
+    q_hand = q[:, np.asarray(robot.hand_indices)]
+    residual = np.abs(q_hand - np.linalg.lstsq(coupling, q_hand.T, rcond=None)[0].T @ coupling.T).max(axis=1)
+    if np.any(residual > JOINT_TOL):
+        i = int(np.argmax(residual > JOINT_TOL))
+        raise InputError(f"the hand joints break the hand's coupling by {residual[i]:.3g} at t = "
+                         f"{trajectory.t[i]:.3f} s (q_hand must be coupling @ u)", source=source,
+                         field=f"trajectory.q[{i}]")
+    start = np.asarray(scene.q_start, dtype=float)
+    arm = np.asarray(robot.arm_indices)
+    arm_error = np.abs(q[0, arm] - start[arm])
+    if np.any(arm_error > JOINT_TOL):
+        j = int(np.argmax(arm_error))
+        raise InputError(f"the trajectory does not start at the scene's start configuration: joint "
+                         f"{robot.joint_names[arm[j]]} is {q[0, arm[j]]:.6g}, the scene starts at {start[arm[j]]:.6g} "
+                         f"(a plan for another scene or robot?)", source=source, field="trajectory.q[0]")
+    allowed = [start[np.asarray(robot.hand_indices)]] + [hand.expand(u) for u in hand.preshapes.values()]
+    if not any(np.all(np.abs(q_hand[0] - q_allowed) <= JOINT_TOL) for q_allowed in allowed):
+        raise InputError("the trajectory does not start at the scene's start configuration: the hand is neither "
+                         f"as in the scene's start nor in a pre-shape ({', '.join(hand.preshapes)})", source=source,
+                         field="trajectory.q[0]")
+
+
+def squeeze_efforts(robot, params: ValidationParams, squeeze_effort=None) -> np.ndarray:
+    """(n_actuated,) the squeeze effort of each hand actuator [N m or N] (rule 4): the caller's,
+    or ``params.squeeze_effort_fraction`` of the actuators' effort limits."""
+    limits = actuator_effort_limits(robot)
+    if squeeze_effort is None:
+        return params.squeeze_effort_fraction * limits
+    effort = np.asarray(squeeze_effort, dtype=float)
+    if effort.shape != limits.shape or not np.all(np.isfinite(effort)) or np.any(effort <= 0.0) \
+            or np.any(effort > limits * (1.0 + 1e-9)):
+        raise InputError(f"expected {limits.size} efforts in (0, {np.round(limits, 4).tolist()}], got "
+                         f"{np.asarray(squeeze_effort).tolist()}", source="validate_grasp", field="squeeze_effort")
+    return effort
+
+
+# -- one run --------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class _RunSetup:
+    """Everything a run needs that does not depend on the trial."""
+
+    scene: object
+    trajectory: object
+    schedule: ReplaySchedule
+    params: ValidationParams
+    effort: np.ndarray
+    approach_world: np.ndarray  # (3,) the tcp approach axis at the grasp moment
+
+
+def _verdict(setup: _RunSetup, reason: str, *, penetration=(), push=(0.0, 0.0), lift=(0.0, 0.0), contacts=(0, 0),
+             tests=(), moments=(), simulated_s=0.0, success=False) -> PhysicsVerdict:
+    depth, pair = penetration_summary(tuple(penetration))
+    return PhysicsVerdict(success=success, reason=reason, engine=setup.params.engine, penetration_m=depth,
+                          penetration=pair, push_m=push[0], push_deg=push[1], lift_height_m=lift[0],
+                          palm_lift_m=lift[1], n_contacts=contacts[0], n_touching_links=contacts[1],
+                          tests=tuple(tests), moments=tuple(moments), simulated_s=simulated_s)
+
+
+def _penetration_reason(found, when: str, tol: float) -> str:
+    deepest = found[0]
+    return (f"penetration {when}: {deepest.body_a} / {deepest.body_b} overlap by {-deepest.distance_m * 1000:.1f} mm "
+            f"(tolerance {tol * 1000:.1f} mm)")
+
+
+def _run(setup: _RunSetup, target, *, full: bool) -> PhysicsVerdict:
+    """One run of the protocol (rules 2-11) with ``target`` as the object."""
+    scene, schedule, params = setup.scene, setup.schedule, setup.params
+    robot = scene.robot
     dt = params.world.time_step_s
-    t_end = trajectory.duration
-    n_settle = _n_steps(params.settle_s, dt)
-    n_dwell = max(_n_steps(params.grip_dwell_s, dt), 1)
-    n_hold = _n_steps(params.hold_s, dt)
-    before_dwell = np.arange(0.0, t_close_end, dt)
-    after_dwell = np.append(np.arange(t_close_end, t_end, dt)[1:], t_end)
-    # The trajectory time each step tracks; the arm stands still while settling, dwelling, holding.
-    tau = np.concatenate([
-        np.zeros(n_settle), before_dwell, np.full(n_dwell, t_close_end), after_dwell, np.full(n_hold, t_end)
-    ])
-    start_step = n_settle
-    close_step = n_settle + int(np.searchsorted(before_dwell, t_close_start))
-    grasp_step = n_settle + before_dwell.size + n_dwell - 1
-    moving = np.zeros(tau.size, dtype=bool)
-    moving[start_step : start_step + before_dwell.size] = True
-    moving[grasp_step + 1 : grasp_step + after_dwell.size] = True  # the last sample is at rest
-    q_target, qd_target, _ = trajectory.sample(np.minimum(tau, t_end))
-    qd_target[~moving] = 0.0
+    p_obj_com = np.asarray(target.center_of_mass, dtype=float)
+    tol = params.penetration_tol_m
+    moments = [("settle", 0.0), ("trajectory", schedule.start_step * dt), ("close", schedule.close_step * dt),
+               ("grasp", (schedule.grasp_step + 1) * dt)]
+    with world_class(params.engine)(robot, target, scene.obstacles, params=params.world) as world:
+        world.reset(setup.trajectory.q[0])
+        found = world.penetrations(tol)  # rule 2
+        if found:
+            return _verdict(setup, _penetration_reason(found, "before anything moves", tol), penetration=found,
+                           moments=moments[:1])
+        push = (0.0, 0.0)
+        for step in range(schedule.grasp_step + 1):
+            if step == schedule.start_step:
+                T_world_obj_settled = world.object_pose()
+            world.command(schedule.q_arm[step], schedule.qd_arm[step], schedule.u_hand[step],
+                          setup.effort * schedule.effort_scale[step])
+            world.step()
+            if schedule.start_step <= step < schedule.close_step:
+                change = pose_change(T_world_obj_settled, world.object_pose(), p_obj_com)
+                push = (max(push[0], change[0]), max(push[1], change[1]))
+            if step == schedule.close_step - 1 and (push[0] > params.max_push_m or push[1] > params.max_push_deg):
+                return _verdict(setup, f"pushed before closing: the object moved {push[0] * 1000:.1f} mm / "
+                               f"{push[1]:.1f} deg before the fingers closed (limits {params.max_push_m * 1000:.0f} mm "
+                               f"/ {params.max_push_deg:.0f} deg)", push=push, moments=moments[:3],
+                               simulated_s=(step + 1) * dt)
+        found = world.penetrations(tol)  # rule 5
+        if found:
+            return _verdict(setup, _penetration_reason(found, "at the grasp moment", tol), penetration=found,
+                           push=push, moments=moments, simulated_s=(schedule.grasp_step + 1) * dt)
+        T_world_palm_grasp = world.palm_pose()
+        lift_tracker = InHandTracker(world, p_obj_com, params.lift_limits)
+        for step in range(schedule.grasp_step + 1, schedule.n_steps):
+            world.command(schedule.q_arm[step], schedule.qd_arm[step], schedule.u_hand[step],
+                          setup.effort * schedule.effort_scale[step])
+            world.step()
+            lift_tracker.observe()
+        t_lifted = schedule.n_steps * dt
+        palm_lift = float(world.palm_pose()[2, 3] - T_world_palm_grasp[2, 3])
+        lift = (float(world.object_pose()[2, 3] - T_world_obj_settled[2, 3]), palm_lift)
+        if palm_lift < params.min_palm_lift_m:  # rule 6
+            return _verdict(setup, f"no lift: the palm rose {palm_lift * 1000:.1f} mm (at least "
+                           f"{params.min_palm_lift_m * 1000:.0f} mm needed)", push=push, lift=lift, moments=moments,
+                           simulated_s=t_lifted)
+        state = HeldState(world.save_state(), t_lifted, setup.trajectory.q[-1], schedule.u_hand[-1], setup.effort,
+                          p_obj_com, float(target.mass))
+        in_hand_after_lift = lift_tracker.within()
+        tests = [_lift_hold(world, state, lift_tracker, params)]  # rule 7
+        contacts = world.hand_object_contacts()
+        contacts = (contacts[0], len(contacts[1]))
+        if in_hand_after_lift:
+            tests.append(gravity_6dir(world, state, g_mps2=params.world.gravity_mps2, duration_s=params.gravity_s,
+                                      limits=params.disturbed_limits))  # rule 8
+            if full:
+                tests.append(shake(world, state, robot, amplitude_m=params.shake_amplitude_m,
+                                   frequency_hz=params.shake_frequency_hz, duration_s=params.shake_s,
+                                   limits=params.disturbed_limits))  # rule 10
+                velocity = np.asarray(robot.velocity_limits, dtype=float) * params.velocity_scale
+                acceleration = np.asarray(robot.acceleration_limits, dtype=float) * params.acceleration_scale
+                tests.append(transport(world, state, robot, directions_world=(-setup.approach_world, UP),
+                                       distance_m=params.transport_distance_m, velocity_limits=velocity,
+                                       acceleration_limits=acceleration, settle_s=params.transport_settle_s,
+                                       limits=params.disturbed_limits))  # rule 11
+        else:
+            why = f"not run: the object was not held through the lift ({lift_tracker.describe()})"
+            tests.append(HoldTest(GRAVITY_6DIR, False, False, why, t_lifted, 0.0, math.nan, math.nan, 6, 0))
+    clock, timed = t_lifted, []
+    for test in tests:  # one after the other on the verdict's clock, each from the state after the lift
+        timed.append(dataclasses.replace(test, t_start_s=clock))
+        clock += test.simulated_s
+    failed = [t for t in timed if t.name in (LIFT_HOLD, GRAVITY_6DIR) and not t.held]  # rule 9
+    reason = HELD if not failed else f"{failed[0].name}: {failed[0].reason}"
+    moments += [(t.name, t.t_start_s) for t in timed]
+    return _verdict(setup, reason, push=push, lift=lift, contacts=contacts, tests=timed, moments=moments,
+                    simulated_s=clock, success=not failed)
 
-    # Fingers: from the start of "close", ramp each closing joint to its limit at its speed limit.
-    hand = np.asarray(robot.hand_indices)
-    direction, limit = closing_targets(robot)
-    speed = np.asarray(robot.velocity_limits, dtype=float)[hand]
-    elapsed = dt * np.arange(tau.size - close_step)[:, None]
-    ramp = q_target[close_step, hand] + direction * speed * elapsed
-    ramp = np.where(direction > 0, np.minimum(ramp, limit), np.where(direction < 0, np.maximum(ramp, limit), ramp))
-    q_target[close_step:, hand] = ramp
-    qd_target[close_step:, hand] = 0.0
-    grip_scale = np.ones(tau.size)
-    n_ramp = grasp_step - close_step
-    grip_scale[close_step:grasp_step] = np.linspace(params.grip_start_fraction, 1.0, n_ramp, endpoint=False)
-    return ReplaySchedule(q_target, qd_target, start_step, close_step, grasp_step, grip_scale)
 
-
-def _run(world: BulletWorld, robot, schedule: ReplaySchedule, params: ValidationParams) -> PhysicsVerdict:
-    """Run a schedule in a freshly built world and judge the grasp."""
-    effort = np.asarray(robot.effort_limits, dtype=float).copy()
-    weak = [name for name, limit in zip(robot.joint_names, effort) if not limit > 0.0]
-    if weak:
-        # a motor with no effort limit would not move its joint at all
-        raise RobotError(f"joints {weak} have no positive effort limit to drive them with", field="effort_limits")
-    hand = np.asarray(robot.hand_indices)
-    effort[hand] *= params.grip_effort_fraction
-    world.reset_joints(schedule.q_target[0])
-    step_effort = effort.copy()
-    for step, (q_target, qd_target) in enumerate(zip(schedule.q_target, schedule.qd_target)):
-        step_effort[hand] = effort[hand] * schedule.grip_scale[step]
-        if step == schedule.start_step:
-            T_world_obj_start = world.object_pose()
-        if step == schedule.close_step:
-            p_world_obj_close = world.object_pose()[:3, 3]
-        world.command(q_target, qd_target, step_effort)
+def _lift_hold(world, state: HeldState, tracker: InHandTracker, params: ValidationParams) -> HoldTest:
+    """Rule 7: the lift's tracker, continued through the hold with the arm still."""
+    n_hold = n_steps(params.hold_s, world.time_step_s)
+    held = tracker.within()
+    n_lift = tracker.steps
+    for _ in range(n_hold):
+        if not held:
+            break
         world.step()
-        if step == schedule.grasp_step:
-            T_world_palm_grasp = world.palm_pose()
-            T_palm_obj_grasp = np.linalg.inv(T_world_palm_grasp) @ world.object_pose()
-    T_world_palm_end = world.palm_pose()
-    T_world_obj_end = world.object_pose()
-    T_palm_obj_end = np.linalg.inv(T_world_palm_end) @ T_world_obj_end
-    n_contacts, touching = world.hand_object_contacts()
-
-    slip = float(np.linalg.norm(T_palm_obj_end[:3, 3] - T_palm_obj_grasp[:3, 3]))
-    lift = float(T_world_obj_end[2, 3] - T_world_obj_start[2, 3])
-    palm_lift = float(T_world_palm_end[2, 3] - T_world_palm_grasp[2, 3])
-    disturbance = float(np.linalg.norm(p_world_obj_close - T_world_obj_start[:3, 3]))
-    if palm_lift < params.min_palm_lift_m:
-        reason = f"the trajectory does not lift the hand (the palm rose {palm_lift:.3f} m)"
-    elif lift < params.min_lift_fraction * palm_lift:
-        reason = f"object not lifted: its height changed by {lift:+.3f} m while the palm rose {palm_lift:.3f} m"
-    elif slip > params.max_slip_m:
-        reason = f"object slipped {slip:.3f} m relative to the palm (limit {params.max_slip_m:.3f} m)"
+        held = tracker.observe()
+    n_contacts, _ = world.hand_object_contacts()
+    if not held:
+        reason = tracker.describe()
     elif n_contacts == 0:
-        reason = "the hand no longer touches the object at the end of the hold"
+        reason, held = "the hand no longer touches the object at the end of the hold", False
     else:
-        reason = "held"
-    success = reason == "held"
-    if not success and disturbance > params.max_slip_m:
-        reason += f"; the object was pushed {disturbance:.3f} m before the hand closed"
-    return PhysicsVerdict(
-        success=success,
-        reason=reason,
-        slip_m=slip,
-        lift_height_m=lift,
-        palm_lift_m=palm_lift,
-        n_contacts=n_contacts,
-        n_touching_links=len(touching),
-        disturbance_m=disturbance,
-        simulated_s=schedule.q_target.shape[0] * params.world.time_step_s,
-    )
+        reason = HELD
+    return HoldTest(LIFT_HOLD, True, held, reason, state.t_s, (tracker.steps - n_lift) * world.time_step_s,
+                    tracker.worst_slip_m, tracker.worst_rotation_deg, 1, int(held))
 
 
-def validate_grasp(scene, trajectory, *, params: ValidationParams = ValidationParams()) -> PhysicsVerdict:
-    """Replay a timed grasp trajectory in pybullet and judge whether the grasp holds.
+# -- the verdict --------------------------------------------------------------------------------------
+
+def validate_grasp(scene, trajectory, *, params: ValidationParams = ValidationParams(), squeeze_effort=None,
+                   trials: int = 1, seed: int = 0) -> PhysicsVerdict:
+    """Run a timed grasp plan in physics and judge whether the grasp holds (the module's rules).
 
     Args:
         scene: a :class:`graspplan.scene.Scene` (``robot`` at its base pose, ``target``: the
-            object to grasp, ``obstacles``: static objects).
+            object to grasp, ``obstacles``: static objects, ``q_start``).
         trajectory: a :class:`graspplan.timing.Trajectory` over ``robot.joint_names`` with a
             "close" segment (the lift follows it).
-        params: replay settings and success criteria.
+        params: protocol settings and limits.
+        squeeze_effort: (n_actuated,) the effort each hand actuator squeezes with [N m or N], at
+            most :func:`~graspplan.sim.world.actuator_effort_limits`; None: the params' fraction of
+            those limits.
+        trials: N >= 1 runs, the nominal one and N - 1 perturbed (rule 12).
+        seed: seeds the perturbations.
 
     Returns:
-        The verdict; the same inputs always give the same verdict and numbers.
+        The nominal run's verdict with the perturbed trials; the same inputs always give the same
+        verdict and numbers.
 
     Raises:
-        InputError: the trajectory does not match the robot or has no "close" segment.
+        InputError: rule 1, a malformed squeeze effort, ``trials`` < 1, an unknown engine.
     """
+    if isinstance(trials, bool) or not isinstance(trials, (int, np.integer)) or trials < 1:
+        raise InputError(f"expected an integer >= 1, got {trials!r}", source="validate_grasp", field="trials")
+    check_plan(scene, trajectory)
     robot = scene.robot
-    schedule = build_schedule(robot, trajectory, params)
-    with BulletWorld(robot, scene.target, scene.obstacles, params=params.world) as world:
-        verdict = _run(world, robot, schedule, params)
-    log.info("physics validation: %s (slip %.4f m, lift %.4f m)", verdict.reason, verdict.slip_m, verdict.lift_height_m)
+    schedule = build_schedule(robot, trajectory, dt=params.world.time_step_s, settle_s=params.settle_s,
+                              grip_dwell_s=params.grip_dwell_s, overshoot_fraction=params.overshoot_fraction,
+                              squeeze_start_fraction=params.squeeze_start_fraction)
+    q_grasp = trajectory.q[trajectory.segment("close").end]
+    setup = _RunSetup(scene, trajectory, schedule, params, squeeze_efforts(robot, params, squeeze_effort),
+                      robot.tool_pose(q_grasp)[:3, 2])
+    verdict = _run(setup, scene.target, full=True)
+    runs = []
+    for perturbation, target in draw_trials(scene, trials - 1, np.random.default_rng(seed), params.perturbations):
+        outcome = _run(setup, target, full=False)
+        runs.append(Trial(outcome.success, outcome.reason, perturbation.shift_m, perturbation.turn_deg,
+                          perturbation.friction_scale, perturbation.mass_scale))
+    verdict = dataclasses.replace(verdict, trials=tuple(runs))
+    log.info("physics verdict (%s): %s; robust %s", params.engine, verdict.reason,
+             "n/a" if verdict.robust_hold_rate is None else f"{verdict.robust_hold_rate:.0%}")
     return verdict

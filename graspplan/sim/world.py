@@ -20,6 +20,31 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from graspplan.errors import InputError
+
+
+@dataclass(frozen=True)
+class WorldParams:
+    """Physics settings of a world, the same for every engine.
+
+    Attributes:
+        time_step_s: simulation step [s] (240 Hz is pybullet's tuned default).
+        gravity_mps2: magnitude of gravity along -z [m/s^2].
+        solver_iterations: constraint solver iterations per step.
+    """
+
+    time_step_s: float = 1.0 / 240.0
+    gravity_mps2: float = 9.81
+    solver_iterations: int = 50
+
+    def __post_init__(self):
+        if not self.time_step_s > 0.0:
+            raise InputError(f"expected a step > 0 s, got {self.time_step_s!r}", source="WorldParams",
+                             field="time_step_s")
+        if not self.solver_iterations >= 1:
+            raise InputError(f"expected at least 1 iteration, got {self.solver_iterations!r}", source="WorldParams",
+                             field="solver_iterations")
+
 
 @dataclass(frozen=True)
 class Penetration:
