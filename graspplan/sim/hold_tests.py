@@ -143,16 +143,17 @@ class HeldState:
     mass_kg: float
 
 
-def _result(name: str, state: HeldState, held_parts: list[str], failed: list[str], trackers: list[InHandTracker],
-            ran: bool = True, reason: str | None = None) -> HoldTest:
+def _result(name: str, state: HeldState, held_parts: list[str], failed: dict[str, str],
+            trackers: list[InHandTracker], ran: bool = True, reason: str | None = None) -> HoldTest:
+    """The HoldTest of parts ``held_parts`` and ``failed`` (part -> why)."""
     parts = len(held_parts) + len(failed)
     if reason is None:
-        reason = HELD if not failed else "; ".join(failed)
+        reason = HELD if not failed else "; ".join(failed.values())
     return HoldTest(name=name, ran=ran, held=ran and not failed, reason=reason, t_start_s=state.t_s,
                     simulated_s=sum(t.steps for t in trackers) * trackers[0].world.time_step_s if trackers else 0.0,
                     worst_slip_m=max((t.worst_slip_m for t in trackers), default=0.0),
                     worst_rotation_deg=max((t.worst_rotation_deg for t in trackers), default=0.0),
-                    parts=parts, parts_held=len(held_parts))
+                    parts=parts, parts_held=len(held_parts), failed_parts=tuple(failed))
 
 
 def gravity_6dir(world: PhysicsWorld, state: HeldState, *, g_mps2: float, duration_s: float,
@@ -160,7 +161,7 @@ def gravity_6dir(world: PhysicsWorld, state: HeldState, *, g_mps2: float, durati
     """Rule 8: with gravity off and the arm holding still, the force m g along each of +-x, +-y,
     +-z of the world through the object's centre of mass, ``duration_s`` each, from the snapshot."""
     n = int(round(duration_s / world.time_step_s))
-    held, failed, trackers = [], [], []
+    held, failed, trackers = [], {}, []
     for label, direction in GRAVITY_DIRECTIONS:
         world.restore_state(state.snapshot)
         world.set_gravity(np.zeros(3))
@@ -170,7 +171,7 @@ def gravity_6dir(world: PhysicsWorld, state: HeldState, *, g_mps2: float, durati
         if run_steps(world, n, tracker, lambda k: world.apply_object_force(force)):
             held.append(label)
         else:
-            failed.append(f"gravity {label}: {tracker.describe()}")
+            failed[label] = f"gravity {label}: {tracker.describe()}"
     return _result(GRAVITY_6DIR, state, held, failed, trackers)
 
 
@@ -225,19 +226,19 @@ def shake(world: PhysicsWorld, state: HeldState, robot, *, amplitude_m: float, f
     ramp = 0.5 / frequency_hz
     envelope = np.clip(np.minimum(times, duration_s - times) / ramp, 0.0, 1.0)
     wave = amplitude_m * envelope * np.sin(2.0 * np.pi * frequency_hz * times)
-    held, failed, trackers = [], [], []
+    held, failed, trackers = [], {}, []
     for label, axis in SHAKE_AXES:
         try:
             q_arm = tcp_path_targets(robot, state.q, wave[:, None] * np.asarray(axis, dtype=float))
         except KinematicsError as exc:
-            return _result(SHAKE, state, [], [], trackers, ran=False, reason=f"not run: shake along {label}: {exc}")
+            return _result(SHAKE, state, [], {}, trackers, ran=False, reason=f"not run: shake along {label}: {exc}")
         world.restore_state(state.snapshot)
         tracker = InHandTracker(world, state.p_obj_com, limits)
         trackers.append(tracker)
         if _follow(world, state, times, q_arm, tracker):
             held.append(label)
         else:
-            failed.append(f"shake along {label}: {tracker.describe()}")
+            failed[label] = f"shake along {label}: {tracker.describe()}"
     return _result(SHAKE, state, held, failed, trackers)
 
 
@@ -259,7 +260,7 @@ def transport(world: PhysicsWorld, state: HeldState, robot, *, directions_world:
         except KinematicsError as exc:
             misses.append(f"along {np.round(unit, 3).tolist()}: {exc}")
     else:
-        return _result(TRANSPORT, state, [], [], [], ran=False, reason=f"not run: {'; '.join(misses)}")
+        return _result(TRANSPORT, state, [], {}, [], ran=False, reason=f"not run: {'; '.join(misses)}")
     log.debug("transport along %s", np.round(unit, 3).tolist())
     arm = np.asarray(robot.arm_indices)
     timed = time_optimal(q_arm, np.asarray(velocity_limits)[arm], np.asarray(acceleration_limits)[arm],
@@ -267,5 +268,5 @@ def transport(world: PhysicsWorld, state: HeldState, robot, *, directions_world:
     world.restore_state(state.snapshot)
     tracker = InHandTracker(world, state.p_obj_com, limits)
     ok = _follow(world, state, timed.t, timed.q, tracker, extra_steps=int(round(settle_s / world.time_step_s)))
-    return _result(TRANSPORT, state, ["move"] if ok else [], [] if ok else [f"transport: {tracker.describe()}"],
+    return _result(TRANSPORT, state, [TRANSPORT] if ok else [], {} if ok else {TRANSPORT: tracker.describe()},
                    [tracker])

@@ -328,7 +328,7 @@ def _run(setup: _RunSetup, target, *, full: bool) -> PhysicsVerdict:
                                        limits=params.disturbed_limits))  # rule 11
         else:
             why = f"not run: the object was not held through the lift ({lift_tracker.describe()})"
-            tests.append(HoldTest(GRAVITY_6DIR, False, False, why, t_lifted, 0.0, math.nan, math.nan, 6, 0))
+            tests.append(HoldTest(GRAVITY_6DIR, False, False, why, t_lifted, 0.0, 0.0, 0.0, 6, 0))
     clock, timed = t_lifted, []
     for test in tests:  # one after the other on the verdict's clock, each from the state after the lift
         timed.append(dataclasses.replace(test, t_start_s=clock))
@@ -358,7 +358,7 @@ def _lift_hold(world, state: HeldState, tracker: InHandTracker, params: Validati
     else:
         reason = HELD
     return HoldTest(LIFT_HOLD, True, held, reason, state.t_s, (tracker.steps - n_lift) * world.time_step_s,
-                    tracker.worst_slip_m, tracker.worst_rotation_deg, 1, int(held))
+                    tracker.worst_slip_m, tracker.worst_rotation_deg, 1, int(held), () if held else (LIFT_HOLD,))
 
 
 # -- the verdict --------------------------------------------------------------------------------------

@@ -47,6 +47,8 @@ class HoldTest:
             pose, over every step of every part [deg].
         parts: how many parts the test has (6 gravity directions, 3 shake axes, else 1).
         parts_held: how many of them held.
+        failed_parts: the parts that did not hold ("+x", ... for gravity directions, "x", ... for
+            shake axes, the test's name for a one-part test).
     """
 
     name: str
@@ -59,14 +61,15 @@ class HoldTest:
     worst_rotation_deg: float
     parts: int
     parts_held: int
+    failed_parts: tuple[str, ...] = ()
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        return {**asdict(self), "failed_parts": list(self.failed_parts)}
 
     @classmethod
     def from_dict(cls, data: dict, *, source=None, field: str = "physics.tests") -> HoldTest:
         _check_keys(cls, data, source, field)
-        return cls(**data)
+        return cls(**{**data, "failed_parts": tuple(data["failed_parts"])})
 
 
 @dataclass(frozen=True)

@@ -50,11 +50,11 @@ def side_grasp_trajectory(scene, *, grasp_offset_m: float = 0.0, pushes: bool = 
 
 
 def grasp_trajectory(scene, T_world_grasp: np.ndarray, *, u_closed: np.ndarray | None = None,
-                     pushes: bool = False) -> Trajectory:
-    """transit -> approach -> close -> lift: from q_home to 10 cm back along the approach, in to
-    the grasp pose of the tcp, close to the hand values ``u_closed`` (default: the pinch
-    pre-shape), then 10 cm straight up. Joint-space straight segments, each timed
-    time-optimally (toppra) within SPEED times the joint limits."""
+                     pushes: bool = False, via_height_m: float | None = None, speed: float = SPEED) -> Trajectory:
+    """transit -> approach -> close -> lift: from q_home to 10 cm back along the approach (through
+    a point ``via_height_m`` above that if given), in to the grasp pose of the tcp, close to the
+    hand values ``u_closed`` (default: the pinch pre-shape), then 10 cm straight up. Joint-space
+    straight segments, each timed time-optimally (toppra) within ``speed`` times the joint limits."""
     robot, hand = scene.robot, scene.robot.hand
     rng = np.random.default_rng(0)
     T_world_pre = T_world_grasp.copy()
@@ -64,20 +64,25 @@ def grasp_trajectory(scene, T_world_grasp: np.ndarray, *, u_closed: np.ndarray |
     q_open = hand.expand(hand.preshapes["open"])
     q_closed = hand.expand(hand.preshapes["pinch"] if u_closed is None else u_closed)
     q_pre = robot.ik(T_world_pre, rng=rng, q_hand=q_open)
+    transit = [robot.q_home, q_pre]
+    if via_height_m is not None:
+        T_world_via = T_world_pre.copy()
+        T_world_via[2, 3] += via_height_m
+        transit.insert(1, robot.ik(T_world_via, rng=rng, q_seed=q_pre, q_hand=q_open))
     q_grasp = robot.ik(T_world_grasp, rng=rng, q_seed=q_pre, q_hand=q_open)
     q_grasp_closed = q_grasp.copy()
     q_grasp_closed[robot.hand_indices] = q_closed
     q_lift = robot.ik(T_world_lift, rng=rng, q_seed=q_grasp_closed, q_hand=q_closed)
     v, a = robot.velocity_limits, robot.acceleration_limits
 
-    def timed(q_from, q_to, label):
-        return time_optimal([q_from, q_to], SPEED * v, SPEED * a, control_rate_hz=CONTROL_RATE_HZ, label=label)
+    def timed(*waypoints, label):
+        return time_optimal(waypoints, speed * v, speed * a, control_rate_hz=CONTROL_RATE_HZ, label=label)
 
     trajectory = concatenate([
-        timed(robot.q_home, q_pre, "transit"),
-        timed(q_pre, q_grasp, "approach"),
-        timed(q_grasp, q_grasp_closed, "close"),
-        timed(q_grasp_closed, q_lift, "lift"),
+        timed(*transit, label="transit"),
+        timed(q_pre, q_grasp, label="approach"),
+        timed(q_grasp, q_grasp_closed, label="close"),
+        timed(q_grasp_closed, q_lift, label="lift"),
     ])
     if not pushes:
         assert_target_untouched_until_close(scene, trajectory)
