@@ -3,12 +3,24 @@
 The arm follows the trajectory's samples, resampled to the simulation step with the trajectory's
 own (cubic Hermite) interpolation. The hand follows the plan's own actuated coordinates
 u(t) = contract(q_hand(t)) through the hand's coupling, one target per actuator, so fingers the
-plan never closes never close. A finger that meets the object before its target stops there while
-its motor keeps pushing with its effort bound: that is the squeeze. So that the squeeze does not end
-the moment a finger reaches the plan's closed value (placed at the geometric surface of the
-object), each closing actuator's target runs on past the plan by a bounded overshoot, a fraction of
-the actuator's range along its closing direction, ramped in over the close segment; a finger that
-the plan stops short of the object by more than that never touches it.
+plan never closes never close. Each closing actuator's target runs a small bounded overshoot past
+the plan (a fraction of its range along its closing direction, ramped in over the close segment),
+so that a finger the plan brings to the object's surface does touch it, and a finger the plan
+stops short of the object by more than that never does.
+
+Then the squeeze (:class:`SqueezeOnContact`): from the end of "close" (when the plan's fingers
+have all arrived: one that touches early only holds its planned value until then, rather than
+pushing the object away from the others), a closing actuator whose finger links meet the object
+stops following the plan and closes on towards its limit, bounded by
+its squeeze effort, as a hand controller closing until stall does, if the plan closes it: its u
+moves along its closing direction during "close", or the plan closes the hand (some actuator
+moves so) and this one's fingers already touch the object when "close" begins (the plan's
+close-until-contact stopped them at once). Without that switch a finger would only push as hard
+as it takes to hold the plan's closed value, which the object reaches as soon as it settles a
+millimetre into the hand. Any other actuator only holds the plan's value (with its overshoot),
+even when the object is pushed onto its fingers later: a hand closing every finger on contact
+would let a plan that never closes its fingers grasp anyway (a finger resting on the object in
+the pre-shape pushes it into the others, which, held in place by their motors, make a grasp of it).
 
 The run has the phases settle (the object comes to rest, the robot at the first sample), the
 trajectory up to the end of "close", a grip dwell (the arm waits while the fingers build up force;
@@ -27,6 +39,8 @@ import numpy as np
 from graspplan.errors import InputError
 
 CLOSE_SEGMENT = "close"
+CLOSES_TOL = 1e-6
+"""Closing motion [rad or m] of an actuator during "close" below which the plan does not close it."""
 
 
 @dataclass(frozen=True)
@@ -40,7 +54,10 @@ class ReplaySchedule:
         effort_scale: (m,) factor on the squeeze effort per step (the squeeze ramp).
         start_step: index of the first step after the settle phase (the robot starts moving).
         close_step: index of the first step of the "close" segment.
+        closed_step: index of the first step of the grip dwell (the end of "close").
         grasp_step: index of the last step of the grip dwell (the grasp moment).
+        closes: (n_actuated,) bool: the plan moves the actuator along its closing direction during
+            "close" (by more than ``CLOSES_TOL``).
     """
 
     q_arm: np.ndarray
@@ -49,11 +66,52 @@ class ReplaySchedule:
     effort_scale: np.ndarray
     start_step: int
     close_step: int
+    closed_step: int
     grasp_step: int
+    closes: np.ndarray
 
     @property
     def n_steps(self) -> int:
         return int(self.q_arm.shape[0])
+
+
+class SqueezeOnContact:
+    """Which hand actuators squeeze (see the module docstring), updated step by step.
+
+    Args:
+        hand: the robot's hand.
+        closes: (n_actuated,) bool, the actuators the plan moves closed (:attr:`ReplaySchedule.closes`).
+
+    Attributes:
+        squeezing: (n_actuated,) bool, latched: the actuator's fingers have met the object.
+    """
+
+    def __init__(self, hand, closes: np.ndarray):
+        self.directions = closing_directions(hand)
+        self._closes = np.asarray(closes, dtype=bool)
+        self.limits = np.where(self.directions > 0, hand.u_upper, hand.u_lower)
+        # the links each actuator closes: those of every finger whose closing direction uses it
+        self._links = [frozenset(link for f in hand.fingers if f.closing_direction[k] != 0.0 for link in f.link_names)
+                       for k in range(hand.n_actuated)]
+        self.squeezing = np.zeros(hand.n_actuated, dtype=bool)
+
+    def _touched(self, links: frozenset[str]) -> np.ndarray:
+        return np.array([bool(mine & links) for mine in self._links])
+
+    def start(self, links: frozenset[str]) -> None:
+        """The hand links touching the object when "close" begins: if the plan closes the hand,
+        their actuators close with it."""
+        if self._closes.any():
+            self._closes = self._closes | (self._touched(links) & (self.directions != 0.0))
+
+    def touch(self, links: frozenset[str]) -> None:
+        """Hand links touching the object now (every step from the end of "close"): the actuators
+        they belong to squeeze from now on, if the plan closes them."""
+        self.squeezing |= self._closes & self._touched(links)
+
+    def targets(self, u_plan: np.ndarray) -> np.ndarray:
+        """The actuator targets (n_actuated,) given the plan's (with its overshoot)."""
+        return np.where(self.squeezing, self.limits, u_plan)
 
 
 def closing_directions(hand) -> np.ndarray:
@@ -111,7 +169,11 @@ def build_schedule(robot, trajectory, *, dt: float, settle_s: float, grip_dwell_
     hand = robot.hand
     u_plan = np.linalg.lstsq(np.asarray(hand.coupling, dtype=float), q[:, hand_joints].T, rcond=None)[0].T
     u_lower, u_upper = np.asarray(hand.u_lower, dtype=float), np.asarray(hand.u_upper, dtype=float)
-    overshoot = overshoot_fraction * (u_upper - u_lower) * closing_directions(hand)
+    directions = closing_directions(hand)
+    overshoot = overshoot_fraction * (u_upper - u_lower) * directions
+    u_close = np.linalg.lstsq(np.asarray(hand.coupling, dtype=float),
+                              trajectory.q[[close.start, close.end]][:, hand_joints].T, rcond=None)[0].T
+    closes = (u_close[1] - u_close[0]) * directions > CLOSES_TOL
     close_span = t_close_end - t_close_start
     progress = np.clip((tau - t_close_start) / close_span, 0.0, 1.0) if close_span > 0.0 else \
         (tau >= t_close_start).astype(float)
@@ -121,4 +183,5 @@ def build_schedule(robot, trajectory, *, dt: float, settle_s: float, grip_dwell_
     effort_scale = np.ones(tau.size)
     effort_scale[close_step:grasp_step] = np.linspace(squeeze_start_fraction, 1.0, grasp_step - close_step,
                                                       endpoint=False)
-    return ReplaySchedule(q[:, arm], qd_arm, u_hand, effort_scale, start_step, close_step, grasp_step)
+    return ReplaySchedule(q[:, arm], qd_arm, u_hand, effort_scale, start_step, close_step,
+                          n_settle + before_dwell.size, grasp_step, closes)

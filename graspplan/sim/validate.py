@@ -24,11 +24,17 @@ same rules judge in pybullet (the default) and in MuJoCo. The rules, in the orde
    torque-limited position control; the hand follows the plan's own actuated coordinates, one motor
    per actuator bounded by the squeeze effort (default: ``squeeze_effort_fraction`` of
    :func:`~graspplan.sim.world.actuator_effort_limits`; or the efforts the caller passes, e.g. the
-   torques J^T f a grasp needs), its target running past the plan's closed values by a bounded
-   overshoot. A plan whose fingers never close never squeezes anything.
-5. **No penetration at the grasp moment** (the end of the grip dwell), as in rule 2: a finger or
-   the palm driven into the object or into an obstacle means the plan's grasp is not where it
-   says (the engine resolves the overlap with forces the hand cannot really apply).
+   torques J^T f a grasp needs), its target a bounded overshoot past the plan's closed values,
+   until its fingers meet the object at or after the end of "close", if the plan closes it: from
+   then on it squeezes (closes on at its effort bound). A plan whose "close" closes no finger never
+   squeezes the object.
+5. **No penetration at the grasp moment** (the end of the grip dwell), as in rule 2 but for what the
+   arm forces: the palm or an arm link in the object, any robot link in an obstacle, the object
+   pressed into an obstacle. Those mean the plan's grasp is not where it says (the engine resolves
+   the overlap with forces the hand cannot really apply). Fingers on the object and fingers on
+   each other are left out: there the engine's contact gives a little under the squeeze, a
+   finger's bounded effort cannot drive it deep, and a plan's finger inside the object shows at
+   rule 2 or pushes the object (rule 3).
 6. **The hand lifts**: the palm must rise at least ``min_palm_lift_m`` (1 cm) from the grasp moment
    to the end of the trajectory, or there is no lift to judge.
 7. **lift_hold**: from the grasp moment through the lift and a hold of ``hold_s`` (2 s) with the arm
@@ -81,7 +87,7 @@ from graspplan.sim.hold_tests import (
     shake,
     transport,
 )
-from graspplan.sim.schedule import ReplaySchedule, build_schedule, n_steps
+from graspplan.sim.schedule import ReplaySchedule, SqueezeOnContact, build_schedule, n_steps
 from graspplan.sim.trials import PerturbationRanges, draw_trials
 from graspplan.sim.verdict import (
     GRAVITY_6DIR,
@@ -114,7 +120,11 @@ class ValidationParams:
         squeeze_start_fraction: the hand effort at the start of "close" as a fraction of the
             squeeze effort, rising linearly to 1 at the grasp moment (the squeeze ramp).
         overshoot_fraction: how far past the plan's closed values each closing actuator's target
-            runs, as a fraction of its range (rule 4).
+            runs, as a fraction of its range (rule 4): 0.5% is 0.012 rad of a Barrett flexion (about
+            1.5 mm at its fingertip) and 0.2 mm of a Panda jaw, past the contact the plan computed
+            (so the motor squeezes at its effort bound), never enough to reach an object the plan's
+            fingers stopped short of (the three-finger hand's pre-shapes often stop 0.02-0.08 rad
+            from the object: a 5% overshoot let a plan that never closed its fingers hold the mug).
         penetration_tol_m: rules 2 and 5 [m].
         max_push_m, max_push_deg: rule 3 [m], [deg].
         min_palm_lift_m: rule 6 [m].
@@ -135,7 +145,7 @@ class ValidationParams:
     grip_dwell_s: float = 0.5
     squeeze_effort_fraction: float = 1.0
     squeeze_start_fraction: float = 0.3
-    overshoot_fraction: float = 0.05
+    overshoot_fraction: float = 0.005
     penetration_tol_m: float = 0.001
     max_push_m: float = 0.005
     max_push_deg: float = 5.0
@@ -259,10 +269,18 @@ def _penetration_reason(found, when: str, tol: float) -> str:
             f"(tolerance {tol * 1000:.1f} mm)")
 
 
+def _finger_contact(penetration, fingers: frozenset[str]) -> bool:
+    """A finger link on the object or on another robot link (left out of rule 5)."""
+    a, b = penetration.body_a, penetration.body_b
+    on_finger = a in fingers or b in fingers
+    return on_finger and (b == "target" or a == "target" or (a.startswith("robot:") and b.startswith("robot:")))
+
+
 def _run(setup: _RunSetup, target, *, full: bool) -> PhysicsVerdict:
     """One run of the protocol (rules 2-11) with ``target`` as the object."""
     scene, schedule, params = setup.scene, setup.schedule, setup.params
     robot = scene.robot
+    fingers = frozenset(f"robot:{link}" for finger in robot.hand.fingers for link in finger.link_names)
     dt = params.world.time_step_s
     p_obj_com = np.asarray(target.center_of_mass, dtype=float)
     tol = params.penetration_tol_m
@@ -275,11 +293,20 @@ def _run(setup: _RunSetup, target, *, full: bool) -> PhysicsVerdict:
             return _verdict(setup, _penetration_reason(found, "before anything moves", tol), penetration=found,
                            moments=moments[:1])
         push = (0.0, 0.0)
+        squeeze = SqueezeOnContact(robot.hand, schedule.closes)
+
+        def command(step: int) -> None:
+            if step == schedule.close_step:
+                squeeze.start(world.hand_object_contacts()[1])
+            if step >= schedule.closed_step:
+                squeeze.touch(world.hand_object_contacts()[1])
+            world.command(schedule.q_arm[step], schedule.qd_arm[step], squeeze.targets(schedule.u_hand[step]),
+                          setup.effort * schedule.effort_scale[step])
+
         for step in range(schedule.grasp_step + 1):
             if step == schedule.start_step:
                 T_world_obj_settled = world.object_pose()
-            world.command(schedule.q_arm[step], schedule.qd_arm[step], schedule.u_hand[step],
-                          setup.effort * schedule.effort_scale[step])
+            command(step)
             world.step()
             if schedule.start_step <= step < schedule.close_step:
                 change = pose_change(T_world_obj_settled, world.object_pose(), p_obj_com)
@@ -289,15 +316,14 @@ def _run(setup: _RunSetup, target, *, full: bool) -> PhysicsVerdict:
                                f"{push[1]:.1f} deg before the fingers closed (limits {params.max_push_m * 1000:.0f} mm "
                                f"/ {params.max_push_deg:.0f} deg)", push=push, moments=moments[:3],
                                simulated_s=(step + 1) * dt)
-        found = world.penetrations(tol)  # rule 5
+        found = tuple(p for p in world.penetrations(tol) if not _finger_contact(p, fingers))  # rule 5
         if found:
             return _verdict(setup, _penetration_reason(found, "at the grasp moment", tol), penetration=found,
                            push=push, moments=moments, simulated_s=(schedule.grasp_step + 1) * dt)
         T_world_palm_grasp = world.palm_pose()
         lift_tracker = InHandTracker(world, p_obj_com, params.lift_limits)
         for step in range(schedule.grasp_step + 1, schedule.n_steps):
-            world.command(schedule.q_arm[step], schedule.qd_arm[step], schedule.u_hand[step],
-                          setup.effort * schedule.effort_scale[step])
+            command(step)
             world.step()
             lift_tracker.observe()
         t_lifted = schedule.n_steps * dt
@@ -307,8 +333,8 @@ def _run(setup: _RunSetup, target, *, full: bool) -> PhysicsVerdict:
             return _verdict(setup, f"no lift: the palm rose {palm_lift * 1000:.1f} mm (at least "
                            f"{params.min_palm_lift_m * 1000:.0f} mm needed)", push=push, lift=lift, moments=moments,
                            simulated_s=t_lifted)
-        state = HeldState(world.save_state(), t_lifted, setup.trajectory.q[-1], schedule.u_hand[-1], setup.effort,
-                          p_obj_com, float(target.mass))
+        state = HeldState(world.save_state(), t_lifted, setup.trajectory.q[-1], squeeze.targets(schedule.u_hand[-1]),
+                          setup.effort, p_obj_com, float(target.mass))
         in_hand_after_lift = lift_tracker.within()
         tests = [_lift_hold(world, state, lift_tracker, params)]  # rule 7
         contacts = world.hand_object_contacts()

@@ -88,6 +88,6 @@ def test_load_check_agrees_with_physics_on_a_side_grasp_of_a_box(box_scene, fact
     fraction = factor * target.mass * 9.81 / (2.0 * target.friction) / jaw_force[0]
     accepted = evaluator.holds_load(grasp_contacts, fraction * jaw_force)
     verdict = validate_grasp(box_scene, side_grasp_trajectory(box_scene),
-                             params=ValidationParams(grip_effort_fraction=fraction))
+                             params=ValidationParams(squeeze_effort_fraction=fraction))
     assert accepted is (factor > 1.0)
     assert verdict.success is accepted, verdict.reason
