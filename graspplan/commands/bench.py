@@ -12,7 +12,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="sweep planners x scenes x seeds and write tables, plots and OMPL benchmark logs",
         description="Run every planner of the config's bench section on every scene for every seed, on a local "
         "process pool, and write DIR/results.csv (one row per run), DIR/summary.json (success rate, median and "
-        "90th-percentile planning time, trajectory duration, grasp quality, physics success), PNG plots "
+        "90th-percentile planning time, trajectory duration, grasp quality, the physics verdict's nominal and robust "
+        "hold rates, each hold test's rate, the engines' agreement), PNG plots "
         "(success_rate, planning_time, grasp_quality) and DIR/ompl/<scene>_<robot>.log in OMPL's benchmark "
         "format (`ompl_benchmark_statistics DIR/ompl/*.log -d bench.db` makes a Planner Arena database). "
         "Exit status: 0 done (whatever the success rate), 2 bad input.",
@@ -67,6 +68,10 @@ def run(args: argparse.Namespace) -> int:
         for key, s in by_scene.items():
             quality = "-" if s["quality"] is None else f"{s['quality']:.4f}"
             physics = "" if s["physics_success_rate"] is None else f", physics held {s['physics_success_rate']:.0%}"
+            if s["robust_hold_rate"] is not None:
+                physics += f" (robust {s['robust_hold_rate']:.0%})"
+            if s["engine_agreement"] is not None:
+                physics += f", engines agree {s['engine_agreement']:.0%}"
             console.print(f"{planner} on {key}: {s['success_rate']:.0%} of {s['runs']} solved, planning time median "
                           f"{s['median_s']:.3f} s (p90 {s['p90_s']:.3f} s), epsilon median {quality}{physics}")
     console.print(f"{len(outcome.runs)} runs in {outcome.wall_s:.1f} s; wrote {len(paths)} files to {args.out}")

@@ -56,9 +56,10 @@ def run(args: argparse.Namespace) -> int:
         scene = prepared.scene
         try:  # plan.json last: it exists only when everything else was written
             result.trajectory.to_csv(out / TRAJECTORY_FILE)
+            physics = validate_plan(scene, result, engine=config.physics.engine, trials=config.physics.trials,
+                                    timing=config.timing) if validate else None
             if replay:
-                write_replay(scene, result, out / REPLAY_FILE)
-            physics = validate_plan(scene, result) if validate else None
+                write_replay(scene, result, out / REPLAY_FILE, physics)
             write_plan(PlanFile(result, scene.path.resolve(), scene.robot.name, config.source.resolve(), physics),
                        out / PLAN_FILE)
         except BaseException:
@@ -78,8 +79,10 @@ def run(args: argparse.Namespace) -> int:
                          for s in result.trajectory.segments)
     console.print(f"  trajectory {result.trajectory.duration:.2f} s ({segments})")
     if physics is not None:
-        console.print(f"  physics: {'held' if physics.success else 'FAILED: ' + physics.reason} "
-                      f"(slip {physics.slip_m * 1000:.1f} mm, lifted {physics.lift_height_m * 1000:.0f} mm)")
+        from graspplan.commands.validate import verdict_lines
+
+        for line in verdict_lines(physics):
+            console.print(f"  {line}")
     written = [PLAN_FILE, TRAJECTORY_FILE] + ([REPLAY_FILE] if replay else [])
     console.print(f"wrote {', '.join(str(out / name) for name in written)}")
     return 0

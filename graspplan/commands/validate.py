@@ -1,4 +1,4 @@
-"""``graspplan validate plan.json``: does the planned grasp hold in physics (pybullet)?"""
+"""``graspplan validate plan.json``: does the planned grasp hold in physics?"""
 
 from __future__ import annotations
 
@@ -8,16 +8,46 @@ import argparse
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "validate",
-        help="replay a plan.json in pybullet physics and judge whether the grasp holds",
-        description="Replay the plan's timed trajectory with torque-bounded position control at 240 Hz, close "
-        "the hand, lift and hold for 2 s; the grasp holds when the object rises with the hand and slips less than "
-        "1 cm. The verdict is printed and stored in the plan file (its 'physics' key). Exit status: 0 the grasp "
+        help="run a plan.json in physics (pybullet or MuJoCo) and judge strictly whether the grasp holds",
+        description="Run the plan's timed trajectory in physics at 240 Hz: the arm with torque-limited position "
+        "control, the hand following the plan's own finger motion and squeezing with its actuators' effort "
+        "limits once its fingers meet the object. The plan fails on a penetration (deeper than 1 mm) before "
+        "anything moves or at the grasp, on a push of the object (over 5 mm or 5 deg) before the hand closes, "
+        "or when the object leaves its pose in the palm by more than 1 cm / 10 deg while lifted and held for 2 "
+        "s (lift_hold) or by more than 2 cm / 15 deg under gravity along each of the six world directions "
+        "(gravity_6dir); shake and transport are reported beside. --trials N reruns it N - 1 times with the "
+        "object perturbed (pose +-5 mm / +-5 deg, friction x0.7-1.0, mass x1.0-1.5) for a robust hold rate. "
+        "The verdict is printed and stored in the plan file (its 'physics' key). Exit status: 0 the grasp "
         "holds, 1 it does not (the reason on stderr), 2 bad input.",
     )
     parser.add_argument("plan", metavar="plan.json", help="a plan written by graspplan run")
+    parser.add_argument("--engine", default="pybullet", help="physics engine: pybullet (default) or mujoco")
+    parser.add_argument("--trials", type=int, default=1, metavar="N",
+                        help="runs: the nominal one and N - 1 perturbed, drawn from --seed (default 1)")
+    parser.add_argument("--seed", type=int, metavar="S", help="seed of the perturbations (default: the plan's seed)")
     parser.add_argument("--write", action=argparse.BooleanOptionalAction, default=True,
                         help="store the verdict in plan.json (default: yes)")
     parser.set_defaults(func=run)
+
+
+def verdict_lines(verdict) -> list[str]:
+    """The verdict as the CLI prints it: a summary line, then one line per hold test and the trials."""
+    lines = [f"physics ({verdict.engine}): {verdict.reason}"]
+    lines.append(f"  push before closing {verdict.push_m * 1000:.1f} mm / {verdict.push_deg:.1f} deg, penetration "
+                 + (f"{verdict.penetration_m * 1000:.1f} mm ({verdict.penetration})" if verdict.penetration else "none")
+                 + f", object lifted {verdict.lift_height_m * 1000:.0f} mm with the palm rising "
+                 f"{verdict.palm_lift_m * 1000:.0f} mm")
+    for test in verdict.tests:
+        status = "held" if test.held else ("not run" if not test.ran else "FAILED")
+        parts = f" ({test.parts_held}/{test.parts})" if test.parts > 1 else ""
+        worst = (f": worst slip {test.worst_slip_m * 1000:.1f} mm, rotation {test.worst_rotation_deg:.1f} deg"
+                 if test.ran else "")
+        why = "" if test.held else f" - {test.reason}"
+        lines.append(f"  {test.name} {status}{parts}{worst}{why}")
+    if verdict.trials:
+        lines.append(f"  robust: {sum(t.held for t in verdict.trials)} of {len(verdict.trials)} perturbed trials held "
+                     f"({verdict.robust_hold_rate:.0%})")
+    return lines
 
 
 def run(args: argparse.Namespace) -> int:
@@ -26,18 +56,33 @@ def run(args: argparse.Namespace) -> int:
     from graspplan.experiment.quiet import fd_silenced, quiet_cli
 
     quiet_cli()
-    from graspplan.errors import PlanningError
+    from graspplan.errors import InputError, PlanningError
     from graspplan.experiment.outputs import load_plan_scene, read_plan, validate_plan, write_plan
+    from graspplan.sim.engines import check_engine
 
+    check_engine(args.engine, field="--engine")
+    if args.trials < 1:
+        raise InputError(f"must be >= 1 (got {args.trials})", field="--trials")
+    if args.seed is not None and args.seed < 0:
+        raise InputError(f"must be >= 0 (got {args.seed})", field="--seed")
     plan = read_plan(args.plan)
+    timing = _plan_timing(plan)
+    result = plan.result if args.seed is None else dataclasses.replace(plan.result, seed=args.seed)
     with fd_silenced(1):
         scene = load_plan_scene(plan)
-        verdict = validate_plan(scene, plan.result)
+        verdict = validate_plan(scene, result, engine=args.engine, trials=args.trials, timing=timing, source=plan.path)
     if args.write:
         write_plan(dataclasses.replace(plan, physics=verdict), plan.path)
-    print(f"physics: {verdict.reason}: slip {verdict.slip_m * 1000:.1f} mm, object lifted "
-          f"{verdict.lift_height_m * 1000:.0f} mm with the palm rising {verdict.palm_lift_m * 1000:.0f} mm, "
-          f"{verdict.n_contacts} contacts on {verdict.n_touching_links} links")
+    print("\n".join(verdict_lines(verdict)))
     if not verdict.success:
         raise PlanningError(f"the grasp does not hold: {verdict.reason}")
     return 0
+
+
+def _plan_timing(plan):
+    """The timing settings the plan was timed with (its config's), or None without a config file."""
+    from graspplan.experiment.config import load_config
+
+    if plan.config is None or not plan.config.is_file():
+        return None
+    return load_config(plan.config).timing

@@ -3,7 +3,8 @@
 :func:`run_bench` runs the sweep of a config's ``bench`` section and returns one
 :class:`BenchRun` per query; :func:`write_bench_outputs` writes ``results.csv`` (one row per run),
 ``summary.json`` (per planner and scene: success rate, median and 90th-percentile planning time,
-trajectory duration, grasp quality, physics success), PNG plots (success rate, planning-time
+trajectory duration, grasp quality, the physics verdict's nominal and robust hold rates, each hold
+test's rate and, with a second engine, the engines' agreement), PNG plots (success rate, planning-time
 distribution, grasp quality) and one benchmark log per scene in OMPL's format
 (``ompl/<scene>_<robot>.log``), which OMPL's ``ompl_benchmark_statistics.py`` turns into an SQLite
 database for Planner Arena.
@@ -71,6 +72,14 @@ class BenchRun:
         tree_size, collision_checks, grasp_hypotheses, grasps_evaluated, iterations: planner statistics.
         physics: "held", "failed" or "" (not validated).
         physics_reason: the verdict's reason ("" when not validated).
+        lift_hold, gravity_6dir, shake, transport: each hold test's outcome: "held", "failed",
+            "not_run" or "" (not validated, or an earlier rule failed).
+        worst_slip_m, worst_rotation_deg: the largest slip [m] and rotation [deg] in the hand over
+            the hold tests run (nan when none ran).
+        push_m: the object's displacement before the hand closed [m] (nan when not validated).
+        penetration_m: the deepest penetration found [m] (nan when not validated).
+        robust_hold_rate: share of the perturbed trials held (nan without trials).
+        compare_physics: the second engine's verdict, "held", "failed" or "" (none).
         message: the reason for an unsolved status.
     """
 
@@ -92,6 +101,16 @@ class BenchRun:
     iterations: int
     physics: str
     physics_reason: str
+    lift_hold: str
+    gravity_6dir: str
+    shake: str
+    transport: str
+    worst_slip_m: float
+    worst_rotation_deg: float
+    push_m: float
+    penetration_m: float
+    robust_hold_rate: float
+    compare_physics: str
     message: str
 
 
@@ -149,10 +168,14 @@ def run_case(case: BenchCase) -> BenchRun:
     prepared = _prepared(case)
     result = run_planner(prepared, case.planner, seed=case.seed)
     nan = float("nan")
-    physics, reason = "", ""
-    if result.solved and _worker_config.bench.validate_physics:
-        verdict = validate_plan(prepared.scene, result)
-        physics, reason = ("held" if verdict.success else "failed"), verdict.reason
+    config = _worker_config
+    verdict = compared = None
+    if result.solved and config.bench.validate_physics:
+        physics = config.physics
+        verdict = validate_plan(prepared.scene, result, engine=physics.engine, trials=physics.trials,
+                                timing=config.timing)
+        if physics.compare_engine is not None:
+            compared = validate_plan(prepared.scene, result, engine=physics.compare_engine, timing=config.timing)
     grasp, stats = result.grasp, result.stats
     path = result.path
     return BenchRun(
@@ -162,8 +185,31 @@ def run_case(case: BenchCase) -> BenchRun:
         trajectory_s=result.trajectory.duration if result.trajectory is not None else nan,
         epsilon=grasp.epsilon if grasp is not None else nan, score=grasp.score if grasp is not None else nan,
         tree_size=stats.tree_size, collision_checks=stats.collision_checks, grasp_hypotheses=stats.grasp_hypotheses,
-        grasps_evaluated=stats.grasps_evaluated, iterations=stats.iterations, physics=physics,
-        physics_reason=reason, message=result.message)
+        grasps_evaluated=stats.grasps_evaluated, iterations=stats.iterations, **physics_columns(verdict, compared),
+        message=result.message)
+
+
+def _outcome(verdict) -> str:
+    return "" if verdict is None else ("held" if verdict.success else "failed")
+
+
+def physics_columns(verdict, compared=None) -> dict:
+    """The physics fields of a BenchRun from a verdict (None: not validated) and the second
+    engine's verdict (None: no second engine)."""
+    from graspplan.sim import HOLD_TESTS
+
+    nan = float("nan")
+    tests = {name: "" for name in HOLD_TESTS}
+    if verdict is not None:
+        tests.update({t.name: "held" if t.held else ("not_run" if not t.ran else "failed") for t in verdict.tests})
+    rate = None if verdict is None else verdict.robust_hold_rate
+    return dict(
+        physics=_outcome(verdict), physics_reason="" if verdict is None else verdict.reason, **tests,
+        worst_slip_m=nan if verdict is None else verdict.worst_slip_m,
+        worst_rotation_deg=nan if verdict is None else verdict.worst_rotation_deg,
+        push_m=nan if verdict is None else verdict.push_m,
+        penetration_m=nan if verdict is None else verdict.penetration_m,
+        robust_hold_rate=nan if rate is None else rate, compare_physics=_outcome(compared))
 
 
 @dataclass(frozen=True)
@@ -216,10 +262,21 @@ def _median(values: list[float]) -> float | None:
     return float(np.median(values)) if values else None
 
 
+def _mean(values: list[float]) -> float | None:
+    return float(np.mean(values)) if values else None
+
+
+def _rate(values: list[bool]) -> float | None:
+    return sum(values) / len(values) if values else None
+
+
 def summarize(runs: tuple[BenchRun, ...]) -> dict:
     """Per planner, per "scene/robot": runs, success_rate, median_s, p90_s (planning time over all
     runs, unsolved ones at their time), median trajectory duration, path length and epsilon over
-    solved runs, physics_success_rate over validated runs (None if none)."""
+    solved runs; over validated runs (None if none): physics_success_rate (the nominal verdict's
+    hold rate), robust_hold_rate (the mean of the runs' robust hold rates, over runs with perturbed
+    trials), test_hold_rates (each hold test's share held among the runs that reached it) and
+    engine_agreement (share of runs where the second engine gave the same verdict)."""
     summary: dict = {}
     for run in runs:
         summary.setdefault(run.planner, {}).setdefault(f"{run.scene}/{run.robot}", []).append(run)
@@ -238,8 +295,12 @@ def summarize(runs: tuple[BenchRun, ...]) -> dict:
                 "trajectory_s": _median([r.trajectory_s for r in solved]),
                 "path_length": _median([r.path_length for r in solved]),
                 "quality": _median([r.epsilon for r in solved]),
-                "physics_success_rate": (sum(r.physics == "held" for r in validated) / len(validated)
-                                         if validated else None),
+                "physics_success_rate": _rate([r.physics == "held" for r in validated]),
+                "robust_hold_rate": _mean([r.robust_hold_rate for r in validated
+                                                     if np.isfinite(r.robust_hold_rate)]),
+                "test_hold_rates": {name: _rate([getattr(r, name) == "held" for r in validated if getattr(r, name)])
+                                    for name in ("lift_hold", "gravity_6dir", "shake", "transport")},
+                "engine_agreement": _rate([r.compare_physics == r.physics for r in validated if r.compare_physics]),
             }
     return out
 

@@ -32,10 +32,12 @@ from graspplan.planning.baseline import BaselineParams
 from graspplan.planning.cartesian import StepLimits
 from graspplan.planning.grasp_rrt import GraspRRTParams
 from graspplan.schema import StrictModel, read_yaml, validation_error
+from graspplan.sim.engines import DEFAULT_ENGINE, ENGINES
 
 SCENES_DIR = Path(__file__).resolve().parents[2] / "envs" / "scenes"
 PLANNERS = ("grasp_rrt", "ranked_rrtconnect")
 PlannerName = Literal["grasp_rrt", "ranked_rrtconnect"]
+EngineName = Literal[tuple(ENGINES)]
 # Set from the config's top level (lift_height) or fixed (lift straight up), not per planner.
 _PLANNER_OWNED = ("lift_height", "lift_direction")
 
@@ -163,6 +165,28 @@ class OutputsConfig(StrictModel):
     validate_physics: bool = Field(default=False, alias="validate")
 
 
+class PhysicsConfig(StrictModel):
+    """The physics verdict of ``graspplan run`` and ``graspplan bench`` (:mod:`graspplan.sim.validate`).
+
+    Attributes:
+        engine: the engine that judges: "pybullet" or "mujoco".
+        compare_engine: a second engine that judges every plan of a bench too; the summary reports
+            how often the two verdicts agree. None: no second judge.
+        trials: runs per plan: the nominal one and trials - 1 with the object perturbed (the
+            robust hold rate).
+    """
+
+    engine: EngineName = DEFAULT_ENGINE  # type: ignore[valid-type]
+    compare_engine: EngineName | None = None  # type: ignore[valid-type]
+    trials: int = Field(default=1, ge=1)
+
+    @model_validator(mode="after")
+    def _two_engines(self):
+        if self.compare_engine == self.engine:
+            raise ValueError(f"compare_engine must differ from engine ({self.engine!r}) to be a second judge")
+        return self
+
+
 class BenchScene(StrictModel):
     """One scene of a sweep: a scene file (or shipped scene name), a robot overriding its own and
     a hand pre-shape overriding ``planner.preshape`` (hands differ in their pre-shapes)."""
@@ -215,6 +239,7 @@ class ExperimentConfig(StrictModel):
         seed: seed of ``graspplan run``.
         time_limit: planning time budget [s].
         outputs: what ``graspplan run`` writes.
+        physics: the physics verdict (engine, second engine, trials).
         bench: the sweep of ``graspplan bench``.
     """
 
@@ -228,6 +253,7 @@ class ExperimentConfig(StrictModel):
     seed: int = Field(default=0, ge=0)
     time_limit: PositiveFloat = 5.0
     outputs: OutputsConfig = Field(default_factory=OutputsConfig)
+    physics: PhysicsConfig = Field(default_factory=PhysicsConfig)
     bench: BenchConfig = Field(default_factory=BenchConfig)
 
     _source: Path | None = PrivateAttr(default=None)
@@ -364,5 +390,5 @@ def load_config(path: str | os.PathLike) -> ExperimentConfig:
     return config
 
 
-__all__ = ["PLANNERS", "BenchConfig", "ExperimentConfig", "OutputsConfig", "PlannerConfig", "TimingConfig",
+__all__ = ["PLANNERS", "BenchConfig", "ExperimentConfig", "OutputsConfig", "PhysicsConfig", "PlannerConfig", "TimingConfig",
            "available_scenes", "deep_merge", "load_config", "scene_path", "section_model"]

@@ -109,10 +109,11 @@ def grasp_contacts(scene, result: PlanResult):
     return closing.contacts
 
 
-def write_replay(scene, result: PlanResult, path: str | os.PathLike) -> Path:
+def write_replay(scene, result: PlanResult, path: str | os.PathLike, physics=None) -> Path:
     """replay.html of a solved plan: robot, objects, the object carried from the grasp on, contacts
-    with friction cones (half-angle atan(mu))."""
-    from graspplan.viz import GraspReplay, grasp_time, robot_replay_scene, write_replay_html
+    with friction cones (half-angle atan(mu)); with a physics verdict, its phases and the start of
+    each hold test marked on the page's timeline (the tests follow the plan's end)."""
+    from graspplan.viz import GraspReplay, ReplayMarker, grasp_time, robot_replay_scene, write_replay_html
 
     if result.trajectory is None:
         raise InputError(f"plan status {result.status.value}: there is no timed trajectory to replay",
@@ -122,18 +123,38 @@ def write_replay(scene, result: PlanResult, path: str | os.PathLike) -> Path:
     if result.grasp is not None:
         grasp = GraspReplay.from_hand_contacts(scene.target.name, grasp_time(trajectory),
                                                grasp_contacts(scene, result), scene.target.friction)
-    replay = robot_replay_scene(scene.robot, trajectory, (scene.target, *scene.obstacles), grasp)
+    markers = ()
+    if physics is not None:
+        outcome = {t.name: "held" if t.held else ("not run" if not t.ran else "failed") for t in physics.tests}
+        markers = tuple(ReplayMarker(t, f"{name} ({outcome[name]})" if name in outcome else name)
+                        for name, t in physics.plan_moments(trajectory))
+    replay = robot_replay_scene(scene.robot, trajectory, (scene.target, *scene.obstacles), grasp, markers=markers)
     return write_replay_html(replay, path)
 
 
-def validate_plan(scene, result: PlanResult):
-    """The physics verdict (graspplan.sim.PhysicsVerdict) of a solved plan's timed trajectory."""
-    from graspplan.sim import validate_grasp
+def validate_plan(scene, result: PlanResult, *, engine: str = "pybullet", trials: int = 1, timing=None,
+                  source=None):
+    """The physics verdict (graspplan.sim.PhysicsVerdict) of a solved plan's timed trajectory.
+
+    Args:
+        scene: the plan's scene.
+        result: a solved plan.
+        engine: "pybullet" or "mujoco".
+        trials: runs, the nominal one and trials - 1 perturbed, drawn from the plan's seed.
+        timing: the plan's :class:`~graspplan.experiment.config.TimingConfig`: the transport test
+            moves at its velocity and acceleration scales (None: the robot's full limits).
+        source: the plan's file, named by errors in the plan.
+    """
+    from graspplan.sim import ValidationParams, validate_grasp
 
     if result.trajectory is None:
         raise InputError(f"plan status {result.status.value}: there is no timed trajectory to validate",
                          field="trajectory")
-    return validate_grasp(scene, result.trajectory)
+    scales = {} if timing is None else {"velocity_scale": timing.velocity_scale,
+                                        "acceleration_scale": timing.acceleration_scale}
+    params = ValidationParams(engine=engine, **scales)
+    return validate_grasp(scene, result.trajectory, params=params, trials=trials,
+                          seed=0 if result.seed is None else result.seed, source=source)
 
 
 def load_plan_scene(plan: PlanFile):

@@ -186,11 +186,12 @@ class ValidationParams:
 
 # -- rule 1 -------------------------------------------------------------------------------------------
 
-def check_plan(scene, trajectory) -> None:
-    """Rule 1: InputError (field ``trajectory.q[i]``) when the trajectory does not belong to the
-    scene's robot and start, leaves the joint limits or breaks the hand's coupling."""
+def check_plan(scene, trajectory, source=None) -> None:
+    """Rule 1: InputError (naming ``source``, the plan's file, and the field ``trajectory.q[i]``)
+    when the trajectory does not belong to the scene's robot and start, leaves the joint limits or
+    breaks the hand's coupling."""
     robot = scene.robot
-    source = "validate_grasp"
+    source = source or "validate_grasp"
     if trajectory.dof != robot.n_dof:
         raise InputError(f"has {trajectory.dof} joints, robot '{robot.name}' has {robot.n_dof}", source=source,
                          field="trajectory.q")
@@ -390,7 +391,7 @@ def _lift_hold(world, state: HeldState, tracker: InHandTracker, params: Validati
 # -- the verdict --------------------------------------------------------------------------------------
 
 def validate_grasp(scene, trajectory, *, params: ValidationParams = ValidationParams(), squeeze_effort=None,
-                   trials: int = 1, seed: int = 0) -> PhysicsVerdict:
+                   trials: int = 1, seed: int = 0, source=None) -> PhysicsVerdict:
     """Run a timed grasp plan in physics and judge whether the grasp holds (the module's rules).
 
     Args:
@@ -404,6 +405,7 @@ def validate_grasp(scene, trajectory, *, params: ValidationParams = ValidationPa
             those limits.
         trials: N >= 1 runs, the nominal one and N - 1 perturbed (rule 12).
         seed: seeds the perturbations.
+        source: where the trajectory came from (e.g. its plan.json), for rule 1's messages.
 
     Returns:
         The nominal run's verdict with the perturbed trials; the same inputs always give the same
@@ -414,7 +416,7 @@ def validate_grasp(scene, trajectory, *, params: ValidationParams = ValidationPa
     """
     if isinstance(trials, bool) or not isinstance(trials, (int, np.integer)) or trials < 1:
         raise InputError(f"expected an integer >= 1, got {trials!r}", source="validate_grasp", field="trials")
-    check_plan(scene, trajectory)
+    check_plan(scene, trajectory, source)
     robot = scene.robot
     schedule = build_schedule(robot, trajectory, dt=params.world.time_step_s, settle_s=params.settle_s,
                               grip_dwell_s=params.grip_dwell_s, overshoot_fraction=params.overshoot_fraction,

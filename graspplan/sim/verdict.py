@@ -162,6 +162,28 @@ class PhysicsVerdict:
         """Largest rotation in the hand over the hold tests run [deg] (nan when none ran)."""
         return max((t.worst_rotation_deg for t in self.tests if t.ran), default=math.nan)
 
+    def plan_moments(self, trajectory) -> tuple[tuple[str, float], ...]:
+        """:attr:`moments` on the clock of the plan's ``trajectory`` [s] (its replay): the settle
+        phase and the grip dwell, which the plan does not have, take no time there; the hold tests
+        follow the trajectory's end one after the other, as on the verdict's clock."""
+        moments = dict(self.moments)
+        t_settle = moments.get("trajectory", 0.0)
+        t_closed = float(trajectory.t[trajectory.segment("close").end])
+        dwell = moments.get("grasp", t_settle + t_closed) - (t_settle + t_closed)
+        first_test = min((t.t_start_s for t in self.tests), default=math.inf)
+        out = []
+        for name, t in self.moments:
+            if name == "settle":
+                continue
+            if t >= first_test:
+                t_plan = trajectory.duration + t - first_test
+            elif t <= t_settle + t_closed:
+                t_plan = max(t - t_settle, 0.0)
+            else:  # the dwell collapses onto the end of "close"
+                t_plan = max(t - t_settle - dwell, t_closed)
+            out.append((name, t_plan))
+        return tuple(out)
+
     def to_dict(self) -> dict:
         """Plain JSON-ready values (for plan.json and bench tables)."""
         data = {f.name: getattr(self, f.name) for f in fields(self)}

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+from html import escape as html_escape
 import logging
 import os
 from collections.abc import Iterator
@@ -216,6 +217,20 @@ class Camera:
             raise InputError("camera position and target coincide", source="replay", field="camera")
 
 
+@dataclass(frozen=True)
+class ReplayMarker:
+    """A named moment of the replay (e.g. where a physics test starts): time t_s [s], label."""
+
+    t_s: float
+    label: str
+
+    def __post_init__(self):
+        if not (np.isfinite(self.t_s) and self.t_s >= 0.0):
+            raise InputError(f"marker time must be >= 0 s, got {self.t_s}", source="replay", field="markers.t_s")
+        if not self.label:
+            raise InputError("a marker needs a label", source="replay", field="markers.label")
+
+
 @dataclass(frozen=True, eq=False)
 class ReplayScene:
     """Bodies moving over time, to be written as an animated meshcat page.
@@ -224,11 +239,14 @@ class ReplayScene:
         bodies: the bodies, names unique.
         fps: animation frame rate [1/s]; tracks are resampled on this grid.
         camera: the initial view; None frames all bodies (see :func:`default_camera`).
+        markers: named moments, listed on the page; the one the animation has reached is shown
+            in bold. The animation runs at least up to the last one.
     """
 
     bodies: tuple[ReplayBody, ...]
     fps: float = 30.0
     camera: Camera | None = None
+    markers: tuple[ReplayMarker, ...] = ()
 
     def __post_init__(self):
         object.__setattr__(self, "bodies", tuple(self.bodies))
@@ -243,8 +261,9 @@ class ReplayScene:
 
     @property
     def duration(self) -> float:
-        """Time [s] of the last track sample or visibility change."""
-        return max(max(b.track.t[-1], b.visible_from) for b in self.bodies)
+        """Time [s] of the last track sample, visibility change or marker."""
+        return max(max(max(b.track.t[-1], b.visible_from) for b in self.bodies),
+                   max((m.t_s for m in self.markers), default=0.0))
 
     def frame_times(self) -> np.ndarray:
         """(m,) animation sample times [s], see :func:`frame_times`."""
@@ -349,7 +368,7 @@ def replay_html(scene: ReplayScene) -> str:
             node.set_transform(body.track.sample([0.0])[0])
         if scene.is_animated:
             vis.set_animation(_animation(scene, meshcat.animation), play=True, repetitions=1)
-        html = _with_camera(vis.static_html(), camera)
+        html = _with_markers(_with_camera(vis.static_html(), camera), scene.markers)
     log.debug("replay page: %d bodies, %.2f s, %d bytes", len(scene.bodies), scene.duration, len(html))
     return html
 
@@ -384,6 +403,24 @@ def _with_camera(html: str, camera: Camera) -> str:
     script = (f"<script>viewer.camera.position.set({px!r}, {pz!r}, {-py!r}); "
               f"viewer.controls.target.set({tx!r}, {tz!r}, {-ty!r}); viewer.set_dirty();</script>")
     return html.replace(marker, script + marker, 1)
+
+
+def _with_markers(html: str, markers: tuple[ReplayMarker, ...]) -> str:
+    """The page with the markers listed in a corner; a script polls the animation's clock
+    (``viewer.animator.time`` [s]) and shows the marker reached in bold."""
+    if not markers:
+        return html
+    marker = '<script id="embedded-json"></script>'
+    items = "".join(f'<li data-t="{m.t_s!r}">{m.t_s:.2f} s {html_escape(m.label)}</li>' for m in markers)
+    block = (
+        '<div id="graspplan-markers" style="position:fixed;left:8px;bottom:8px;z-index:10;padding:4px 8px;'
+        'background:rgba(255,255,255,0.85);font:12px sans-serif"><ul style="margin:0;padding-left:16px">'
+        f"{items}</ul></div><script>setInterval(function () {{"
+        "var t = viewer.animator.time, items = document.querySelectorAll('#graspplan-markers li'), now = -1;"
+        "items.forEach(function (li, i) {{ if (parseFloat(li.dataset.t) <= t + 1e-9) now = i; }});"
+        "items.forEach(function (li, i) {{ li.style.fontWeight = i === now ? 'bold' : 'normal'; }});"
+        "}}, 100);</script>")
+    return html.replace(marker, block + marker, 1)
 
 
 def _animation(scene: ReplayScene, meshcat_animation):

@@ -14,6 +14,7 @@ from graspplan.viz.replay import (
     Camera,
     PoseTrack,
     ReplayBody,
+    ReplayMarker,
     ReplayScene,
     ReplayVisual,
     body_name,
@@ -71,7 +72,7 @@ def grasp_time(trajectory, label: str = "close") -> float:
 
 def robot_replay_scene(robot, trajectory, objects: Sequence = (), grasp: GraspReplay | None = None, *,
                        fps: float = 30.0, camera: Camera | None = None, target_rgba=TARGET_RGBA,
-                       obstacle_rgba=OBSTACLE_RGBA) -> ReplayScene:
+                       obstacle_rgba=OBSTACLE_RGBA, markers: Sequence[ReplayMarker] = ()) -> ReplayScene:
     """The replay of a plan.
 
     Args:
@@ -83,6 +84,7 @@ def robot_replay_scene(robot, trajectory, objects: Sequence = (), grasp: GraspRe
         fps: animation frame rate [1/s]; the robot is sampled at these times.
         camera: the initial view, None to frame the robot's motion and the grasped object.
         target_rgba, obstacle_rgba: colours of the grasped object and of the other objects.
+        markers: named moments to list on the page (e.g. the physics verdict's tests).
     """
     if trajectory.q.shape[1] != robot.n_dof:
         raise InputError(f"trajectory has {trajectory.q.shape[1]} joints, robot {robot.name!r} has {robot.n_dof}",
@@ -124,7 +126,7 @@ def robot_replay_scene(robot, trajectory, objects: Sequence = (), grasp: GraspRe
         framed = bodies[:n_robot_bodies] + [b for b in bodies[n_robot_bodies:] if grasp is not None
                                             and b.name == body_name(grasp.object_name)]
         camera = default_camera(ReplayScene(tuple(framed), fps=fps))
-    return ReplayScene(tuple(bodies), fps=fps, camera=camera)
+    return ReplayScene(tuple(bodies), fps=fps, camera=camera, markers=tuple(markers))
 
 
 def _link_bodies(robot, times: np.ndarray, Ts_world_link: np.ndarray):

@@ -20,6 +20,7 @@ from graspplan.experiment.bench import (
     BenchOutcome,
     BenchRun,
     bench_cases,
+    physics_columns,
     run_bench,
     summarize,
     write_bench_outputs,
@@ -29,13 +30,15 @@ from graspplan.experiment.config import ExperimentConfig
 NAN = float("nan")
 
 
-def run(planner, seed, time_s, solved, epsilon=NAN, physics=""):
+def run(planner, seed, time_s, solved, epsilon=NAN, physics="", **columns):
+    physics_fields = {**physics_columns(None), "physics": physics, "physics_reason": "held" if physics == "held" else "",
+                      **columns}
     return BenchRun(planner=planner, scene="box_on_table", robot="panda_barrett", seed=seed,
                     status="solved" if solved else "timeout", solved=solved, planning_time_s=time_s,
                     path_length=1.5 if solved else NAN, trajectory_s=3.0 if solved else NAN,
                     epsilon=epsilon, score=0.5 if solved else NAN, tree_size=10 + seed, collision_checks=100,
-                    grasp_hypotheses=3, grasps_evaluated=2, iterations=20, physics=physics,
-                    physics_reason="held" if physics == "held" else "", message="" if solved else "no grasp")
+                    grasp_hypotheses=3, grasps_evaluated=2, iterations=20, **physics_fields,
+                    message="" if solved else "no grasp")
 
 
 RUNS = (
@@ -58,7 +61,25 @@ def test_summary_worked_example():
     assert grrt["physics_success_rate"] == pytest.approx(0.5)
     ranked = summary["ranked_rrtconnect"]["box_on_table/panda_barrett"]
     assert ranked["success_rate"] == 1.0 and ranked["physics_success_rate"] is None
+    assert ranked["robust_hold_rate"] is None and ranked["engine_agreement"] is None
     assert ranked["median_s"] == pytest.approx(0.5)
+
+
+def test_physics_summary_worked_example():
+    runs = (
+        run("grasp_rrt", 0, 0.1, True, physics="held", lift_hold="held", gravity_6dir="held", shake="failed",
+            transport="not_run", robust_hold_rate=0.75, compare_physics="held"),
+        run("grasp_rrt", 1, 0.1, True, physics="failed", lift_hold="held", gravity_6dir="failed", shake="held",
+            transport="held", robust_hold_rate=0.25, compare_physics="held"),
+        run("grasp_rrt", 2, 0.1, True, physics="failed", robust_hold_rate=0.0, compare_physics="failed"),
+        run("grasp_rrt", 3, 0.1, False),
+    )
+    s = summarize(runs)["grasp_rrt"]["box_on_table/panda_barrett"]
+    assert s["physics_success_rate"] == pytest.approx(1 / 3)
+    assert s["robust_hold_rate"] == pytest.approx((0.75 + 0.25 + 0.0) / 3)
+    # each test over the runs that reached it (run 2 failed before any hold test)
+    assert s["test_hold_rates"] == {"lift_hold": 1.0, "gravity_6dir": 0.5, "shake": 0.5, "transport": 0.5}
+    assert s["engine_agreement"] == pytest.approx(2 / 3)  # run 1: held in one engine, failed in the other
 
 
 @pytest.fixture(scope="module")

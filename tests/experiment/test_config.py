@@ -113,6 +113,11 @@ def test_an_error_names_the_file_that_set_the_bad_key(tmp_path):
     ("scene: nowhere\n", "scene", "shipped scenes: " + ", ".join(available_scenes())),
     ("scene: missing/scene.yaml\n", "scene", "not found"),
     ("robot: panda_barrett\n", "scene", "required key is missing"),
+    ("scene: shelf\nphysics: {trials: 0}\n", "physics.trials", "greater than or equal to 1"),
+    ("scene: shelf\nphysics: {engine: bullet}\n", "physics.engine", "'pybullet' or 'mujoco'"),
+    ("scene: shelf\nphysics: {engine: mujoco, compare_engine: mujoco}\n", "physics",
+     "compare_engine must differ from engine"),
+    ("scene: shelf\nphysics: {trails: 3}\n", "physics.trails", "unknown key"),
 ])
 def test_bad_values_name_the_key_and_what_was_expected(tmp_path, text, field, expected):
     path = write(tmp_path / "c.yaml", text)
@@ -128,6 +133,13 @@ def test_files_that_are_not_configs(tmp_path, text, expected):
     path = write(tmp_path / "c.yaml", text)
     with pytest.raises(ConfigError, match=expected.replace("[", r"\[")):
         load_config(path)
+
+
+def test_physics_section_defaults_and_values():
+    assert ExperimentConfig(scene="shelf").physics.model_dump() == {"engine": "pybullet", "compare_engine": None,
+                                                                   "trials": 1}
+    physics = ExperimentConfig(scene="shelf", physics={"compare_engine": "mujoco", "trials": 5}).physics
+    assert (physics.engine, physics.compare_engine, physics.trials) == ("pybullet", "mujoco", 5)
 
 
 def test_bench_seeds_count_or_list():

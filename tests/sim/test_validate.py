@@ -203,3 +203,16 @@ def test_bad_params_name_the_field():
         InHandLimits(0.0, 10.0)
     with pytest.raises(InputError, match="WorldParams: time_step_s"):
         WorldParams(time_step_s=0.0)
+
+
+def test_moments_on_the_plans_clock(held, side_grasp):
+    """Settle and dwell take no time on the plan's clock; the hold tests follow its end."""
+    close = side_grasp.segment("close")
+    moments = dict(held.plan_moments(side_grasp))
+    assert moments["trajectory"] == 0.0
+    assert moments["close"] == pytest.approx(side_grasp.t[close.start], abs=1.0 / 240.0)
+    assert moments["grasp"] == pytest.approx(side_grasp.t[close.end], abs=1.0 / 240.0)
+    t = side_grasp.duration
+    for test in held.tests:
+        assert moments[test.name] == pytest.approx(t)
+        t += test.simulated_s

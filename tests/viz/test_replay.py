@@ -245,3 +245,20 @@ def test_writing_prints_nothing(tmp_path, capfd):
 
 def test_a_still_scene_has_no_animation():
     assert not [c for c in commands(replay_html(ReplayScene((body("a"),)))) if c["type"] == "set_animation"]
+
+
+def test_markers_are_listed_on_the_page_and_the_animation_runs_up_to_the_last(demo_scene):
+    import dataclasses
+
+    from graspplan.viz import ReplayMarker
+
+    end = demo_scene.duration
+    scene = dataclasses.replace(demo_scene, markers=(ReplayMarker(0.5, "close"), ReplayMarker(end + 2.0, "x <y>")))
+    assert scene.duration == end + 2.0 and scene.frame_times()[-1] == end + 2.0
+    html = replay_html(scene)
+    assert '<li data-t="0.5">0.50 s close</li>' in html
+    assert f'<li data-t="{end + 2.0!r}">{end + 2.0:.2f} s x &lt;y&gt;</li>' in html  # labels are escaped
+    assert "viewer.animator.time" in html
+    assert "graspplan-markers" not in replay_html(demo_scene)
+    with pytest.raises(InputError, match="markers.t_s"):
+        ReplayMarker(-1.0, "before")
