@@ -72,6 +72,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import math
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -93,6 +94,8 @@ from graspplan.sim.verdict import (
     GRAVITY_6DIR,
     HELD,
     LIFT_HOLD,
+    SHAKE,
+    TRANSPORT,
     HoldTest,
     PhysicsVerdict,
     Trial,
@@ -277,8 +280,18 @@ def _finger_contact(penetration, fingers: frozenset[str]) -> bool:
     return on_finger and (b == "target" or a == "target" or (a.startswith("robot:") and b.startswith("robot:")))
 
 
-def _run(setup: _RunSetup, target, *, full: bool) -> PhysicsVerdict:
-    """One run of the protocol (rules 2-11) with ``target`` as the object."""
+def _run(setup: _RunSetup, target, *, full: bool, wall: dict[str, float] | None = None) -> PhysicsVerdict:
+    """One run of the protocol (rules 2-11) with ``target`` as the object; ``wall`` (if given)
+    receives the wall-clock seconds of the run up to the lift ("plan") and of each hold test."""
+    wall = {} if wall is None else wall
+    clock = time.perf_counter()
+
+    def lap(name: str) -> None:
+        nonlocal clock
+        now = time.perf_counter()
+        wall[name] = now - clock
+        clock = now
+
     scene, schedule, params = setup.scene, setup.schedule, setup.params
     robot = scene.robot
     fingers = frozenset(f"robot:{link}" for finger in robot.hand.fingers for link in finger.link_names)
@@ -337,22 +350,27 @@ def _run(setup: _RunSetup, target, *, full: bool) -> PhysicsVerdict:
         state = HeldState(world.save_state(), t_lifted, setup.trajectory.q[-1], squeeze.targets(schedule.u_hand[-1]),
                           setup.effort, p_obj_com, float(target.mass))
         in_hand_after_lift = lift_tracker.within()
+        lap("plan")
         tests = [_lift_hold(world, state, lift_tracker, params)]  # rule 7
+        lap(LIFT_HOLD)
         contacts = world.hand_object_contacts()
         contacts = (contacts[0], len(contacts[1]))
         if in_hand_after_lift:
             tests.append(gravity_6dir(world, state, g_mps2=params.world.gravity_mps2, duration_s=params.gravity_s,
                                       limits=params.disturbed_limits))  # rule 8
+            lap(GRAVITY_6DIR)
             if full:
                 tests.append(shake(world, state, robot, amplitude_m=params.shake_amplitude_m,
                                    frequency_hz=params.shake_frequency_hz, duration_s=params.shake_s,
                                    limits=params.disturbed_limits))  # rule 10
+                lap(SHAKE)
                 velocity = np.asarray(robot.velocity_limits, dtype=float) * params.velocity_scale
                 acceleration = np.asarray(robot.acceleration_limits, dtype=float) * params.acceleration_scale
                 tests.append(transport(world, state, robot, directions_world=(-setup.approach_world, UP),
                                        distance_m=params.transport_distance_m, velocity_limits=velocity,
                                        acceleration_limits=acceleration, settle_s=params.transport_settle_s,
                                        limits=params.disturbed_limits))  # rule 11
+                lap(TRANSPORT)
         else:
             why = f"not run: the object was not held through the lift ({lift_tracker.describe()})"
             tests.append(HoldTest(GRAVITY_6DIR, False, False, why, t_lifted, 0.0, 0.0, 0.0, 6, 0))
@@ -390,6 +408,26 @@ def _lift_hold(world, state: HeldState, tracker: InHandTracker, params: Validati
 
 # -- the verdict --------------------------------------------------------------------------------------
 
+def _setup(scene, trajectory, params: ValidationParams, squeeze_effort, source) -> _RunSetup:
+    check_plan(scene, trajectory, source)
+    robot = scene.robot
+    schedule = build_schedule(robot, trajectory, dt=params.world.time_step_s, settle_s=params.settle_s,
+                              grip_dwell_s=params.grip_dwell_s, overshoot_fraction=params.overshoot_fraction,
+                              squeeze_start_fraction=params.squeeze_start_fraction)
+    q_grasp = trajectory.q[trajectory.segment("close").end]
+    return _RunSetup(scene, trajectory, schedule, params, squeeze_efforts(robot, params, squeeze_effort),
+                     robot.tool_pose(q_grasp)[:3, 2])
+
+
+def profile_grasp(scene, trajectory, *, params: ValidationParams = ValidationParams()) -> tuple[PhysicsVerdict, dict]:
+    """The nominal verdict of :func:`validate_grasp` and the wall-clock seconds of its parts: the
+    run up to the lift ("plan", the engine's set-up included) and each hold test run (by name).
+    For benchmarks (experiments/bench_physics.py)."""
+    wall: dict[str, float] = {}
+    verdict = _run(_setup(scene, trajectory, params, None, None), scene.target, full=True, wall=wall)
+    return verdict, wall
+
+
 def validate_grasp(scene, trajectory, *, params: ValidationParams = ValidationParams(), squeeze_effort=None,
                    trials: int = 1, seed: int = 0, source=None) -> PhysicsVerdict:
     """Run a timed grasp plan in physics and judge whether the grasp holds (the module's rules).
@@ -416,14 +454,7 @@ def validate_grasp(scene, trajectory, *, params: ValidationParams = ValidationPa
     """
     if isinstance(trials, bool) or not isinstance(trials, (int, np.integer)) or trials < 1:
         raise InputError(f"expected an integer >= 1, got {trials!r}", source="validate_grasp", field="trials")
-    check_plan(scene, trajectory, source)
-    robot = scene.robot
-    schedule = build_schedule(robot, trajectory, dt=params.world.time_step_s, settle_s=params.settle_s,
-                              grip_dwell_s=params.grip_dwell_s, overshoot_fraction=params.overshoot_fraction,
-                              squeeze_start_fraction=params.squeeze_start_fraction)
-    q_grasp = trajectory.q[trajectory.segment("close").end]
-    setup = _RunSetup(scene, trajectory, schedule, params, squeeze_efforts(robot, params, squeeze_effort),
-                      robot.tool_pose(q_grasp)[:3, 2])
+    setup = _setup(scene, trajectory, params, squeeze_effort, source)
     verdict = _run(setup, scene.target, full=True)
     runs = []
     for perturbation, target in draw_trials(scene, trials - 1, np.random.default_rng(seed), params.perturbations):
