@@ -13,3 +13,5 @@ bench:
   seeds: 20
   workers: 2
   validate: true
+physics:
+  trials: 3        # per plan: the nominal verdict and two perturbed reruns (the robust hold rate)
