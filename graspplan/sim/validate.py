@@ -64,7 +64,8 @@ same rules judge in pybullet (the default) and in MuJoCo. The rules, in the orde
     2-9; shake and transport do not decide ``held`` and are not rerun).
 
 Hold tests 8, 10 and 11 run only when the object is still in the hand after the lift (rule 7 has
-not failed during the lift); an earlier failure (rules 2, 3, 5, 6) ends the run.
+not failed during the lift; otherwise they are reported as not run); an earlier failure (rules 2,
+3, 5, 6) ends the run.
 """
 
 from __future__ import annotations
@@ -305,7 +306,7 @@ def _run(setup: _RunSetup, target, *, full: bool, wall: dict[str, float] | None 
         found = world.penetrations(tol)  # rule 2
         if found:
             return _verdict(setup, _penetration_reason(found, "before anything moves", tol), penetration=found,
-                           moments=moments[:1])
+                            moments=moments[:1])
         push = (0.0, 0.0)
         squeeze = SqueezeOnContact(robot.hand, schedule.closes)
 
@@ -327,13 +328,13 @@ def _run(setup: _RunSetup, target, *, full: bool, wall: dict[str, float] | None 
                 push = (max(push[0], change[0]), max(push[1], change[1]))
             if step == schedule.close_step - 1 and (push[0] > params.max_push_m or push[1] > params.max_push_deg):
                 return _verdict(setup, f"pushed before closing: the object moved {push[0] * 1000:.1f} mm / "
-                               f"{push[1]:.1f} deg before the fingers closed (limits {params.max_push_m * 1000:.0f} mm "
-                               f"/ {params.max_push_deg:.0f} deg)", push=push, moments=moments[:3],
-                               simulated_s=(step + 1) * dt)
+                                f"{push[1]:.1f} deg before the fingers closed (limits {params.max_push_m * 1000:.0f} mm "
+                                f"/ {params.max_push_deg:.0f} deg)", push=push, moments=moments[:3],
+                                simulated_s=(step + 1) * dt)
         found = tuple(p for p in world.penetrations(tol) if not _finger_contact(p, fingers))  # rule 5
         if found:
             return _verdict(setup, _penetration_reason(found, "at the grasp moment", tol), penetration=found,
-                           push=push, moments=moments, simulated_s=(schedule.grasp_step + 1) * dt)
+                            push=push, moments=moments, simulated_s=(schedule.grasp_step + 1) * dt)
         T_world_palm_grasp = world.palm_pose()
         lift_tracker = InHandTracker(world, p_obj_com, params.lift_limits)
         for step in range(schedule.grasp_step + 1, schedule.n_steps):
@@ -345,8 +346,8 @@ def _run(setup: _RunSetup, target, *, full: bool, wall: dict[str, float] | None 
         lift = (float(world.object_pose()[2, 3] - T_world_obj_settled[2, 3]), palm_lift)
         if palm_lift < params.min_palm_lift_m:  # rule 6
             return _verdict(setup, f"no lift: the palm rose {palm_lift * 1000:.1f} mm (at least "
-                           f"{params.min_palm_lift_m * 1000:.0f} mm needed)", push=push, lift=lift, moments=moments,
-                           simulated_s=t_lifted)
+                            f"{params.min_palm_lift_m * 1000:.0f} mm needed)", push=push, lift=lift, moments=moments,
+                            simulated_s=t_lifted)
         state = HeldState(world.save_state(), t_lifted, setup.trajectory.q[-1], squeeze.targets(schedule.u_hand[-1]),
                           setup.effort, p_obj_com, float(target.mass))
         in_hand_after_lift = lift_tracker.within()
@@ -373,7 +374,9 @@ def _run(setup: _RunSetup, target, *, full: bool, wall: dict[str, float] | None 
                 lap(TRANSPORT)
         else:
             why = f"not run: the object was not held through the lift ({lift_tracker.describe()})"
-            tests.append(HoldTest(GRAVITY_6DIR, False, False, why, t_lifted, 0.0, 0.0, 0.0, 6, 0))
+            tests += [HoldTest(name=name, ran=False, held=False, reason=why, t_start_s=t_lifted, simulated_s=0.0,
+                               worst_slip_m=0.0, worst_rotation_deg=0.0, parts=0, parts_held=0)
+                      for name in ((GRAVITY_6DIR, SHAKE, TRANSPORT) if full else (GRAVITY_6DIR,))]
     clock, timed = t_lifted, []
     for test in tests:  # one after the other on the verdict's clock, each from the state after the lift
         timed.append(dataclasses.replace(test, t_start_s=clock))
@@ -402,8 +405,10 @@ def _lift_hold(world, state: HeldState, tracker: InHandTracker, params: Validati
         reason, held = "the hand no longer touches the object at the end of the hold", False
     else:
         reason = HELD
-    return HoldTest(LIFT_HOLD, True, held, reason, state.t_s, (tracker.steps - n_lift) * world.time_step_s,
-                    tracker.worst_slip_m, tracker.worst_rotation_deg, 1, int(held), () if held else (LIFT_HOLD,))
+    return HoldTest(name=LIFT_HOLD, ran=True, held=held, reason=reason, t_start_s=state.t_s,
+                    simulated_s=(tracker.steps - n_lift) * world.time_step_s, worst_slip_m=tracker.worst_slip_m,
+                    worst_rotation_deg=tracker.worst_rotation_deg, parts=1, parts_held=int(held),
+                    failed_parts=() if held else (LIFT_HOLD,))
 
 
 # -- the verdict --------------------------------------------------------------------------------------
