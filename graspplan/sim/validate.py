@@ -45,9 +45,10 @@ same rules judge in pybullet (the default) and in MuJoCo. The rules, in the orde
 8. **gravity_6dir** (the protocol of DexGraspNet and BODex): from the state after the lift, with
    gravity off and the arm holding still, a force m g through the object's centre of mass along
    each of -z, +z, +x, -x, +y, -y of the world in turn, ``gravity_s`` (1 s) each, each direction from
-   the same state; held when the object stays within ``disturbed_limits`` (2 cm, 15 deg; looser than
-   lift_hold because a load along the fingers' opening is the hardest a grasp meets, and these are
-   the limits of those benchmarks) of its in-hand pose at the test's start in every direction.
+   the same state; held when the object stays within ``disturbed_limits`` (2 cm, 15 deg: looser
+   than lift_hold, because these loads, as large as the weight, come from directions the grasp was
+   not planned against, and some settling in the hand before it holds is no failure) of its
+   in-hand pose at the test's start in every direction.
 9. **held** = rules 2-8 pass: lift_hold and gravity_6dir hold. shake and transport are reported
    beside it.
 10. **shake**: from the state after the lift, the palm moved +-``shake_amplitude_m`` (5 cm) along each

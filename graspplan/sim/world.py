@@ -135,7 +135,9 @@ class PhysicsWorld(abc.ABC):
 
     @abc.abstractmethod
     def save_state(self) -> object:
-        """An opaque snapshot of the whole simulation state (for repeated tests from one state)."""
+        """An opaque snapshot of the whole simulation state (for repeated tests from one state),
+        the last :meth:`command` and the gravity included: a restored world steps on exactly as
+        the saved one would have."""
 
     @abc.abstractmethod
     def restore_state(self, state: object) -> None:
@@ -157,7 +159,8 @@ class PhysicsWorld(abc.ABC):
     @abc.abstractmethod
     def hand_object_contacts(self) -> tuple[int, frozenset[str]]:
         """(number of contact points between hand links and the target, names of the touching
-        hand links)."""
+        hand links). The verdict's squeeze starts when a finger link shows up here, so a link
+        counts as touching when the engine has a contact for it (within its contact margin)."""
 
     @abc.abstractmethod
     def penetrations(self, tolerance_m: float) -> tuple[Penetration, ...]:

@@ -1,5 +1,5 @@
 # A 5 cm wide, 16 cm tall cylinder standing on a table in front of the Panda with the three-finger
-# hand (table top at z = 0): the power grasp of tests/sim/test_verdict.py wraps it.
+# hand (table top at z = 0): the power grasp of tests/sim/test_fooling.py wraps it.
 name: cylinder_on_table
 robot: panda_barrett
 target:
