@@ -40,7 +40,7 @@ def test_run_writes_the_plan_its_trajectory_and_a_replay_and_prints_nothing_else
     out, done = subprocess_run
     assert done.returncode == 0 and done.stderr == ""
     assert "grasp_rrt on box_on_table / panda_barrett, seed 1: solved" in done.stdout
-    assert "physics:" in done.stdout and "wrote" in done.stdout
+    assert "physics (pybullet): " in done.stdout and "wrote" in done.stdout
     plan = read_plan(out / "plan.json")
     assert plan.result.solved and plan.robot == "panda_barrett" and plan.scene == BOX_SCENE
     assert plan.config == BOX and plan.physics is not None
