@@ -170,8 +170,9 @@ class PhysicsConfig(StrictModel):
 
     Attributes:
         engine: the engine that judges: "pybullet" or "mujoco".
-        compare_engine: a second engine that judges every plan of a bench too; the summary reports
-            how often the two verdicts agree. None: no second judge.
+        compare_engine: a second engine that judges every plan of a bench too (its nominal
+            verdict); the summary reports how often the two nominal verdicts agree. None: no
+            second judge.
         trials: runs per plan: the nominal one and trials - 1 with the object perturbed (the
             robust hold rate).
     """
