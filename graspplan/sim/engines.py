@@ -31,6 +31,6 @@ def world_class(engine: str):
     try:
         module = importlib.import_module(module_name)
     except ModuleNotFoundError as exc:
-        raise InputError(f"engine {engine!r} cannot be loaded: module {exc.name!r} is not installed",
+        raise InputError(f"engine {engine!r} cannot be loaded: there is no module {exc.name!r}",
                          field="engine") from None
     return getattr(module, class_name)
