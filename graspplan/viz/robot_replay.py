@@ -18,6 +18,7 @@ from graspplan.viz.replay import (
     Camera,
     PoseTrack,
     ReplayBody,
+    ReplayMarker,
     ReplayScene,
     ReplayVisual,
     body_name,
@@ -81,7 +82,7 @@ def grasp_time(trajectory, label: str = "close") -> float:
 
 def robot_replay_scene(robot, trajectory, objects: Sequence = (), grasp: GraspReplay | None = None, *,
                        fps: float = 30.0, camera: Camera | None = None, target_rgba=TARGET_RGBA,
-                       obstacle_rgba=OBSTACLE_RGBA) -> ReplayScene:
+                       obstacle_rgba=OBSTACLE_RGBA, markers: Sequence[ReplayMarker] = ()) -> ReplayScene:
     """The replay of a plan.
 
     Args:
@@ -94,6 +95,7 @@ def robot_replay_scene(robot, trajectory, objects: Sequence = (), grasp: GraspRe
         camera: the initial view; None: the grasp seen from the side the hand approached
             (:func:`grasp_camera`), or without a grasp the robot's motion.
         target_rgba, obstacle_rgba: colours of the grasped object and of the other objects.
+        markers: named moments to list on the page (e.g. the physics verdict's tests).
     """
     if trajectory.q.shape[1] != robot.n_dof:
         raise InputError(f"trajectory has {trajectory.q.shape[1]} joints, robot {robot.name!r} has {robot.n_dof}",
@@ -130,7 +132,7 @@ def robot_replay_scene(robot, trajectory, objects: Sequence = (), grasp: GraspRe
             n_obj = grasp.n_world @ T_obj_world[:3, :3].T
             bodies.append(ReplayBody(CONTACTS_BODY, contact_visuals(p_obj, n_obj, grasp.mu), track,
                                      visible_from=grasp.t_grasp))
-    scene = ReplayScene(tuple(bodies), fps=fps, camera=camera)
+    scene = ReplayScene(tuple(bodies), fps=fps, camera=camera, markers=tuple(markers))
     if camera is not None:
         return scene
     if grasp is None:  # frame what moves (the robot), not the whole table and its walls
