@@ -68,10 +68,15 @@ SOLREF_STEPS = 2.0
 CONTACT_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
 # The motors are stiffer: a motor within its force bound holds its velocity as a rigid constraint
 # would (to 1%).
-MOTOR_SOLIMP = (0.99, 0.999, 0.001, 0.5, 2.0)
+MOTOR_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
 # Inertia of a motor's reference coordinate [kg m^2]: the largest motor force moves it by a
 # negligible amount in a step (and its velocity is set anew before every step).
 REFERENCE_INERTIA = 1e4
+# The constraint solver's tolerance (MuJoCo's default 1e-8): its measure weighs motions by their
+# inertia, so at the default it stops before it has settled the light finger links (a Barrett
+# distal link, 2e-5 kg m^2, then slips 10 mrad off its coupling in a step); at 1e-12 they stay within
+# 0.5 mrad.
+SOLVER_TOLERANCE = 1e-12
 # pybullet's default position gain of POSITION_CONTROL: the share of the position error a motor
 # aims to remove per step.
 POSITION_GAIN = 0.1
@@ -259,6 +264,7 @@ class _Writer:
         option = ET.SubElement(
             self.root, "option", timestep=_num(dt), gravity=_nums([0.0, 0.0, -params.gravity_mps2]),
             iterations=str(params.solver_iterations), integrator="implicitfast", cone="elliptic",
+            tolerance=_num(SOLVER_TOLERANCE),
         )
         ET.SubElement(option, "flag", warmstart="enable")
         self.asset = ET.SubElement(self.root, "asset")
@@ -365,6 +371,8 @@ def build_mjcf(robot, target, obstacles, params) -> MjcfScene:
         children.setdefault(joint.parent, []).append(joint)
 
     static_links = set()
+    hand_motors, gears = hand_transmission(robot)
+    followers = {gear.joints[0] for gear in gears}
 
     def add_link(parent: ET.Element, link: str, T_parent_link: np.ndarray, joint, fixed_to_world: bool) -> None:
         name = robot_body(link)
@@ -373,7 +381,11 @@ def build_mjcf(robot, target, obstacles, params) -> MjcfScene:
         if joint is not None and joint.kind != "fixed":
             j = ET.SubElement(body, "joint", name=joint.name, type="slide" if joint.kind == "prismatic" else "hinge",
                               axis=_nums(joint.axis))
-            if joint.kind != "continuous":
+            # A follower's limits are its leader's through the gear (the hand spec keeps coupled
+            # joints within their limits); a second, redundant pair of stiff constraints on the
+            # same motion makes the solver's problem ill-posed (the distal link jumps when a
+            # finger rests on its limit), so only leaders and uncoupled joints have limits.
+            if joint.kind != "continuous" and joint.name not in followers:
                 # limits as stiff as the motors: a motor holding a joint at its limit must not
                 # bounce against it
                 j.set("range", _nums([joint.lower, joint.upper]))
@@ -449,7 +461,6 @@ def build_mjcf(robot, target, obstacles, params) -> MjcfScene:
     arm_joints = [robot.joint_names[i] for i in robot.arm_indices]
     effort = np.asarray(robot.effort_limits, dtype=float)[np.asarray(robot.arm_indices)]
     arm_motors = tuple(Motor(arm_motor(j), (j,), (1.0,), float(e), POSITION_GAIN) for j, e in zip(arm_joints, effort))
-    hand_motors, gears = hand_transmission(robot)
     for motor in (*arm_motors, *hand_motors, *gears):
         writer.motor(motor)
     text = ET.tostring(writer.root, encoding="unicode")
