@@ -40,6 +40,7 @@
 from __future__ import annotations
 
 import logging
+import weakref
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -198,6 +199,19 @@ def urdf_link_dynamics(path: str | Path) -> dict[str, LinkDynamics]:
     return out
 
 
+def physical_inertia(inertia: np.ndarray, link: str) -> np.ndarray:
+    """The inertia tensor (3, 3) [kg m^2], with its largest principal moment lowered to the sum of
+    the other two where it exceeds it (no rigid body has such an inertia, and MuJoCo refuses it;
+    pybullet takes it as given). Logged, naming the link."""
+    moments, axes = np.linalg.eigh(inertia)
+    if moments[0] + moments[1] >= moments[2]:
+        return inertia
+    moments[2] = (moments[0] + moments[1]) * (1.0 - 1e-6)  # a hair below: MuJoCo's own check rounds too
+    log.warning("link %s: principal moments of inertia %s violate I1 + I2 >= I3; the largest is lowered to %.3g "
+                "kg m^2 for MuJoCo", link, np.array2string(np.linalg.eigvalsh(inertia), precision=3), moments[2])
+    return axes @ np.diag(moments) @ axes.T
+
+
 @dataclass(frozen=True, eq=False)
 class Shape:
     """One geom: kind "box" | "sphere" | "cylinder" | "capsule" | "mesh", params as
@@ -210,23 +224,36 @@ class Shape:
     T_body_shape: np.ndarray
 
 
+# Convex parts of the meshes seen so far, kept while the mesh lives (the trials of a verdict rebuild
+# worlds around the same objects) and recomputed if its data changes (trimesh's hash follows it).
+_PARTS_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
 def object_shapes(obj) -> list[Shape]:
     """The geoms of a scene object in its frame: its exact primitive, else the convex hull of each
     connected part of its mesh (one hull when the mesh is in one piece), as BulletWorld builds the
     dynamic target. A part that is itself not convex loses its concavities (logged)."""
     if obj.primitive is not None:
         return [Shape(obj.primitive.kind, tuple(obj.primitive.params), None, np.eye(4))]
+    cached = _PARTS_CACHE.get(obj.mesh)
+    if cached is None or cached[0] != hash(obj.mesh):
+        cached = (hash(obj.mesh), _convex_parts(obj))
+        _PARTS_CACHE[obj.mesh] = cached
+    return [Shape("mesh", (), hull, np.eye(4)) for hull in cached[1]]
+
+
+def _convex_parts(obj) -> tuple[trimesh.Trimesh, ...]:
     parts = obj.mesh.split(only_watertight=False)
     if len(parts) <= 1:
         parts = [obj.mesh]
-    shapes = []
+    hulls = []
     for part in parts:
         hull = part.convex_hull
         if part.is_watertight and part.volume > 0 and hull.volume > 1.05 * part.volume:
             log.info("%s: a part of its mesh is concave; MuJoCo (as pybullet for a moving body) collides its "
                      "convex hull, %.0f%% larger", obj.name, 100 * (hull.volume / part.volume - 1))
-        shapes.append(Shape("mesh", (), hull, np.eye(4)))
-    return shapes
+        hulls.append(hull)
+    return tuple(hulls)
 
 
 def _num(x: float) -> str:
@@ -234,7 +261,7 @@ def _num(x: float) -> str:
 
 
 def _nums(values) -> str:
-    return " ".join(_num(v) for v in np.ravel(values))
+    return " ".join(map(repr, np.ravel(np.asarray(values, dtype=float)).tolist()))
 
 
 def _quat(R: np.ndarray) -> str:
@@ -397,7 +424,7 @@ def build_mjcf(robot, target, obstacles, params) -> MjcfScene:
         if d.mass > 0.0:
             R = d.T_link_inertial[:3, :3]
             ET.SubElement(body, "inertial", mass=_num(d.mass), pos=_nums(d.T_link_inertial[:3, 3]),
-                          fullinertia=_full_inertia(R @ d.inertia @ R.T))
+                          fullinertia=_full_inertia(R @ physical_inertia(d.inertia, link) @ R.T))
         for shape in shapes_of.get(link, []):
             writer.geom(body, name, shape)
         for child in children.get(link, []):
