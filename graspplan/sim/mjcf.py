@@ -73,6 +73,12 @@ MOTOR_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
 # Inertia of a motor's reference coordinate [kg m^2]: the largest motor force moves it by a
 # negligible amount in a step (and its velocity is set anew before every step).
 REFERENCE_INERTIA = 1e4
+# MuJoCo's friction, like its contacts, is soft: under a steady tangential load a static contact
+# creeps. pybullet's friction is a hard constraint (and BulletWorld anchors the target's), so a
+# grasp that holds there would slowly slide here. A ratio of frictional to normal impedance above 1
+# (MuJoCo's impratio, default 1, meant for elliptic cones) makes friction "harder" than the normal
+# force, against slip, without changing the friction coefficient.
+FRICTION_IMPEDANCE_RATIO = 10.0
 # The constraint solver's tolerance (MuJoCo's default 1e-8): its measure weighs motions by their
 # inertia, so at the default it stops before it has settled the light finger links (a Barrett
 # distal link, 2e-5 kg m^2, then slips 10 mrad off its coupling in a step); at 1e-12 they stay within
@@ -291,6 +297,7 @@ class _Writer:
         option = ET.SubElement(
             self.root, "option", timestep=_num(dt), gravity=_nums([0.0, 0.0, -params.gravity_mps2]),
             iterations=str(params.solver_iterations), integrator="implicitfast", cone="elliptic",
+            impratio=_num(FRICTION_IMPEDANCE_RATIO),
             tolerance=_num(SOLVER_TOLERANCE),
         )
         ET.SubElement(option, "flag", warmstart="enable")
@@ -375,7 +382,7 @@ def build_mjcf(robot, target, obstacles, params) -> MjcfScene:
         robot: a :class:`graspplan.robot.RobotModel`.
         target: a :class:`graspplan.scene.SceneObject` with positive mass.
         obstacles: scene objects held fixed.
-        params: a :class:`~graspplan.sim.bullet_world.WorldParams` (step, gravity, solver iterations).
+        params: a :class:`~graspplan.sim.world.WorldParams` (step, gravity, solver iterations).
 
     Raises:
         RobotError: the URDF lacks a joint the robot model names, or has a malformed inertial.

@@ -26,9 +26,8 @@ import mujoco
 import numpy as np
 
 from graspplan.errors import InputError, RobotError, SceneError
-from graspplan.sim.bullet_world import WorldParams
 from graspplan.sim.mjcf import TARGET_BODY, build_mjcf, robot_body
-from graspplan.sim.world import Penetration, PhysicsWorld, actuator_effort_limits
+from graspplan.sim.world import Penetration, PhysicsWorld, WorldParams, actuator_effort_limits
 
 log = logging.getLogger(__name__)
 
