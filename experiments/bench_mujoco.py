@@ -8,7 +8,8 @@ held for 2 s, through the :class:`~graspplan.sim.world.PhysicsWorld` interface o
 plan and engine: the medians over repeats of the world's construction time and of the replay's
 wall time, steps per second, and the ratio pybullet / MuJoCo of the replay time measured in the
 same run; beside them, how far apart the two engines leave the object (its final position, and its
-position in the palm frame), and whether each lifted it with the palm.
+position in the palm frame), and whether each lifted it with the palm (the object rose with the
+palm from the grasp moment to the end, within 1 cm).
 
     python experiments/bench_mujoco.py --quick
 """
@@ -48,22 +49,22 @@ def replay(engine: str, scene, trajectory, params: ValidationParams) -> dict:
     with world_class(engine)(robot, scene.target, scene.obstacles, params=params.world) as world:
         built = time.perf_counter()
         world.reset(trajectory.q[0])
-        z_start = world.object_pose()[2, 3]
-        palm_start = world.palm_pose()[2, 3]
         for step in range(schedule.n_steps + n_hold):
             k = min(step, schedule.n_steps - 1)  # the hold keeps the last targets (at rest)
             world.command(schedule.q_arm[k], schedule.qd_arm[k], schedule.u_hand[k], effort * schedule.effort_scale[k])
             world.step()
+            if step == schedule.grasp_step:
+                z_grasp = world.object_pose()[2, 3], world.palm_pose()[2, 3]
         done = time.perf_counter()
         T_world_obj, T_world_palm = world.object_pose(), world.palm_pose()
-    lifted = T_world_obj[2, 3] - z_start
+    lifted, palm_lifted = T_world_obj[2, 3] - z_grasp[0], T_world_palm[2, 3] - z_grasp[1]
     return {
         "build_s": built - start,
         "replay_s": done - built,
         "steps": schedule.n_steps + n_hold,
         "p_world_obj": T_world_obj[:3, 3],
         "p_palm_obj": (np.linalg.inv(T_world_palm) @ T_world_obj)[:3, 3],
-        "lifted_with_palm": bool(abs(lifted - (T_world_palm[2, 3] - palm_start)) < 0.01 and lifted > 0.05),
+        "lifted_with_palm": bool(palm_lifted > 0.05 and abs(lifted - palm_lifted) < 0.01),
     }
 
 

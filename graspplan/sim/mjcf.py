@@ -235,29 +235,32 @@ class Shape:
 _PARTS_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
-def object_shapes(obj) -> list[Shape]:
+def object_shapes(obj, *, static: bool) -> list[Shape]:
     """The geoms of a scene object in its frame: its exact primitive, else the convex hull of each
     connected part of its mesh (one hull when the mesh is in one piece), as BulletWorld builds the
-    dynamic target. A part that is itself not convex loses its concavities (logged)."""
+    dynamic target. A part that is itself not convex loses its hollows: for the target as in
+    pybullet, for a static obstacle unlike pybullet, which keeps its triangles (a warning, once per
+    mesh)."""
     if obj.primitive is not None:
         return [Shape(obj.primitive.kind, tuple(obj.primitive.params), None, np.eye(4))]
     cached = _PARTS_CACHE.get(obj.mesh)
     if cached is None or cached[0] != hash(obj.mesh):
-        cached = (hash(obj.mesh), _convex_parts(obj))
+        cached = (hash(obj.mesh), _convex_parts(obj, static=static))
         _PARTS_CACHE[obj.mesh] = cached
     return [Shape("mesh", (), hull, np.eye(4)) for hull in cached[1]]
 
 
-def _convex_parts(obj) -> tuple[trimesh.Trimesh, ...]:
+def _convex_parts(obj, *, static: bool) -> tuple[trimesh.Trimesh, ...]:
     parts = obj.mesh.split(only_watertight=False)
     if len(parts) <= 1:
         parts = [obj.mesh]
     hulls = []
     for part in parts:
         hull = part.convex_hull
-        if part.is_watertight and part.volume > 0 and hull.volume > 1.05 * part.volume:
-            log.info("%s: a part of its mesh is concave; MuJoCo (as pybullet for a moving body) collides its "
-                     "convex hull, %.0f%% larger", obj.name, 100 * (hull.volume / part.volume - 1))
+        if static and part.is_watertight and part.volume > 0 and hull.volume > 1.05 * part.volume:
+            log.warning("%s: a part of its mesh is concave; MuJoCo collides its convex hull, %.0f%% larger, where "
+                        "pybullet keeps its triangles (a convex decomposition of the mesh would keep its hollows)",
+                        obj.name, 100 * (hull.volume / part.volume - 1))
         hulls.append(hull)
     return tuple(hulls)
 
@@ -446,13 +449,13 @@ def build_mjcf(robot, target, obstacles, params) -> MjcfScene:
     inertia = np.asarray(target.mesh.moment_inertia, dtype=float) * (target.mass / target.mesh.mass)
     ET.SubElement(body, "inertial", mass=_num(target.mass), pos=_nums(target.center_of_mass),
                   fullinertia=_full_inertia(inertia))
-    for shape in object_shapes(target):
+    for shape in object_shapes(target, static=False):
         writer.geom(body, TARGET_BODY, shape)
     for obstacle in obstacles:
         name = obstacle_body(obstacle.name)
         body = ET.SubElement(writer.worldbody, "body", name=name)
         _pose(body, np.asarray(obstacle.T_world_obj, dtype=float))
-        for shape in object_shapes(obstacle):
+        for shape in object_shapes(obstacle, static=True):
             writer.geom(body, name, shape)
 
     def robot_friction(link: str) -> tuple[float, float]:
