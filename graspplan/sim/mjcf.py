@@ -50,7 +50,7 @@ import numpy as np
 import trimesh
 
 from graspplan.errors import RobotError
-from graspplan.robot.urdf import parse_urdf, transform_from_xyz_rpy
+from graspplan.robot.urdf import _floats, _origin, parse_urdf
 from graspplan.sim.bullet_world import GEAR_ERP, GEAR_MAX_FORCE
 from graspplan.sim.world import actuator_effort_limits
 from graspplan.tolerances import TOL
@@ -67,8 +67,10 @@ HAND_FRICTION = 1.0
 # contact it integrates stably; the impedance rises from 0.95 to 0.99 within 1 mm of penetration.
 SOLREF_STEPS = 2.0
 CONTACT_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
-# The motors are stiffer: a motor within its force bound holds its velocity as a rigid constraint
-# would (to 1%).
+# Motors, gears and joint limits are as stiff as MuJoCo allows (impedance 0.9999): within its force
+# bound a motor holds its velocity as pybullet's rigid motor constraint does, and a gear holds a
+# Barrett distal joint within 0.2 mrad of its coupling while the finger squeezes (0.99 let it lag by
+# 8 mrad).
 MOTOR_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
 # Inertia of a motor's reference coordinate [kg m^2]: the largest motor force moves it by a
 # negligible amount in a step (and its velocity is set anew before every step).
@@ -152,23 +154,12 @@ class LinkDynamics:
     spinning_friction: float | None
 
 
-def _attribute_floats(elem: ET.Element | None, attribute: str, n: int, path: Path, field: str,
-                      default: str | None = None) -> np.ndarray:
-    text = default if elem is None else elem.get(attribute, default)
-    try:
-        values = np.array([float(v) for v in (text or "").split()], dtype=float)
-    except ValueError:
-        values = np.empty(0)
-    if values.shape != (n,) or not np.all(np.isfinite(values)):
-        raise RobotError(f"expected {n} finite numbers, got {text!r}", source=path, field=f"{field}.{attribute}")
-    return values
-
-
 def urdf_link_dynamics(path: str | Path) -> dict[str, LinkDynamics]:
-    """Mass, inertia and contact friction of every link of a URDF, by link name.
+    """Mass, inertia and contact friction of every link of a URDF, by link name (the parts of a
+    link :func:`~graspplan.robot.urdf.parse_urdf` leaves out), read with its number parsers.
 
     Raises:
-        RobotError: a malformed ``<inertial>`` (naming the file and the element).
+        RobotError: a malformed ``<inertial>`` or ``<contact>`` (naming the file and the element).
     """
     path = Path(path)
     root = ET.parse(path).getroot()
@@ -179,28 +170,24 @@ def urdf_link_dynamics(path: str | Path) -> dict[str, LinkDynamics]:
         inertial = link.find("inertial")
         mass, T, inertia = 0.0, np.eye(4), np.zeros((3, 3))
         if inertial is not None:
-            origin = inertial.find("origin")
-            T = transform_from_xyz_rpy(
-                _attribute_floats(origin, "xyz", 3, path, f"{field}.inertial.origin", "0 0 0"),
-                _attribute_floats(origin, "rpy", 3, path, f"{field}.inertial.origin", "0 0 0"),
-            )
-            mass = float(_attribute_floats(inertial.find("mass"), "value", 1, path, f"{field}.inertial.mass")[0])
-            tensor = inertial.find("inertia")
-            entries = {key: float(_attribute_floats(tensor, key, 1, path, f"{field}.inertial.inertia", "0")[0])
-                       for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
-            inertia = np.array([
-                [entries["ixx"], entries["ixy"], entries["ixz"]],
-                [entries["ixy"], entries["iyy"], entries["iyz"]],
-                [entries["ixz"], entries["iyz"], entries["izz"]],
-            ])
+            T = _origin(inertial.find("origin"), path, f"{field}.inertial")
+            mass_elem = inertial.find("mass")
+            mass = float(_floats(None if mass_elem is None else mass_elem.get("value"), 1, path,
+                                 f"{field}.inertial.mass.value")[0])
             if mass < 0.0:
-                raise RobotError(f"negative mass {mass}", source=path, field=f"{field}.inertial.mass")
+                raise RobotError(f"negative mass {mass}", source=path, field=f"{field}.inertial.mass.value")
+            tensor = inertial.find("inertia")
+            i = {key: float(_floats(None if tensor is None else tensor.get(key), 1, path,
+                                    f"{field}.inertial.inertia.{key}", default="0")[0])
+                 for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+            inertia = np.array([[i["ixx"], i["ixy"], i["ixz"]], [i["ixy"], i["iyy"], i["iyz"]],
+                                [i["ixz"], i["iyz"], i["izz"]]])
         contact = link.find("contact")
         coefficients = []
         for tag in ("lateral_friction", "spinning_friction"):
             elem = None if contact is None else contact.find(tag)
             coefficients.append(None if elem is None else
-                                float(_attribute_floats(elem, "value", 1, path, f"{field}.contact.{tag}")[0]))
+                                float(_floats(elem.get("value"), 1, path, f"{field}.contact.{tag}.value")[0]))
         out[name] = LinkDynamics(mass, T, inertia, *coefficients)
     return out
 
