@@ -387,6 +387,33 @@ def test_penetrations_agree_with_fcl(box_scene):
     assert free_found == ()
 
 
+def test_penetrations_into_the_table_agree_with_fcl(box_scene):
+    robot, table = box_scene.robot, box_scene.obstacles[0]
+    sunk = dataclasses.replace(box_scene.target, T_world_obj=transform_from_xyz_rpy([0.5, 0.0, 0.056], [0.0, 0.0, 0.0]))
+    # the open jaws pointing down, 1.5 cm into the table top beside the box
+    T_world_tcp = np.eye(4)
+    T_world_tcp[:3, :3] = R_TOP
+    T_world_tcp[:3, 3] = [0.45, 0.25, -0.015]
+    q = robot.ik(T_world_tcp, rng=np.random.default_rng(0), q_hand=robot.hand.expand(robot.hand.preshapes["open"]))
+    table_fcl = fcl.CollisionObject(fcl_object_geometry(table), fcl_transform(table.T_world_obj))
+    sunk_fcl = fcl.CollisionObject(fcl_object_geometry(sunk), fcl_transform(sunk.T_world_obj))
+    expected = {(TARGET_BODY, "obstacle:table"): fcl_signed_distance(sunk_fcl, table_fcl)}
+    for link in robot.link_names:
+        objects = link_objects(robot, q, link)
+        if objects:
+            distance = min(fcl_signed_distance(o, table_fcl) for o in objects)
+            if distance < -1e-3:
+                expected[(robot_body(link), "obstacle:table")] = distance
+    assert expected[(TARGET_BODY, "obstacle:table")] == pytest.approx(-0.004, abs=1e-6)
+    assert len(expected) >= 3  # the box and at least the two fingers
+    with MujocoWorld(robot, sunk, [table]) as world:
+        world.reset(q)
+        found = {(p.body_a, p.body_b): p.distance_m for p in world.penetrations(1e-3)}
+    assert found.keys() == expected.keys()
+    for pair, distance in found.items():
+        assert distance == pytest.approx(expected[pair], abs=2e-4), pair
+
+
 def fcl_hand_self_distances(robot, q):
     """{pair of hand links, not adjacent: their signed distance [m] by fcl} at q."""
     links = [link for link in robot.hand.link_names if any(s.link == link for s in robot.collision_shapes)]
