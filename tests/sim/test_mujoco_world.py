@@ -344,6 +344,20 @@ def test_the_jaws_squeeze_with_the_motor_force(box_scene, side_grasp):
         assert f == pytest.approx(8.0, rel=0.05), link
 
 
+@pytest.mark.parametrize("factor, lifted", [(0.8, False), (1.5, True)])
+def test_the_box_slips_below_coulombs_squeeze_and_holds_above(box_scene, side_grasp, factor, lifted):
+    # two jaws squeezing with force F each hold a box of mass m when 2 mu F >= m g (Coulomb)
+    box = box_scene.target
+    squeeze = box.mass * 9.81 / (2.0 * box.friction)
+    with MujocoWorld(box_scene.robot, box, box_scene.obstacles) as world:
+        objects, _, _ = replay(world, side_grasp, effort=np.array([factor * squeeze]))
+    rise = objects[-1, 2] - objects[0, 2]
+    if lifted:
+        assert rise == pytest.approx(LIFT_M, abs=0.005)
+    else:
+        assert rise < 0.005
+
+
 # -- penetrations -------------------------------------------------------------------------------------
 def fcl_signed_distance(a: fcl.CollisionObject, b: fcl.CollisionObject) -> float:
     """fcl's signed distance [m] of two placed objects (minus the penetration depth when they overlap)."""
