@@ -25,18 +25,9 @@ from graspplan.sim.mujoco_world import MujocoWorld
 from graspplan.sim.world import PhysicsWorld, actuator_effort_limits
 
 from .conftest import LIFT_M, R_TOP, grasp_trajectory, side_grasp_trajectory
+from .test_bullet_world import mesh_object  # the 4 x 6 x 10 cm box mesh, its centre off the object origin
 
 DT = 1.0 / 240.0
-
-
-def mesh_object(T_world_obj, *, mass=0.3, friction=0.6):
-    """A 4 x 6 x 10 cm box given as a mesh (not a primitive) whose centre sits off the object origin."""
-    mesh = trimesh.creation.box(extents=(0.04, 0.06, 0.10))
-    mesh.apply_translation([0.02, -0.01, 0.05])
-    return SceneObject(
-        name="offset_box", mesh=mesh, T_world_obj=T_world_obj, mass=mass, friction=friction,
-        torsional_friction=0.003, center_of_mass=np.asarray(mesh.center_mass), source="test",
-    )
 
 
 def away(z=0.5):
