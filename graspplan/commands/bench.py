@@ -12,7 +12,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="sweep planners x scenes x seeds and write tables, plots and OMPL benchmark logs",
         description="Run every planner of the config's bench section on every scene for every seed, on a local "
         "process pool, and write DIR/results.csv (one row per run), DIR/summary.json (success rate, median and "
-        "90th-percentile planning time, trajectory duration, grasp quality, physics success), PNG plots "
+        "90th-percentile planning time, trajectory duration, grasp quality, the physics verdict's nominal and robust "
+        "hold rates, each hold test's rate, the engines' agreement), PNG plots "
         "(success_rate, planning_time, grasp_quality) and DIR/ompl/<scene>_<robot>.log in OMPL's benchmark "
         "format (`ompl_benchmark_statistics DIR/ompl/*.log -d bench.db` makes a Planner Arena database). "
         "Entries `{generate: FAMILY, split: S, count: N, robot: R}` first generate scenes into DIR/scenes/ and keep "
@@ -78,6 +79,10 @@ def run(args: argparse.Namespace) -> int:
     for planner, by_group in summarize_families(outcome.runs).items():
         for key, s in by_group.items():
             held = "" if s["hold_rate"] is None else f", {s['hold_rate']:.0%} of them held in physics"
+            if s["robust_hold_rate"] is not None:
+                held += f" (robust {s['robust_hold_rate']:.0%})"
+            if s["engine_agreement"] is not None:
+                held += f", engines agree {s['engine_agreement']:.0%}"
             failures = ", ".join(f"{n} {name}" for name, n in s["failures"].items())
             console.print(f"{planner} on {key}: {s['success_rate']:.0%} of {s['runs']} solved{held}, planning "
                           f"time median {s['median_s']:.3f} s" + (f"; failed: {failures}" if failures else ""))

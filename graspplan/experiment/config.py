@@ -34,10 +34,12 @@ from graspplan.planning.grasp_rrt import GraspRRTParams
 from graspplan.scene.generate import FAMILIES
 from graspplan.scene.pools import SPLITS
 from graspplan.schema import StrictModel, read_yaml, validation_error
+from graspplan.sim.engines import DEFAULT_ENGINE, ENGINES
 
 SCENES_DIR = Path(__file__).resolve().parents[2] / "envs" / "scenes"
 PLANNERS = ("grasp_rrt", "ranked_rrtconnect")
 PlannerName = Literal["grasp_rrt", "ranked_rrtconnect"]
+EngineName = Literal[tuple(ENGINES)]
 # Set from the config's top level (lift_height) or fixed (lift straight up), not per planner.
 _PLANNER_OWNED = ("lift_height", "lift_direction")
 
@@ -165,6 +167,29 @@ class OutputsConfig(StrictModel):
     validate_physics: bool = Field(default=False, alias="validate")
 
 
+class PhysicsConfig(StrictModel):
+    """The physics verdict of ``graspplan run`` and ``graspplan bench`` (:mod:`graspplan.sim.validate`).
+
+    Attributes:
+        engine: the engine that judges: "pybullet" or "mujoco".
+        compare_engine: a second engine that judges every plan of a bench too (its nominal
+            verdict); the summary reports how often the two nominal verdicts agree. None: no
+            second judge.
+        trials: runs per plan: the nominal one and trials - 1 with the object perturbed (the
+            robust hold rate).
+    """
+
+    engine: EngineName = DEFAULT_ENGINE  # type: ignore[valid-type]
+    compare_engine: EngineName | None = None  # type: ignore[valid-type]
+    trials: int = Field(default=1, ge=1)
+
+    @model_validator(mode="after")
+    def _two_engines(self):
+        if self.compare_engine == self.engine:
+            raise ValueError(f"compare_engine must differ from engine ({self.engine!r}) to be a second judge")
+        return self
+
+
 class BenchScene(StrictModel):
     """One entry of a sweep: a scene file (or shipped scene name), or generated scenes, with a
     robot overriding the scene's and a hand pre-shape overriding ``planner.preshape`` (hands differ
@@ -279,6 +304,7 @@ class ExperimentConfig(StrictModel):
         seed: seed of ``graspplan run``.
         time_limit: planning time budget [s].
         outputs: what ``graspplan run`` writes.
+        physics: the physics verdict (engine, second engine, trials).
         bench: the sweep of ``graspplan bench``.
     """
 
@@ -292,6 +318,7 @@ class ExperimentConfig(StrictModel):
     seed: int = Field(default=0, ge=0)
     time_limit: PositiveFloat = 5.0
     outputs: OutputsConfig = Field(default_factory=OutputsConfig)
+    physics: PhysicsConfig = Field(default_factory=PhysicsConfig)
     bench: BenchConfig = Field(default_factory=BenchConfig)
 
     _source: Path | None = PrivateAttr(default=None)
@@ -429,6 +456,6 @@ def load_config(path: str | os.PathLike) -> ExperimentConfig:
     return config
 
 
-__all__ = ["PLANNERS", "BenchConfig", "BenchScene", "ExperimentConfig", "OracleConfig", "OutputsConfig",
+__all__ = ["PLANNERS", "BenchConfig", "BenchScene", "ExperimentConfig", "OracleConfig", "OutputsConfig", "PhysicsConfig",
            "PlannerConfig", "TimingConfig",
            "available_scenes", "deep_merge", "load_config", "scene_path", "section_model"]

@@ -107,6 +107,7 @@ def feasibility_key(scene_file: str | os.PathLike, robot: str | None, config: Ex
     settings = {
         "preshape": config.planner.preshape,
         "ranked_rrtconnect": config.planner.ranked_rrtconnect.model_dump(mode="json"),
+        "engine": config.physics.engine,
         **config.model_dump(mode="json", include={"ranking", "timing", "lift_height"}),
     }
     payload = {
@@ -192,7 +193,7 @@ def _search(scene_file: Path, config: ExperimentConfig, robot: str | None, oracl
                 break  # the whole remaining set was tried, or the budget is spent
             continue  # path_invalid: try again with another seed
         plans += 1
-        verdict = validate_plan(prepared.scene, result)
+        verdict = validate_plan(prepared.scene, result, engine=config.physics.engine, timing=config.timing)
         validations += 1
         if verdict.success:
             return FeasibilityVerdict(True, "held", ranked, plans, validations, planning_s,
