@@ -386,7 +386,7 @@ def _init_worker(config: ExperimentConfig, cache_dir, log_level: int | None = No
 
 def _prepared(case: BenchCase):
     """The case's prepared experiment, built once per worker (with the ranking once the baseline needs it)."""
-    from graspplan.experiment.pipeline import prepare, with_ranking
+    from graspplan.experiment.pipeline import prepare, with_grasp_prior, with_ranking
 
     key = (case.scene, case.robot, case.preshape)
     cache_dir = _worker_cache.get("cache_dir")
@@ -396,6 +396,8 @@ def _prepared(case: BenchCase):
                            cache_dir=cache_dir)
     if case.planner == "ranked_rrtconnect":
         prepared = with_ranking(prepared, cache_dir)
+    elif case.planner == "grasp_rrt":
+        prepared = with_grasp_prior(prepared, cache_dir)
     _worker_cache[key] = prepared
     return prepared
 

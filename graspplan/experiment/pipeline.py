@@ -133,7 +133,9 @@ def prepare(config: ExperimentConfig, scene=None, *, robot: str | None = None, s
     _check_start(scene, problem)
     _check_reach(scene)
     prepared = PreparedExperiment(config, scene, problem, joint_limits(scene.robot, config.timing, source))
-    return with_ranking(prepared, cache_dir) if planner == "ranked_rrtconnect" else prepared
+    if planner == "ranked_rrtconnect":
+        return with_ranking(prepared, cache_dir)
+    return with_grasp_prior(prepared, cache_dir) if planner == "grasp_rrt" else prepared
 
 
 def with_ranking(prepared: PreparedExperiment, cache_dir: str | os.PathLike | None = None) -> PreparedExperiment:
@@ -144,12 +146,31 @@ def with_ranking(prepared: PreparedExperiment, cache_dir: str | os.PathLike | No
     return dataclasses.replace(prepared, ranking=_ranking(prepared.config, prepared.scene, cache_dir))
 
 
-def _ranking(config: ExperimentConfig, scene, cache_dir):
-    from graspplan.grasps import LazyRanking, ObjectModel, get_grasp_set
+def with_grasp_prior(prepared: PreparedExperiment, cache_dir: str | os.PathLike | None = None) -> PreparedExperiment:
+    """``prepared`` with Grasp-RRT's grasp prior in its problem (the best collision-free grasps of
+    the target's grasp set, :func:`graspplan.planning.scene_problem.grasp_prior`), built (the set
+    read from the grasp-set cache ``cache_dir``) if it has none yet; unchanged when the planner's
+    ``p_prior`` is 0."""
+    from graspplan.planning.scene_problem import grasp_prior
 
-    cached = get_grasp_set(scene.robot, ObjectModel.from_scene_object(scene.target), config.synthesis,
-                           cache_dir=cache_dir, workers=1)
-    return LazyRanking(cached.grasp_set, scene, config.ranking)  # scored as the planner pulls goals
+    if prepared.problem.grasp_prior is not None or prepared.config.grasp_rrt_params().p_prior == 0:
+        return prepared
+    prior = grasp_prior(_grasp_set(prepared.config, prepared.scene, cache_dir), prepared.scene,
+                        prepared.config.ranking)
+    return dataclasses.replace(prepared, problem=dataclasses.replace(prepared.problem, grasp_prior=prior))
+
+
+def _grasp_set(config: ExperimentConfig, scene, cache_dir):
+    from graspplan.grasps import ObjectModel, get_grasp_set
+
+    return get_grasp_set(scene.robot, ObjectModel.from_scene_object(scene.target), config.synthesis,
+                         cache_dir=cache_dir, workers=1).grasp_set
+
+
+def _ranking(config: ExperimentConfig, scene, cache_dir):
+    from graspplan.grasps import LazyRanking
+
+    return LazyRanking(_grasp_set(config, scene, cache_dir), scene, config.ranking)  # scored as the planner pulls goals
 
 
 def _check_query(planner: str, seed, time_limit) -> None:
@@ -199,6 +220,7 @@ def run_planner(prepared: PreparedExperiment, planner: str | None = None, *, see
     _check_query(planner, seed, time_limit)
     seed = int(seed)
     if planner == "grasp_rrt":
+        prepared = with_grasp_prior(prepared)
         result = plan_grasp_rrt(prepared.problem, time_limit=time_limit, seed=seed, params=config.grasp_rrt_params())
     else:
         ranking = prepared.ranking

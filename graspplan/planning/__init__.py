@@ -13,7 +13,7 @@ from graspplan.planning.baseline import BaselineParams, GraspGoal, plan_ranked_r
 from graspplan.planning.cartesian import StepLimits  # noqa: E402
 from graspplan.planning.grasp_rrt import GraspRRT, GraspRRTParams, plan_grasp_rrt  # noqa: E402
 from graspplan.planning.motion import GoalConfigurations, MotionPlan, plan_motion  # noqa: E402
-from graspplan.planning.problem import GraspOutcome, GraspProblem  # noqa: E402
+from graspplan.planning.problem import GraspOutcome, GraspPrior, GraspProblem  # noqa: E402
 from graspplan.planning.result import GraspChoice, PathSegment, PlanResult, PlanStats, PlanStatus  # noqa: E402
 from graspplan.planning.scene_problem import problem_from_scene, ranked_goals  # noqa: E402
 from graspplan.planning.space import ConfigSpace  # noqa: E402
@@ -25,6 +25,7 @@ __all__ = [
     "GraspChoice",
     "GraspGoal",
     "GraspOutcome",
+    "GraspPrior",
     "GraspProblem",
     "GraspRRT",
     "GraspRRTParams",

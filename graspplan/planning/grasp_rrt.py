@@ -19,6 +19,17 @@ nearest the node; the tcp moves to a pre-grasp point out on that axis, then stra
 follows the rate at which each kind of step closes in force closure, and direction bins whose
 approaches were trapped are used less.
 
+Closest-point and centre hypotheses rarely close in force closure on concave or blob-like objects.
+When the problem carries a grasp prior (a precomputed grasp set of the object placed in the scene,
+as later work on integrated grasp and motion planning uses such sets), a share of the grasp steps takes one of its grasps instead
+(the better ones more often): the hand switches to that grasp's pre-shape at the tree node nearest
+its pre-grasp pose (back along the grasp's approach axis, as far as the prior found the hand free),
+the tcp moves to the pre-grasp pose (position and
+orientation), then straight along the approach to the grasp pose, and the hand closes there (only
+there: an approach stopped more than 1 cm short, by anything but the target, is blocked). That share too follows the rate
+at which its closings end in force closure, so the closest-point steps remain a fallback where the
+set's grasps do not fit the scene.
+
 :class:`GraspRRT` is an ``ompl.base.Planner``; :func:`plan_grasp_rrt` runs one query and returns a
 :class:`~graspplan.planning.result.PlanResult`.
 """
@@ -90,6 +101,11 @@ class GraspRRTParams:
         blocked_penalty: a direction bin whose approaches were trapped before reaching the object
             counts as used this many extra times per failure, so grasp steps move on to free
             directions (0: bins are chosen by use alone).
+        p_prior: share of grasp steps, in [0, 1], that approach a grasp of the problem's grasp
+            prior (when it has one) at first; then it follows the rate of closings in force closure
+            of those steps against the others'.
+        prior_temperature: prior grasps are drawn with weight exp((score - best score) /
+            temperature) among those not tried yet (> 0; smaller favours the best more).
         max_iterations: stop after this many iterations (exploration and grasp steps), >= 1, or
             None for the time limit alone. A run that stops here, not at the time limit, depends
             on the seed only, never on how fast the machine is (anytime mode included).
@@ -122,14 +138,16 @@ class GraspRRTParams:
     open_fraction: float = 0.5
     roll_retries: int = 2
     blocked_penalty: float = 3.0
+    p_prior: float = 0.7
+    prior_temperature: float = 0.05
     max_iterations: int | None = None
 
     def __post_init__(self) -> None:
-        for name in ("p_grasp", "p_pregrasp"):
+        for name in ("p_grasp", "p_pregrasp", "p_prior"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"{name}: expected a probability in [0, 1], got {getattr(self, name)}")
         for name in ("step_size", "resolution", "near_radius", "grasp_distance", "position_tolerance",
-                     "pregrasp_distance"):
+                     "pregrasp_distance", "prior_temperature"):
             value = getattr(self, name)
             if not (value > 0 and math.isfinite(value)):
                 raise ValueError(f"{name}: expected a finite value > 0, got {value}")
@@ -288,6 +306,11 @@ class _Tree:
         return out[::-1]
 
 
+PRIOR = 2  # the kind of grasp step that approaches a grasp of the prior (0: direct, 1: pre-grasp)
+PRIOR_ARRIVAL_M = 0.01  # a prior grasp closes only when its approach ends this near its tcp position (or touches)
+PRIOR_CONNECTS = 3  # tree extensions toward one prior grasp's pre-grasp before it is dropped
+
+
 class GraspRRT(ob.Planner):
     """Grasp-RRT as an OMPL planner.
 
@@ -331,9 +354,13 @@ class GraspRRT(ob.Planner):
         self._held = HeldChecks(self._cspace, self._problem)
         self._elapsed = 0.0
         self._start_valid = True
-        # grasp steps and force-closure closings per kind of approach: [direct, pre-grasp]
-        self._kind_tries = np.zeros(2)
-        self._kind_closures = np.zeros(2)
+        # grasp steps and force-closure closings per kind of approach: [direct, pre-grasp, prior]
+        self._kind_tries = np.zeros(3)
+        self._kind_closures = np.zeros(3)
+        prior = self._problem.grasp_prior
+        self._prior_tried = np.zeros(0 if prior is None else len(prior), dtype=bool)  # done with
+        self._prior_connects = np.zeros(len(self._prior_tried), dtype=int)
+        self._prior_x: dict[int, np.ndarray | None] = {}  # pre-grasp configurations solved so far
         self._open = None
         if self._params.p_pregrasp > 0:
             self._open = open_directions(self._problem.target, self._params.open_fraction)
@@ -416,6 +443,9 @@ class GraspRRT(ob.Planner):
         return int(self._rng.choice(near[bins == chosen_bin]))
 
     def _grasp_step(self) -> None:
+        if not self._prior_tried.all() and self._rng.random() < self._prior_share():
+            self._prior_step()
+            return
         i = self._select_grasp_node()
         if i is None:
             return
@@ -458,7 +488,11 @@ class GraspRRT(ob.Planner):
         problem, params = self._problem, self._params
         node, x, stop = self._approach(node, x, p_target, orientation, roll_ref)
         p_tcp = self._tree.p_tcp[node]
-        if stop != "target" and np.linalg.norm(problem.target.closest_point(p_tcp) - p_tcp) > params.grasp_distance:
+        if kind == PRIOR:  # a grasp of the set closes where the set has it, not anywhere near
+            short = np.linalg.norm(p_tcp - p_target) > PRIOR_ARRIVAL_M
+        else:
+            short = np.linalg.norm(problem.target.closest_point(p_tcp) - p_tcp) > params.grasp_distance
+        if stop != "target" and short:
             self._bin_blocked[self._bin_of[i]] += 1
             self._count_stopped(stop)
             return False
@@ -491,12 +525,108 @@ class GraspRRT(ob.Planner):
         the arm's reach (a joint limit, no progress)."""
         self._ends["approaches_blocked" if stop == "collision" else "approaches_unreachable"] += 1
 
+    def _prior_share(self) -> float:
+        """Probability that the next grasp step approaches a grasp of the prior (see ``p_prior``)."""
+        p = self._params.p_prior
+        tries, closures = self._kind_tries, self._kind_closures
+        if p in (0.0, 1.0) or tries[2] == 0 or tries[:2].sum() == 0:
+            return p
+        rate_prior = (closures[2] + 1.0) / (tries[2] + 2.0)
+        rate_other = (closures[:2].sum() + 1.0) / (tries[:2].sum() + 2.0)
+        return float(p * rate_prior / (p * rate_prior + (1.0 - p) * rate_other))
+
+    def _prior_step(self) -> None:
+        """A grasp step toward a grasp of the prior: its pre-shape and pre-grasp pose, then straight
+        along its approach to it. With the problem's ``ik``, the pre-grasp configuration is solved
+        once (seeded from the tree node whose tcp is nearest) and the tree is extended toward it in
+        joint space (RRT-Connect's connect); a grasp whose pre-grasp the tree did not reach is drawn
+        again later, up to ``PRIOR_CONNECTS`` times, each time from the tree grown closer. Without
+        ``ik``, the tcp moves to the pre-grasp by Jacobian steps from that nearest node."""
+        prior, params, n_arm = self._problem.grasp_prior, self._params, self._problem.model.n_arm
+        open_grasps = np.flatnonzero(~self._prior_tried)
+        weight = np.exp((prior.score[open_grasps] - prior.score[open_grasps].max()) / params.prior_temperature)
+        j = int(self._rng.choice(open_grasps, p=weight / weight.sum()))
+        self._prior_connects[j] += 1
+        self._prior_tried[j] = self._problem.ik is None or self._prior_connects[j] >= PRIOR_CONNECTS
+        self._hypotheses += 1
+        self._kind_tries[PRIOR] += 1
+        T_world_tcp = prior.T_world_tcp[j]
+        R_world_tcp, p_grasp = T_world_tcp[:3, :3], T_world_tcp[:3, 3]
+        # back along the grasp's axis as far as the hand was found free in its pre-shape
+        p_pre = p_grasp - prior.approach_distance * R_world_tcp[:, 2]
+        size = self._tree.size
+        i = int(np.argmin(np.linalg.norm(self._tree.p_tcp[:size] - p_pre, axis=1)))
+        if self._problem.ik is not None:
+            x_pre = self._prior_pregrasp(j, i, p_pre, R_world_tcp)
+            if x_pre is None:
+                self._prior_tried[j] = True
+                self._ends["approaches_unreachable"] += 1
+                return
+            node = self._connect(x_pre)
+            if node is None:
+                self._ends["approaches_blocked"] += 1
+                return
+            self._prior_tried[j] = True
+            i, x = node, self._tree.X[node].copy()  # the approach starts at the pre-grasp
+        else:
+            node, x = i, self._tree.X[i].copy()
+            u = prior.u_preshape[j]
+            if not np.allclose(x[n_arm:], u):
+                x_shaped = x.copy()
+                x_shaped[n_arm:] = u
+                if not (self._cspace.within_bounds(x_shaped) and self._cspace.motion_valid(x, x_shaped)):
+                    self._bin_blocked[self._bin_of[i]] += 1
+                    self._ends["approaches_blocked"] += 1
+                    return
+                node, x = self._add(x_shaped, i), x_shaped
+            node, x, stop = self._approach(node, x, p_pre, R_world_tcp, None)
+            if np.linalg.norm(self._tree.p_tcp[node] - p_pre) > params.grasp_distance:
+                self._bin_blocked[self._bin_of[i]] += 1
+                self._count_stopped(stop)
+                return
+        self._enter(i, PRIOR, node, x, p_grasp, R_world_tcp, None)
+
+    def _prior_pregrasp(self, j: int, i: int, p_pre: np.ndarray, R_world_tcp: np.ndarray) -> np.ndarray | None:
+        """The pre-grasp configuration of prior grasp j, or None: the grasp's IK (seeded from tree
+        node i, in the grasp's pre-shape), then the tcp backed out straight along the approach to
+        p_pre (3,) by Jacobian steps, every motion collision-free (so that the arm's way in is the
+        one it backed out along). Solved once per grasp."""
+        if j not in self._prior_x:
+            prior, params = self._problem.grasp_prior, self._params
+            x_seed = self._tree.X[i].copy()
+            x_seed[self._problem.model.n_arm:] = prior.u_preshape[j]
+            x_grasp = self._problem.ik(prior.T_world_tcp[j], x_seed, self._rng)
+            retreat = None
+            if x_grasp is not None and self._cspace.within_bounds(x_grasp):
+                retreat = cartesian_path(self._problem.model, self._cspace, x_grasp, p_pre, R_world_tcp,
+                                         params.limits, tolerance=params.position_tolerance,
+                                         max_steps=params.approach_steps)
+            self._prior_x[j] = None if retreat is None else retreat[-1]
+        return self._prior_x[j]
+
+    def _connect(self, x_goal: np.ndarray) -> int | None:
+        """Extend the tree from its node nearest x_goal (n,) (arm joints) toward it by valid
+        motions of at most ``step_size``, each joining the tree; the node at x_goal, or None when
+        a motion is blocked first."""
+        n_arm, tree, step = self._problem.model.n_arm, self._tree, self._params.step_size
+        d = np.linalg.norm(tree.X[: tree.size, :n_arm] - x_goal[:n_arm], axis=1)
+        node = int(np.argmin(d))
+        x = tree.X[node]
+        while True:
+            gap = float(np.linalg.norm(x_goal[:n_arm] - x[:n_arm]))
+            x_next = x_goal if gap <= step else x + (x_goal - x) * (step / gap)
+            if not self._cspace.motion_valid(x, x_next):
+                return None
+            node, x = self._add(x_next, node), x_next
+            if x_next is x_goal:
+                return node
+
     def _pregrasp_share(self) -> float:
         """Probability that the next grasp step enters along a free side (see ``p_pregrasp``)."""
         p = self._params.p_pregrasp
-        if p in (0.0, 1.0) or not self._kind_tries.all():
+        if p in (0.0, 1.0) or not self._kind_tries[:2].all():
             return p
-        rate = (self._kind_closures + 1.0) / (self._kind_tries + 2.0)
+        rate = (self._kind_closures[:2] + 1.0) / (self._kind_tries[:2] + 2.0)
         weighted = np.array([1.0 - p, p]) * rate
         return float(weighted[1] / weighted.sum())
 

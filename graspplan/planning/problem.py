@@ -94,6 +94,36 @@ class GraspEvaluator(Protocol):
 
 
 @dataclass(frozen=True)
+class GraspPrior:
+    """Grasps known to hold the isolated object (a precomputed grasp set), placed in the scene: the
+    hypotheses Grasp-RRT approaches besides the closest point or the centre of the object.
+
+    Attributes:
+        T_world_tcp: (m, 4, 4) tcp poses of the grasps; z is the approach direction.
+        u_preshape: (m, n_hand) the hand coordinates each grasp closes from (its pre-shape).
+        score: (m,) how good each grasp is in the scene (higher is better, unit-free).
+        approach_distance: how far back along the approach the pre-grasp lies, m (> 0); the hand
+            is free along that line in the pre-shape.
+    """
+
+    T_world_tcp: np.ndarray
+    u_preshape: np.ndarray
+    score: np.ndarray
+    approach_distance: float
+
+    def __post_init__(self) -> None:
+        m = len(self.score)
+        if np.shape(self.T_world_tcp) != (m, 4, 4) or len(self.u_preshape) != m:
+            raise ValueError(f"expected T_world_tcp (m, 4, 4), u_preshape (m, n_hand) and score (m,) with one m, got "
+                             f"{np.shape(self.T_world_tcp)}, {np.shape(self.u_preshape)}, {np.shape(self.score)}")
+        if not self.approach_distance > 0:
+            raise ValueError(f"approach_distance: expected a value > 0 m, got {self.approach_distance}")
+
+    def __len__(self) -> int:
+        return len(self.score)
+
+
+@dataclass(frozen=True)
 class GraspProblem:
     """One grasp-planning query.
 
@@ -111,6 +141,12 @@ class GraspProblem:
         held_validity: given the closed configuration x_closed (n,), the collision test with the
             object held as the hand grasps it there (for the lift); None plans no lift. The test
             it returns is used right away, before the next call (it may share state).
+        grasp_prior: grasps of a precomputed set placed in the scene (Grasp-RRT approaches them as
+            hypotheses), or None.
+        ik: ``ik(T_world_tcp (4, 4), x_seed (n,), rng) -> x (n,) | None``: a collision-free planning
+            configuration with the tcp at T_world_tcp and the hand coordinates of x_seed, searched
+            from x_seed (random restarts drawn from the numpy Generator rng), None when there is
+            none; or None (Grasp-RRT then reaches a prior grasp's pre-grasp by Jacobian steps).
     """
 
     model: PlanningModel
@@ -121,3 +157,5 @@ class GraspProblem:
     held_validity: Callable[[np.ndarray], ValidityFn] | None = None
     touches_target: ValidityFn | None = None
     is_valid_batch: BatchValidityFn | None = None
+    grasp_prior: GraspPrior | None = None
+    ik: Callable[[np.ndarray, np.ndarray, np.random.Generator], np.ndarray | None] | None = None

@@ -5,7 +5,9 @@
 coordinates, collision tests go through the scene's :class:`~graspplan.scene.CollisionWorld`,
 closing uses ``hand.close_until_contact`` and scoring :func:`graspplan.grasp.analyze` with the
 ranking's combined score (quality, clearance, reachability). :func:`ranked_goals` turns a ranking
-of a grasp set into the baseline's :class:`~graspplan.planning.baseline.GraspGoal` sequence.
+of a grasp set into the baseline's :class:`~graspplan.planning.baseline.GraspGoal` sequence, and
+:func:`grasp_prior` its best collision-free grasps into Grasp-RRT's
+:class:`~graspplan.planning.problem.GraspPrior`.
 """
 
 from __future__ import annotations
@@ -16,10 +18,10 @@ from collections.abc import Iterator
 import numpy as np
 import trimesh
 
-from graspplan.errors import ContactError, InputError
+from graspplan.errors import ContactError, InputError, KinematicsError
 from graspplan.planning.baseline import GraspGoal
 from graspplan.planning.cartesian import StepLimits, cartesian_path
-from graspplan.planning.problem import GraspOutcome, GraspProblem
+from graspplan.planning.problem import GraspOutcome, GraspPrior, GraspProblem
 from graspplan.planning.space import ConfigSpace, ValidityFn
 
 log = logging.getLogger(__name__)
@@ -329,7 +331,8 @@ class HeldObjectValidity:
         return lambda x: not world.in_collision(full_q(x))
 
 
-def problem_from_scene(scene, *, preshape: str | None = None, lift: bool = True, **evaluator_options) -> GraspProblem:
+def problem_from_scene(scene, *, preshape: str | None = None, lift: bool = True, grasp_prior: GraspPrior | None = None,
+                       **evaluator_options) -> GraspProblem:
     """The grasp-planning query of a scene: from ``scene.q_start`` to grasping ``scene.target``.
 
     Args:
@@ -337,6 +340,7 @@ def problem_from_scene(scene, *, preshape: str | None = None, lift: bool = True,
         preshape: name of a hand pre-shape (``hand.preshapes``) the hand holds while the arm moves;
             None keeps the hand as in ``q_start``.
         lift: plan the lift with the object held.
+        grasp_prior: grasps Grasp-RRT approaches as hypotheses (see :func:`grasp_prior`), or None.
         evaluator_options: passed to :class:`HandGraspEvaluator`.
     """
     model = RobotPlanningModel(scene.robot)
@@ -365,7 +369,30 @@ def problem_from_scene(scene, *, preshape: str | None = None, lift: bool = True,
         x_start=x_start,
         held_validity=HeldObjectValidity(scene, model) if lift else None,
         touches_target=touches_target,
+        grasp_prior=grasp_prior,
+        ik=_scene_ik(scene, model),
     )
+
+
+PRIOR_IK_RESTARTS = 2  # random restarts of a prior grasp's pre-grasp IK after the seeded attempt
+
+
+def _scene_ik(scene, model: RobotPlanningModel):
+    """The GraspProblem's ``ik``: the robot's IK, collision-checked in the scene."""
+    world, robot = scene.collision, scene.robot
+
+    def ik(T_world_tcp: np.ndarray, x_seed: np.ndarray, rng: np.random.Generator) -> np.ndarray | None:
+        q_seed = model.full_q(x_seed)
+        try:
+            q = robot.ik(T_world_tcp, rng=rng, frame="tcp", q_seed=q_seed, q_hand=q_seed[model.hand_indices],
+                         is_valid=lambda q: not world.in_collision(q), restarts=PRIOR_IK_RESTARTS)
+        except KinematicsError:
+            return None
+        x = np.array(x_seed, dtype=float)
+        x[: model.n_arm] = q[model.arm_indices]
+        return x
+
+    return ik
 
 
 def ranked_goals(ranking, model: RobotPlanningModel) -> Iterator[GraspGoal]:
@@ -377,3 +404,43 @@ def ranked_goals(ranking, model: RobotPlanningModel) -> Iterator[GraspGoal]:
         yield GraspGoal(x_grasp=model.x_of(grasp.q), score=grasp.combined,
                         scores={"quality": grasp.quality, "clearance": grasp.clearance,
                                 "reachability": grasp.reachability})
+
+
+PRIOR_GRASPS = 64
+"""Most grasps of a set kept as Grasp-RRT's prior: the best by the ranking's score."""
+
+
+def grasp_prior(grasp_set, scene, params=None, *, limit: int = PRIOR_GRASPS) -> GraspPrior:
+    """The best ``limit`` grasps of ``grasp_set`` (object frame) whose hand is free of the
+    obstacles at the grasp and along its approach and that are within the arm's reach, placed on
+    the scene's target, as a :class:`~graspplan.planning.problem.GraspPrior`.
+
+    They are ranked as the baseline ranks them (:class:`graspplan.grasps.ranking.LazyRanking`:
+    quality, clearance) but without IK (``reachability: "reach"``, the shoulder-distance check):
+    Grasp-RRT finds the arm configuration itself as its tree reaches the pre-grasp. Only the first
+    ``limit`` grasps are scored (the lazy ranking stops there).
+
+    Args:
+        grasp_set: a :class:`graspplan.grasps.GraspSet` of the scene's target for the scene's hand.
+        scene: the loaded scene.
+        params: :class:`graspplan.grasps.params.RankingParams` (defaults if None); its
+            ``approach_distance`` (m) is the prior's pre-grasp distance.
+        limit: most grasps kept, >= 1.
+    """
+    from itertools import islice
+
+    from graspplan.grasps.params import RankingParams
+    from graspplan.grasps.ranking import LazyRanking, grasp_set_preshape_u
+
+    params = (params or RankingParams()).model_copy(update={"reachability": "reach"})
+    if limit < 1:
+        raise InputError(f"expected an integer >= 1, got {limit!r}", field="limit")
+    n_hand = len(scene.robot.hand.actuated_names)
+    best = list(islice(LazyRanking(grasp_set, scene, params).valid, limit))
+    log.info("grasp prior: %d of %d grasps", len(best), len(grasp_set))
+    return GraspPrior(
+        T_world_tcp=np.array([g.T_world_tcp for g in best]).reshape(-1, 4, 4),
+        u_preshape=np.array([grasp_set_preshape_u(grasp_set, scene.robot.hand, g.index) for g in best]).reshape(-1, n_hand),
+        score=np.array([g.combined for g in best], dtype=float),
+        approach_distance=max(float(params.approach_distance), 1e-3),
+    )
