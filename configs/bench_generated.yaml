@@ -16,6 +16,8 @@
 # answers and the grasp sets are cached.
 extends: base.yaml
 time_limit: 10.0
+physics:
+  trials: 10       # per plan: the nominal verdict (hold_rate) and nine perturbed reruns (robust_hold_rate)
 bench:
   planners: [grasp_rrt, ranked_rrtconnect]
   seeds: 2

@@ -4,16 +4,18 @@ Runs ``configs/bench_generated.yaml`` through graspplan's bench (:func:`grasppla
 generated scenes of every family (tabletop, shelf, bin, wall) for every hand, kept when the
 feasibility oracle finds a plan that holds in physics (:mod:`graspplan.experiment.oracle`), then
 Grasp-RRT and the ranked baseline on each, physics on. Reports, per planner and "family/robot",
-the success rate, the median planning time over all runs [s], the hold rate (held / solved and
-validated) and the robust hold rate (null: the physics verdict has no perturbed trials yet), with
-the feasible fraction of the scenes the oracle checked and the split the objects came from.
+the success rate, the median planning time over all runs [s], the hold rate (the strict verdict's nominal run: held /
+solved and validated) and the robust hold rate (the mean share of the perturbed trials held, the
+config's ``physics.trials``: null when a group has no solved plan), with the feasible fraction of
+the scenes the oracle checked and the split the objects came from.
 
 ``--split`` chooses the object split (default: evaluation, the split the issue's figures are
 reported on; tune only on development). ``--quick`` runs a slice that finishes in about a minute
 on an idle 2-core machine (longer when the machine is shared): one tabletop scene for the Panda
 gripper (the first feasible of two seeds), one seed per planner, a 5 s planning budget, the oracle
 cut to a 5 s search over a small grasp set and one physics verdict, and the planners' grasp set
-the same small one, all in one process; those cuts make it a smoke test of the harness, not a
+the same small one, physics with 2 trials (the nominal verdict and one perturbed), all in one
+process; those cuts make it a smoke test of the harness, not a
 measurement. The oracle's answers and the grasp sets are cached, so a second run is quicker.
 
     python experiments/bench_generated.py --quick
@@ -23,8 +25,8 @@ The bench's own outputs (results.csv, summary.json, plots, the generated scenes)
 ``experiments/results/bench_generated[_quick]/``; the last stdout line is one JSON object with
 keys ``feasible_fraction``, ``split``, ``grasp_rrt`` and ``ranked_rrtconnect`` (each ``{family/robot:
 {success_rate, median_s, hold_rate, robust_hold_rate}}``), ``failures`` (per planner and group, the
-failure taxonomy), ``quick``, ``oracle_set``, ``runs``, ``scenes_checked``, ``expand_s`` and
-``wall_s``.
+failure taxonomy), ``quick``, ``oracle_set``, ``runs``, ``scenes_checked``, ``trials`` and ``engine``
+(the physics verdict's), ``expand_s`` and ``wall_s``.
 
 ``--oracle-set default`` gives the oracle the planners' default grasp set instead of its large one
 (the baseline then reuses it): several times cheaper, and conservative (a scene it accepts has a
@@ -43,7 +45,6 @@ EXPERIMENTS = Path(__file__).resolve().parent
 REPO = EXPERIMENTS.parent
 CONFIG = REPO / "configs" / "bench_generated.yaml"
 RESULTS = EXPERIMENTS / "results"
-ROBUST_NOTE = "robust_hold_rate is null until the strict physics verdict with perturbed trials lands (issue 9)"
 
 
 def _configure(args):
@@ -76,7 +77,9 @@ def _configure(args):
     if args.quick:
         small = SynthesisParams(n_normal=32, box_step=None, n_rolls=4)
         changes["oracle"] = bench.oracle.model_copy(update={"time_limit": 5.0, "max_validations": 1, "synthesis": small})
-        top = {"time_limit": 5.0, "synthesis": small}
+        top = {"time_limit": 5.0, "synthesis": small, "physics": config.physics.model_copy(update={"trials": 2})}
+    if args.trials is not None:
+        top["physics"] = config.physics.model_copy(update={"trials": args.trials})
     config = config.model_copy(update={"bench": bench.model_copy(update=changes), **top})
     config._source = CONFIG
     return config
@@ -90,6 +93,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--robots", help="comma-separated robots (default: all of the config)")
     parser.add_argument("--count", type=int, help="feasible scenes per family and robot (default: the config's)")
     parser.add_argument("--seeds", type=int, help="planner seeds per scene (default: the config's)")
+    parser.add_argument("--trials", type=int, help="physics runs per plan, nominal and perturbed (default: the config's)")
     parser.add_argument("--workers", type=int, help="worker processes (default: the config's)")
     parser.add_argument("--oracle-set", choices=("large", "default"), default="large",
                         help="the oracle's grasp set: its large one (the config's) or the planners' default set, "
@@ -97,6 +101,9 @@ def main(argv: list[str] | None = None) -> dict:
                         "would accept, never accept one without a plan that held)")
     parser.add_argument("--out", type=Path, help="output directory (default experiments/results/bench_generated[_quick])")
     args = parser.parse_args(argv)
+    for name in ("count", "seeds", "trials", "workers"):
+        if getattr(args, name) is not None and getattr(args, name) < 1:
+            parser.error(f"--{name} must be at least 1")
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     from graspplan.experiment.quiet import quiet_cli
 
@@ -123,7 +130,8 @@ def main(argv: list[str] | None = None) -> dict:
                             for key, s in families.get(planner, {}).items()}
     figures["failures"] = {planner: {key: s["failures"] for key, s in by_group.items()}
                            for planner, by_group in families.items()}
-    figures.update(note=ROBUST_NOTE, expand_s=outcome.expand_s, wall_s=time.perf_counter() - t0)
+    figures.update(trials=config.physics.trials, engine=config.physics.engine, expand_s=outcome.expand_s,
+                   wall_s=time.perf_counter() - t0)
     print(json.dumps(figures))
     return figures
 

@@ -174,7 +174,8 @@ def _search(scene_file: Path, config: ExperimentConfig, robot: str | None, oracl
     t0 = time.perf_counter()
     config = config.model_copy(update={"synthesis": oracle.synthesis})
     prepared = prepare(config, robot=robot, scene_file=str(scene_file), planner=ORACLE_PLANNER, cache_dir=cache_dir)
-    ranking = prepared.ranking
+    ranking = prepared.ranking.complete()  # exhaustive: every grasp scored, IK for each
+    prepared = dataclasses.replace(prepared, ranking=ranking)
     remaining = list(ranking.valid)
     ranked = len(remaining)
     plans = validations = 0

@@ -220,9 +220,12 @@ def run_planner(prepared: PreparedExperiment, planner: str | None = None, *, see
 def _with_ranking_failures(result: PlanResult, ranking) -> PlanResult:
     """The baseline's failure counters with the grasps the ranking already dropped: a hand in
     collision at the grasp or on its approach counts as a blocked approach, a grasp out of reach or
-    without IK as unreachable (the planner itself only sees the grasps that passed)."""
-    statuses = [g.status for g in ranking.grasps]
-    blocked, unreachable = statuses.count("hand_in_collision"), statuses.count("out_of_reach") + statuses.count("no_ik")
+    without IK as unreachable (the planner itself only sees the grasps that passed). With a lazy
+    ranking, IK failures count for the grasps it refined while the planner pulled goals (all of
+    them when the ranking ran empty); nothing more is scored for the count."""
+    counts = ranking.status_counts()  # a lazy ranking: the IK failures of the grasps the planner pulled
+    blocked = counts.get("hand_in_collision", 0)
+    unreachable = counts.get("out_of_reach", 0) + counts.get("no_ik", 0)
     stats = dataclasses.replace(result.stats, approaches_blocked=result.stats.approaches_blocked + blocked,
                                 approaches_unreachable=result.stats.approaches_unreachable + unreachable)
     return dataclasses.replace(result, stats=stats)

@@ -37,6 +37,7 @@ import functools
 import heapq
 import logging
 import time
+from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass, replace
 
@@ -135,6 +136,10 @@ class Ranking:
     def valid(self) -> tuple[RankedGrasp, ...]:
         """The collision-free, reachable grasps, best first."""
         return tuple(g for g in self.grasps if g.valid)
+
+    def status_counts(self) -> dict[str, int]:
+        """Grasps per status ("ok", "hand_in_collision", "out_of_reach", "no_ik")."""
+        return dict(Counter(g.status for g in self.grasps))
 
 
 def combine_scores(
@@ -378,6 +383,14 @@ class LazyRanking:
             if not grasp.valid:
                 return
             yield grasp
+
+    def status_counts(self) -> dict[str, int]:
+        """Grasps per status known so far: every grasp's collision and reach pre-checks (decided on
+        construction) and the IK failures ("no_ik") of the grasps refined so far; the others count
+        as "ok" (a grasp not yet refined may still turn out to have no IK solution)."""
+        if not len(self._clearance):
+            return {}
+        return dict(Counter(str(status) for status in self._status))
 
     @property
     def n_scored(self) -> int:

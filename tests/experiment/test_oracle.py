@@ -14,8 +14,8 @@ import yaml
 from graspplan.errors import ConfigError
 from graspplan.experiment import oracle as oracle_module
 from graspplan.experiment.bench import (
-    BenchRun, GeneratedScenes, SeedVerdict, bench_cases, expand_generated, feasibility_summary, reason_kind,
-    success_figure, summarize_families)
+    BenchRun, GeneratedScenes, SeedVerdict, bench_cases, expand_generated, feasibility_summary, physics_columns,
+    reason_kind, success_figure, summarize_families)
 from graspplan.experiment.config import BenchScene, ExperimentConfig, OracleConfig, load_config
 from graspplan.experiment.oracle import FeasibilityVerdict, check_feasible, feasibility_key
 from graspplan.grasps import SynthesisParams
@@ -99,7 +99,7 @@ def test_plans_that_fail_in_physics_are_set_aside_grasp_by_grasp(cache_dir, conf
         success = False
         reason = "object not lifted: its height changed by +0.000 m while the palm rose 0.100 m"
 
-    def always_dropped(scene, result):
+    def always_dropped(scene, result, **options):
         grasps.append(np.asarray(result.grasp.q_grasp))
         return Dropped()
 
@@ -149,7 +149,7 @@ def test_the_baseline_reports_grasps_the_ranking_dropped(tmp_path, cache_dir, co
     prepared = prepare(small, scene_file=str(_caged_scene(tmp_path)), planner="ranked_rrtconnect",
                        cache_dir=cache_dir)
     result = run_planner(prepared, "ranked_rrtconnect", seed=0, time_limit=5.0)
-    ranking = prepared.ranking
+    ranking = prepared.ranking.complete()  # the lazy ranking the baseline consumed, whole
     assert len(ranking) > 0 and not ranking.valid
     assert result.failure == "no_collision_free_approach"
     assert result.stats.approaches_blocked + result.stats.approaches_unreachable == len(ranking)
@@ -224,21 +224,24 @@ def test_a_bad_generated_entry_fails_before_any_scene_is_generated(tmp_path, cha
 
 # -- the per-family report ----------------------------------------------------------------------
 
-def _run(planner, family, robot, solved, physics="", failure="", reason="", t=1.0, scene="s0"):
+def _run(planner, family, robot, solved, physics="", failure="", reason="", t=1.0, scene="s0", robust=math.nan,
+         compared=""):
     nan = math.nan
+    columns = {**physics_columns(None), "physics": physics, "physics_reason": reason, "robust_hold_rate": robust,
+               "compare_physics": compared}
     return BenchRun(planner=planner, scene=scene, robot=robot, seed=0, status="solved" if solved else "timeout",
                     solved=solved, planning_time_s=t, path_length=nan, trajectory_s=nan, epsilon=nan, score=nan,
                     tree_size=1, collision_checks=1, grasp_hypotheses=1, grasps_evaluated=1, iterations=1,
-                    physics=physics, physics_reason=reason, message="", family=family, split="development",
-                    failure=failure)
+                    **columns, message="", family=family, split="development", failure=failure)
 
 
 def test_family_summary_worked_example():
     runs = (
-        _run("grasp_rrt", "bin", "panda_gripper", True, "held", t=0.5, scene="a"),
+        _run("grasp_rrt", "bin", "panda_gripper", True, "held", t=0.5, scene="a", robust=0.8, compared="held"),
         _run("grasp_rrt", "bin", "panda_gripper", True, "failed", "physics_failed",
-             "object slipped 0.012 m relative to the palm (limit 0.010 m)", t=1.5, scene="a"),
-        _run("grasp_rrt", "bin", "panda_gripper", True, "held", t=2.5, scene="b"),
+             "object slipped 0.012 m relative to the palm (limit 0.010 m)", t=1.5, scene="a", robust=0.2,
+             compared="held"),
+        _run("grasp_rrt", "bin", "panda_gripper", True, "held", t=2.5, scene="b", robust=0.5),
         _run("grasp_rrt", "bin", "panda_gripper", False, failure="not_force_closure", t=10.0, scene="b"),
         _run("ranked_rrtconnect", "bin", "panda_gripper", False, failure="no_reachable_grasp", t=3.0),
     )
@@ -246,11 +249,14 @@ def test_family_summary_worked_example():
     g = s["grasp_rrt"]["bin/panda_gripper"]
     assert g["runs"] == 4 and g["scenes"] == 2
     assert g["success_rate"] == 0.75 and g["median_s"] == 2.0
-    assert g["hold_rate"] == pytest.approx(2 / 3) and g["held_rate"] == 0.5 and g["robust_hold_rate"] is None
+    assert g["hold_rate"] == pytest.approx(2 / 3) and g["held_rate"] == 0.5
+    assert g["robust_hold_rate"] == pytest.approx(0.5)  # (0.8 + 0.2 + 0.5) / 3: the mean over validated runs
+    assert g["engine_agreement"] == 0.5  # of the two runs a second engine judged, one verdict agreed
     assert g["failures"] == {"physics_failed": 1, "not_force_closure": 1}
     assert g["physics_failures"] == {"object slipped": 1}
     b = s["ranked_rrtconnect"]["bin/panda_gripper"]
-    assert b["success_rate"] == 0.0 and b["hold_rate"] is None and b["failures"] == {"no_reachable_grasp": 1}
+    assert b["success_rate"] == 0.0 and b["hold_rate"] is None and b["robust_hold_rate"] is None
+    assert b["engine_agreement"] is None and b["failures"] == {"no_reachable_grasp": 1}
 
 
 def test_reason_kinds_drop_the_numbers():
