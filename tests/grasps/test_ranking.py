@@ -178,3 +178,19 @@ def test_lazy_ranking_yields_the_whole_ranking_s_prefix_scoring_less(wall_set, w
     # consumed again, then to the end, it is the whole ranking
     assert [g.index for g in lazy] == [g.index for g in whole.grasps]
     assert lazy.complete().ik_calls == whole.ik_calls
+
+
+def test_lazy_status_counts_know_the_pre_checks_at_once_and_ik_failures_as_consumed(wall_set, wall_scene):
+    """What the baseline's failure counters read: before anything is consumed the lazy ranking
+    already counts every grasp the collision and reach pre-checks dropped, as the whole ranking
+    does; once consumed to the end its counts are the whole ranking's, IK failures included."""
+    params = RankingParams(seed=0)
+    whole = rank_grasps(wall_set, wall_scene, params).status_counts()
+    assert sum(whole.values()) == len(wall_set) and whole["hand_in_collision"] > 0  # the wall blocks a side
+    lazy = LazyRanking(wall_set, wall_scene, params)
+    before = lazy.status_counts()
+    assert sum(before.values()) == len(wall_set) and before.get("no_ik", 0) == 0
+    for status in ("hand_in_collision", "out_of_reach"):
+        assert before.get(status, 0) == whole.get(status, 0), status
+    lazy.complete()
+    assert lazy.status_counts() == whole
