@@ -181,11 +181,9 @@ def test_objects_rest_stably(generated):
             continue
         dynamic = dataclasses.replace(obj, mass=obj.mass if obj.mass > 0 else 0.1)
         with BulletWorld(robot, dynamic, [o for o in objects if o is not obj]) as world:
-            world.reset_joints(q)
+            world.reset(q)  # the motors then hold the robot at its start
             p0 = world.object_pose()[:3, 3]
-            for _ in range(240):
-                world.command(q, np.zeros_like(q), np.asarray(robot.effort_limits))
-                world.step()
+            world.step(int(round(1.0 / world.time_step_s)))
             moved = float(np.linalg.norm(world.object_pose()[:3, 3] - p0))
         assert moved < 0.005, (obj.name, moved)
 
