@@ -41,6 +41,7 @@ import pybullet as pb
 from scipy.spatial.transform import Rotation
 
 from graspplan.errors import InputError, RobotError, SceneError
+from graspplan.geometry import convex_parts
 from graspplan.sim.world import Penetration, PhysicsWorld, WorldParams, actuator_effort_limits
 from graspplan.tolerances import TOL
 
@@ -251,9 +252,9 @@ class BulletWorld(PhysicsWorld):
         """A pybullet collision shape in the object frame: the exact primitive, else from the mesh.
 
         Bullet simulates only convex shapes robustly in motion, so a dynamic body gets the convex
-        hull of each connected part of its mesh (meshes shipped as convex decompositions, like
-        pybullet_data's ``*_vhacd.obj``, keep their parts and concavities); a static obstacle keeps
-        its exact triangles when it is not convex.
+        parts of :func:`graspplan.geometry.convex_parts` (a hull per convex connected part, a convex
+        decomposition of a concave one: the parts MuJoCo's world is built from too); a static
+        obstacle keeps its exact triangles when it is not convex.
         """
         c = self.client
         primitive = obj.primitive
@@ -268,10 +269,10 @@ class BulletWorld(PhysicsWorld):
                 return pb.createCollisionShape(geometry, radius=p[0], height=p[1], physicsClientId=c)
         mesh = obj.mesh
         if dynamic:
-            parts = mesh.split(only_watertight=False)
+            parts = convex_parts(mesh)
             if len(parts) > 1:
-                return self._convex_compound([part.convex_hull for part in parts])
-            return pb.createCollisionShape(pb.GEOM_MESH, vertices=mesh.convex_hull.vertices.tolist(), physicsClientId=c)
+                return self._convex_compound(parts)
+            return pb.createCollisionShape(pb.GEOM_MESH, vertices=parts[0].vertices.tolist(), physicsClientId=c)
         if mesh.is_convex:
             return pb.createCollisionShape(pb.GEOM_MESH, vertices=mesh.vertices.tolist(), physicsClientId=c)
         return pb.createCollisionShape(

@@ -9,8 +9,9 @@
   are static bodies.
 - **Geometry**: the robot's collision shapes as :class:`~graspplan.robot.RobotModel` has them
   (primitives as primitives, a mesh as its convex hull); the target and the obstacles as their exact
-  primitive, else as the convex hulls of the mesh's connected parts (what BulletWorld builds for the
-  dynamic target; MuJoCo collides meshes by their convex hulls in any case).
+  primitive, else as the convex parts of :func:`graspplan.geometry.convex_parts` (a hull per convex
+  connected part, a convex decomposition of a concave one: what BulletWorld builds for the dynamic
+  target; MuJoCo collides meshes by their convex hulls in any case).
 - **Inertia**: the URDF ``<inertial>`` of every link; the target's from its mesh (uniform density)
   scaled to its mass, about its centre of mass, as BulletWorld computes it.
 - **Friction**: pybullet multiplies the two bodies' coefficients, MuJoCo takes the larger. Every
@@ -40,7 +41,6 @@
 from __future__ import annotations
 
 import logging
-import weakref
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -50,6 +50,7 @@ import numpy as np
 import trimesh
 
 from graspplan.errors import RobotError
+from graspplan.geometry import convex_parts
 from graspplan.robot.urdf import _floats, _origin, parse_urdf
 from graspplan.sim.bullet_world import GEAR_ERP, GEAR_MAX_FORCE
 from graspplan.sim.world import actuator_effort_limits
@@ -217,39 +218,15 @@ class Shape:
     T_body_shape: np.ndarray
 
 
-# Convex parts of the meshes seen so far, kept while the mesh lives (the trials of a verdict rebuild
-# worlds around the same objects) and recomputed if its data changes (trimesh's hash follows it).
-_PARTS_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
-def object_shapes(obj, *, static: bool) -> list[Shape]:
-    """The geoms of a scene object in its frame: its exact primitive, else the convex hull of each
-    connected part of its mesh (one hull when the mesh is in one piece), as BulletWorld builds the
-    dynamic target. A part that is itself not convex loses its hollows: for the target as in
-    pybullet, for a static obstacle unlike pybullet, which keeps its triangles (a warning, once per
-    mesh)."""
+def object_shapes(obj) -> list[Shape]:
+    """The geoms of a scene object in its frame: its exact primitive, else the convex parts of its
+    mesh (:func:`graspplan.geometry.convex_parts`: a hull per convex connected part, a convex
+    decomposition of a concave one), the parts BulletWorld builds the dynamic target from. A static
+    obstacle gets the same parts (MuJoCo collides meshes by their convex hulls; pybullet keeps a
+    static obstacle's exact triangles)."""
     if obj.primitive is not None:
         return [Shape(obj.primitive.kind, tuple(obj.primitive.params), None, np.eye(4))]
-    cached = _PARTS_CACHE.get(obj.mesh)
-    if cached is None or cached[0] != hash(obj.mesh):
-        cached = (hash(obj.mesh), _convex_parts(obj, static=static))
-        _PARTS_CACHE[obj.mesh] = cached
-    return [Shape("mesh", (), hull, np.eye(4)) for hull in cached[1]]
-
-
-def _convex_parts(obj, *, static: bool) -> tuple[trimesh.Trimesh, ...]:
-    parts = obj.mesh.split(only_watertight=False)
-    if len(parts) <= 1:
-        parts = [obj.mesh]
-    hulls = []
-    for part in parts:
-        hull = part.convex_hull
-        if static and part.is_watertight and part.volume > 0 and hull.volume > 1.05 * part.volume:
-            log.warning("%s: a part of its mesh is concave; MuJoCo collides its convex hull, %.0f%% larger, where "
-                        "pybullet keeps its triangles (a convex decomposition of the mesh would keep its hollows)",
-                        obj.name, 100 * (hull.volume / part.volume - 1))
-        hulls.append(hull)
-    return tuple(hulls)
+    return [Shape("mesh", (), part, np.eye(4)) for part in convex_parts(obj.mesh)]
 
 
 def _num(x: float) -> str:
@@ -436,13 +413,13 @@ def build_mjcf(robot, target, obstacles, params) -> MjcfScene:
     inertia = np.asarray(target.mesh.moment_inertia, dtype=float) * (target.mass / target.mesh.mass)
     ET.SubElement(body, "inertial", mass=_num(target.mass), pos=_nums(target.center_of_mass),
                   fullinertia=_full_inertia(inertia))
-    for shape in object_shapes(target, static=False):
+    for shape in object_shapes(target):
         writer.geom(body, TARGET_BODY, shape)
     for obstacle in obstacles:
         name = obstacle_body(obstacle.name)
         body = ET.SubElement(writer.worldbody, "body", name=name)
         _pose(body, np.asarray(obstacle.T_world_obj, dtype=float))
-        for shape in object_shapes(obstacle, static=True):
+        for shape in object_shapes(obstacle):
             writer.geom(body, name, shape)
 
     def robot_friction(link: str) -> tuple[float, float]:
