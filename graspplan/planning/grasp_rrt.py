@@ -22,7 +22,8 @@ approaches were trapped are used less.
 Closest-point and centre hypotheses rarely close in force closure on concave or blob-like objects.
 When the problem carries a grasp prior (a precomputed grasp set of the object placed in the scene,
 as later work on integrated grasp and motion planning uses such sets), a share of the grasp steps takes one of its grasps instead
-(the better ones more often): the hand switches to that grasp's pre-shape at the tree node nearest
+(the better ones more often, and those whose approach comes in along a free side of the target, by
+the same rays, far more often than the others): the hand switches to that grasp's pre-shape at the tree node nearest
 its pre-grasp pose (back along the grasp's approach axis, as far as the prior found the hand free),
 the tcp moves to the pre-grasp pose (position and
 orientation), then straight along the approach to the grasp pose, and the hand closes there (only
@@ -308,6 +309,9 @@ class _Tree:
 
 PRIOR = 2  # the kind of grasp step that approaches a grasp of the prior (0: direct, 1: pre-grasp)
 PRIOR_ARRIVAL_M = 0.01  # a prior grasp closes only when its approach ends this near its tcp position (or touches)
+PRIOR_MIN_RETREAT_M = 0.03  # the shortest straight way into a prior grasp that is used
+PRIOR_RAY_RANGE_M = (0.05, 0.45)  # the ray back along a prior grasp's approach: the hand and the wrist behind it
+PRIOR_CLOSED_SIDE_WEIGHT = 0.02  # draw weight of a prior grasp entering from a side the rays found closed
 PRIOR_CONNECTS = 3  # tree extensions toward one prior grasp's pre-grasp before it is dropped
 
 
@@ -364,6 +368,17 @@ class GraspRRT(ob.Planner):
         self._open = None
         if self._params.p_pregrasp > 0:
             self._open = open_directions(self._problem.target, self._params.open_fraction)
+        self._prior_weight = np.ones(len(self._prior_tried))
+        clearance = getattr(self._problem.target, "clearance", None)
+        if prior is not None and len(prior) and clearance is not None:
+            # grasps entering along a free side of the target first (out of a shelf's front, a bin's
+            # top): the ray back along the approach keeps at least open_fraction of the best such
+            # ray's clearance to the obstacles, as far as the arm behind the hand reaches
+            t = np.linspace(*PRIOR_RAY_RANGE_M, RAY_SAMPLES)
+            points = prior.T_world_tcp[:, None, :3, 3] - t[None, :, None] * prior.T_world_tcp[:, None, :3, 2]
+            ray_clearance = clearance(points.reshape(-1, 3)).reshape(len(prior), len(t)).min(axis=1)
+            free = ray_clearance >= self._params.open_fraction * ray_clearance.max()
+            self._prior_weight = np.where(free, 1.0, PRIOR_CLOSED_SIDE_WEIGHT)
 
     def solve(self, ptc) -> ob.PlannerStatus:
         if isinstance(ptc, (int, float)):
@@ -544,7 +559,8 @@ class GraspRRT(ob.Planner):
         ``ik``, the tcp moves to the pre-grasp by Jacobian steps from that nearest node."""
         prior, params, n_arm = self._problem.grasp_prior, self._params, self._problem.model.n_arm
         open_grasps = np.flatnonzero(~self._prior_tried)
-        weight = np.exp((prior.score[open_grasps] - prior.score[open_grasps].max()) / params.prior_temperature)
+        weight = self._prior_weight[open_grasps] * np.exp(
+            (prior.score[open_grasps] - prior.score[open_grasps].max()) / params.prior_temperature)
         j = int(self._rng.choice(open_grasps, p=weight / weight.sum()))
         self._prior_connects[j] += 1
         self._prior_tried[j] = self._problem.ik is None or self._prior_connects[j] >= PRIOR_CONNECTS
@@ -596,13 +612,27 @@ class GraspRRT(ob.Planner):
             x_seed = self._tree.X[i].copy()
             x_seed[self._problem.model.n_arm:] = prior.u_preshape[j]
             x_grasp = self._problem.ik(prior.T_world_tcp[j], x_seed, self._rng)
-            retreat = None
+            x_pre = None
             if x_grasp is not None and self._cspace.within_bounds(x_grasp):
-                retreat = cartesian_path(self._problem.model, self._cspace, x_grasp, p_pre, R_world_tcp,
-                                         params.limits, tolerance=params.position_tolerance,
-                                         max_steps=params.approach_steps)
-            self._prior_x[j] = None if retreat is None else retreat[-1]
+                x_pre = self._retreat(x_grasp, p_pre, R_world_tcp)
+            self._prior_x[j] = x_pre
         return self._prior_x[j]
+
+    def _retreat(self, x_grasp: np.ndarray, p_pre: np.ndarray, R_world_tcp: np.ndarray) -> np.ndarray | None:
+        """Back the tcp out of x_grasp (n,) straight toward p_pre (3,) keeping R_world_tcp (3, 3),
+        by collision-free Jacobian steps, as far as it goes: the configuration where it stopped,
+        or None if that is less than ``PRIOR_MIN_RETREAT_M`` out (in a shelf compartment or a bin
+        the arm may meet a wall before the full distance)."""
+        model, params = self._problem.model, self._params
+        p_grasp, x = model.tcp_pose(x_grasp)[:3, 3], x_grasp
+        for _ in range(params.approach_steps):
+            if np.linalg.norm(p_pre - model.tcp_pose(x)[:3, 3]) <= params.position_tolerance:
+                break
+            x_new = cartesian_step(model, x, p_pre, R_world_tcp, params.limits)
+            if not (self._cspace.within_bounds(x_new) and self._cspace.motion_valid(x, x_new)):
+                break
+            x = x_new
+        return x if np.linalg.norm(model.tcp_pose(x)[:3, 3] - p_grasp) >= PRIOR_MIN_RETREAT_M else None
 
     def _connect(self, x_goal: np.ndarray) -> int | None:
         """Extend the tree from its node nearest x_goal (n,) (arm joints) toward it by valid

@@ -406,7 +406,7 @@ def ranked_goals(ranking, model: RobotPlanningModel) -> Iterator[GraspGoal]:
                                 "reachability": grasp.reachability})
 
 
-PRIOR_GRASPS = 64
+PRIOR_GRASPS = 256
 """Most grasps of a set kept as Grasp-RRT's prior: the best by the ranking's score."""
 
 
