@@ -167,3 +167,40 @@ def test_prior_shapes_and_distance_are_checked():
 def test_prior_params_are_validated(field, value):
     with pytest.raises(ValueError, match=field):
         GraspRRTParams(**{field: value})
+
+
+class DiscWithClearance:
+    """The toy disc with the obstacles' clearance (what a scene target gives): Grasp-RRT then
+    weighs prior grasps by the ray back along their approach."""
+
+    def __init__(self, disc, obstacles):
+        self.center, self.radius, self._disc, self._obstacles = disc.center, disc.radius, disc, obstacles
+
+    def closest_point(self, p_world):
+        return self._disc.closest_point(p_world)
+
+    def clearance(self, points):
+        points = np.asarray(points, float)
+        return np.min([np.linalg.norm(points - c, axis=1) - r for c, r in self._obstacles], axis=0)
+
+
+def test_a_prior_grasp_whose_way_back_is_blocked_is_drawn_after_one_along_a_free_side():
+    import dataclasses
+
+    center, _ = OBSTACLES[0]
+    toward_obstacle = math.atan2(*(center - TARGET.center)[[1, 0]])  # its back ray runs into obstacle 0
+    blocked, free = toy_pose(toward_obstacle, GOOD_STANDOFF), toy_pose(math.pi, GOOD_STANDOFF)
+    prior = prior_of([blocked, free], scores=[1.0, 0.9])  # the blocked one scores better
+    one_step = GraspRRTParams(**{**PARAMS.__dict__, "p_grasp": 1.0, "max_iterations": 1})  # one draw
+
+    def blocked_first(target) -> int:
+        """Of 6 seeds, how often the first draw was the blocked grasp (its way back out is blocked:
+        no pre-grasp)."""
+        problem = dataclasses.replace(make_problem(), target=target, grasp_prior=prior)
+        problem = dataclasses.replace(problem, ik=toy_ik(problem))
+        return sum(plan_grasp_rrt(problem, time_limit=NO_CLOCK, seed=seed, params=one_step).stats.approaches_unreachable
+                   for seed in range(6))
+
+    # draw odds 1 : exp(-0.1 / 0.05) = 0.88 : 0.12 by score alone; 0.02 : 0.14 with the free-side weight
+    assert blocked_first(TARGET) >= 4
+    assert blocked_first(DiscWithClearance(TARGET, OBSTACLES)) <= 2
