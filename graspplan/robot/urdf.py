@@ -269,8 +269,11 @@ def parse_urdf(path: str | os.PathLike) -> UrdfRobot:
                 if lower > upper:
                     raise RobotError(f"lower {lower} > upper {upper}", source=path, field=f"{field}.limit")
             if limit is not None:
-                velocity = float(_floats(limit.get("velocity"), 1, path, f"{field}.limit.velocity", default="inf")[0])
-                effort = float(_floats(limit.get("effort"), 1, path, f"{field}.limit.effort", default="inf")[0])
+                # an absent bound is no bound (many URDFs give only the position range)
+                if limit.get("velocity") is not None:
+                    velocity = float(_floats(limit.get("velocity"), 1, path, f"{field}.limit.velocity")[0])
+                if limit.get("effort") is not None:
+                    effort = float(_floats(limit.get("effort"), 1, path, f"{field}.limit.effort")[0])
         joints.append(UrdfJoint(name, kind, parent_name, child_name, _origin(elem.find("origin"), path, field),
                                 axis, lower, upper, velocity, effort, _mimic(elem.find("mimic"), path, field)))
     movable = {j.name for j in joints if j.kind in MOVABLE_JOINT_TYPES}

@@ -37,3 +37,14 @@ def test_bad_mimic_tags_name_the_element(tmp_path, mimic, field):
     path.write_text(TWO_JOINTS.format(mimic=mimic))
     with pytest.raises(RobotError, match=rf"r.urdf: {field}"):
         parse_urdf(path)
+
+
+def test_a_limit_without_velocity_or_effort_is_unbounded_but_a_bad_value_is_refused(tmp_path):
+    path = tmp_path / "r.urdf"
+    path.write_text(TWO_JOINTS.format(mimic="").replace(' velocity="1" effort="1"', "", 1))
+    j1, j2 = parse_urdf(path).joints
+    assert (j1.lower, j1.upper) == (0.0, 1.0) and j1.velocity == float("inf") and j1.effort == float("inf")
+    assert (j2.velocity, j2.effort) == (1.0, 1.0)
+    path.write_text(TWO_JOINTS.format(mimic="").replace('velocity="1"', 'velocity="fast"', 1))
+    with pytest.raises(RobotError, match=r"r.urdf: joint\[j1\].limit.velocity"):
+        parse_urdf(path)
