@@ -110,15 +110,14 @@ class ReplayVisual:
     @classmethod
     def from_file(cls, path: str | os.PathLike, *, rgba=DEFAULT_RGBA, scale=(1.0, 1.0, 1.0),
                   T_body_mesh=None) -> ReplayVisual:
-        """A visual from a mesh file trimesh can read (OBJ, STL, DAE, ...), see :meth:`from_mesh`."""
+        """A visual from a mesh file trimesh can read (OBJ, STL, DAE, ...), in metres as the robot's own
+        meshes are read (a declared unit is converted), see :meth:`from_mesh`."""
+        from graspplan.robot.geometry import load_mesh
+
         path = Path(path)
         if not path.is_file():
             raise InputError("mesh file not found", source=path, field="mesh_path")
-        try:
-            mesh = trimesh.load(path, force="mesh")
-        except Exception as exc:  # trimesh raises assorted types for unreadable files
-            raise InputError(f"cannot read mesh: {exc}", source=path, field="mesh_path") from exc
-        return cls.from_mesh(mesh, rgba=rgba, scale=scale, T_body_mesh=T_body_mesh)
+        return cls.from_mesh(load_mesh(path, np.ones(3)), rgba=rgba, scale=scale, T_body_mesh=T_body_mesh)
 
 
 @dataclass(frozen=True, eq=False)

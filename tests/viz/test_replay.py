@@ -172,6 +172,15 @@ def test_visual_from_file_reads_the_mesh(tmp_path):
     np.testing.assert_allclose(visual.mesh.extents, [0.1, 0.2, 0.3], atol=1e-6)
 
 
+def test_visual_from_file_converts_a_declared_unit_to_metres(tmp_path):
+    text = trimesh.creation.box((100.0, 200.0, 300.0)).export(file_type="dae").decode()  # mm
+    (tmp_path / "mm.dae").write_text(text.replace("<asset>", '<asset><unit name="millimeter" meter="0.001"/>', 1))
+    np.testing.assert_allclose(ReplayVisual.from_file(tmp_path / "mm.dae").mesh.extents, [0.1, 0.2, 0.3], atol=1e-6)
+    (tmp_path / "bad.obj").write_text("v 0 0 0\nf 1 2\n")
+    with pytest.raises(InputError, match="bad.obj"):
+        ReplayVisual.from_file(tmp_path / "bad.obj")
+
+
 def in_view(camera, points, fov_deg=VIEWER_FOV_DEG):
     """Each point's larger offset across the view axis over its depth, as a pinhole camera with
     world z up sees it from ``camera``, (m,); a point is in the vertical field of view at <= tan(fov / 2)."""
