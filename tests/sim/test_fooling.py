@@ -15,7 +15,7 @@ import trimesh
 from graspplan.scene import load_scene
 from graspplan.scene.geometry import penetration_depth
 from graspplan.scene.objects import Primitive
-from graspplan.sim import validate_grasp
+from graspplan.sim import ValidationParams, validate_grasp
 from graspplan.timing import Segment, Trajectory
 
 from .conftest import BOX_SCENE, grasp_trajectory
@@ -180,10 +180,12 @@ def test_a_grasp_that_only_holds_against_minus_z_drops_along_its_approach(fricti
         assert "-z" not in gravity.failed_parts and "+z" not in gravity.failed_parts
 
 
-def test_a_strong_well_centred_power_grasp_is_held_by_every_test():
+@pytest.mark.parametrize("engine", ["pybullet", "mujoco"])
+def test_a_strong_well_centred_power_grasp_is_held_by_every_test(engine):
     """The three fingers wrap a 5 cm cylinder from the side, the palm 2 mm from it: the palm pose
     follows from the hand's geometry (knuckles 8.8 cm above the palm frame, cylinder axis one
-    radius further), the closing from the hand's own close-until-contact."""
+    radius further), the closing from the hand's own close-until-contact. Both engines judge it
+    held by every test."""
     scene = load_scene(CYLINDER_SCENE)
     hand = scene.robot.hand
     radius = scene.target.primitive.params[0]
@@ -197,7 +199,8 @@ def test_a_strong_well_centred_power_grasp_is_held_by_every_test():
     assert all(closing.finger_stopped_by_contact)
     trajectory = grasp_trajectory(scene, T_world_palm @ hand.T_palm_tcp, u_closed=closing.u, via_height_m=0.15,
                                   speed=0.5)
-    verdict = validate_grasp(dataclasses.replace(scene, q_start=trajectory.q[0]), trajectory)
+    verdict = validate_grasp(dataclasses.replace(scene, q_start=trajectory.q[0]), trajectory,
+                             params=ValidationParams(engine=engine))
     assert verdict.success, verdict.reason
     assert [t.name for t in verdict.tests] == ["lift_hold", "gravity_6dir", "shake", "transport"]
     for test in verdict.tests:
