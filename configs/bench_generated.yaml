@@ -8,12 +8,15 @@
 #   graspplan bench configs/bench_generated.yaml --out out/bench_generated
 #
 # The scenes are written to out/bench_generated/scenes/<robot>/; the oracle's answers are cached
-# under $GRASPPLAN_CACHE/oracle (by scene content), so a rerun pays only for new scenes. Cost on the
-# shared 2-core development machine, estimated from a slice (see the commit log): the oracle builds a
-# large grasp set per scene and hand (minutes each on a loaded machine) and searches 30 s, about
-# 240-400 scenes in all; the sweep itself is 960 runs of up to 10 s plus a physics replay each.
-# Expect the better part of a day on 2 cores the first time, and about 3-4 hours once the oracle's
-# answers and the grasp sets are cached.
+# under $GRASPPLAN_CACHE/oracle (by scene content), so a rerun pays only for new scenes. Cost here
+# (the shared 2-core machine, 6+ sessions, measured 17 Dec 2026 from development slices, noisy): the
+# oracle took a median 250 s per scene and hand (43 answers, large and default grasp sets, 5 s to 15 min)
+# and found 15 of 43 feasible, fewer in bins (the hand collides with walls and neighbours for every
+# grasp of the set); 20 feasible scenes per family and hand then means ~700 scenes checked (capped by
+# max_seeds, 60 per entry: some bin entries may end short, the bench says so), about 24 h on 2
+# workers the first time. The sweep is 960 runs of up to 10 s, each solved one replayed 10 times in
+# physics; a development slice did not finish its 12 runs with 3 trials in 5 min of a loaded machine.
+# Expect more than a day the first time, and hours once the oracle's answers and grasp sets are cached.
 extends: base.yaml
 time_limit: 10.0
 physics:
