@@ -36,12 +36,23 @@ class ChainTables(NamedTuple):
     frame_parent: np.ndarray
 
 
+def kernel_array(a, dtype=float) -> np.ndarray:
+    """``a`` as the one kind of array the compiled kernels are built for: C-contiguous, writable,
+    aligned, of ``dtype`` (copied only when it is not that already).
+
+    numba compiles a kernel once per combination of argument types, and a read-only, strided or
+    Fortran-ordered array is another type: each would cost seconds of compilation on first use."""
+    return np.require(a, dtype=dtype, requirements=("C", "W", "A"))
+
+
 @njit(cache=True)
 def frames_into(q, T_world_root, q_cols, static, revolute, frame_parent, out):
     """Joint frames of one configuration q (n_dof,) into out (n + 1, 4, 4); frame 0 is T_world_root
     (4, 4). A revolute joint turns its frame about z (columns 0 and 1), a prismatic one moves it
     along z (column 3 by column 2)."""
-    out[0] = T_world_root
+    for r in range(4):  # element by element: an array assignment would compile numba's shape checks
+        for c in range(4):
+            out[0, r, c] = T_world_root[r, c]
     local = np.empty((4, 4))
     for k in range(q_cols.shape[0]):
         theta = q[q_cols[k]]
@@ -63,13 +74,17 @@ def frames_into(q, T_world_root, q_cols, static, revolute, frame_parent, out):
 
 
 @njit(cache=True)
-def link_transforms_into(Q, T_world_root, q_cols, static, revolute, frame_parent, link_frame, link_offset, out):
-    """Link transforms of configurations Q (m, n_dof) into out (m, n_links, 4, 4), root poses
-    T_world_root (m, 4, 4): :func:`frames_into`, then each link on its frame by its offset."""
-    frames = np.empty((q_cols.shape[0] + 1, 4, 4))
+def forward_kinematics_into(Q, T_world_root, q_cols, static, revolute, frame_parent, link_frame, link_offset,
+                            frames_out, links_out):
+    """Forward kinematics of configurations Q (m, n_dof), root poses T_world_root (m, 4, 4): the
+    joint frames (:func:`frames_into`) into frames_out (m, n + 1, 4, 4), or into its one row when
+    it has one (scratch, for callers that want the links only), and each link placed on its frame
+    by its offset into links_out (m, n_links, 4, 4)."""
+    last = frames_out.shape[0] - 1
     for c in range(Q.shape[0]):
+        frames = frames_out[min(c, last)]
         frames_into(Q[c], T_world_root[c], q_cols, static, revolute, frame_parent, frames)
-        offsets_into(frames, link_frame, link_offset, out[c])
+        offsets_into(frames, link_frame, link_offset, links_out[c])
 
 
 @njit(cache=True)
@@ -170,16 +185,22 @@ class KinematicTree:
             stack.extend(j.child for j in urdf.joints if j.parent == name)
         return out
 
+    def _forward(self, Q: np.ndarray, T_world_root: np.ndarray, *, frames: bool) -> tuple[np.ndarray, np.ndarray]:
+        """Joint frames (m, n_movable + 1, 4, 4) (only if ``frames``; else one row of scratch) and
+        link transforms (m, n_links, 4, 4) of Q (m, n_dof), T_world_root (4, 4) or (m, 4, 4)."""
+        Q = kernel_array(np.atleast_2d(Q))
+        T = kernel_array(np.broadcast_to(np.asarray(T_world_root, dtype=float), (len(Q), 4, 4)))
+        frames_out = np.empty((len(Q) if frames else 1, len(self.tables.q_cols) + 1, 4, 4))
+        links_out = np.empty((len(Q), len(self.link_names), 4, 4))
+        forward_kinematics_into(Q, T, *self.tables, self.link_frame, self.link_offset, frames_out, links_out)
+        return frames_out, links_out
+
     def link_transforms_batch(self, Q: np.ndarray, T_world_root: np.ndarray) -> np.ndarray:
         """T_world_link of every link. Q (m, n_dof), T_world_root (4, 4) or (m, 4, 4) -> (m, n_links, 4, 4).
 
         Each configuration exactly as :meth:`link_transforms` computes it (the same compiled
         code), so one configuration and a batch never differ in a bit."""
-        Q = np.array(Q, dtype=float, ndmin=2)
-        T = np.ascontiguousarray(np.broadcast_to(np.asarray(T_world_root, dtype=float), (len(Q), 4, 4)))
-        out = np.empty((len(Q), len(self.link_names), 4, 4))
-        link_transforms_into(Q, T, *self.tables, self.link_frame, self.link_offset, out)
-        return out
+        return self._forward(Q, T_world_root, frames=False)[1]
 
     def frames(self, q: np.ndarray, T_world_root: np.ndarray) -> np.ndarray:
         """Joint frames (z = joint axis; frame 0 the root at T_world_root (4, 4)) for one q (n_dof,)
@@ -187,16 +208,11 @@ class KinematicTree:
 
         Compiled: one configuration at a time is what a sampling planner's validity checker and IK
         ask for, and numpy's per-call overhead on 4x4 arrays would dominate."""
-        out = np.empty((len(self.tables.q_cols) + 1, 4, 4))
-        # writable copies: numba compiles read-only arrays (a shared model's T_world_base) separately
-        frames_into(np.array(q, dtype=float), np.array(T_world_root, dtype=float), *self.tables, out)
-        return out
+        return self._forward(np.asarray(q, dtype=float)[None], T_world_root, frames=True)[0][0]
 
     def link_transforms(self, q: np.ndarray, T_world_root: np.ndarray) -> np.ndarray:
         """T_world_link of every link for one q (n_dof,) -> (n_links, 4, 4)."""
-        out = np.empty((len(self.link_names), 4, 4))
-        offsets_into(self.frames(q, T_world_root), self.link_frame, self.link_offset, out)
-        return out
+        return self._forward(np.asarray(q, dtype=float)[None], T_world_root, frames=False)[1][0]
 
 
 def _rotation_z_to(axis: np.ndarray) -> np.ndarray:

@@ -27,7 +27,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from graspplan.robot.kinematics import ChainTables, frames_into, offsets_into
+from graspplan.robot.kinematics import ChainTables, frames_into, kernel_array, offsets_into
 from graspplan.scene.geometry import object_shape
 from graspplan.scene.shapes import SPHERE_PAD_M, RobotShapes
 
@@ -42,8 +42,10 @@ SEPARATION_M = 1e-5
 # two capsule radii are padded by SPHERE_PAD_M each).
 _EXACT_MARGIN_M = 2 * SPHERE_PAD_M
 
-# Candidate kinds written by the kernels.
-ENV, SELF, SELF_HIT = 0, 1, 2
+# Candidate kinds written by the kernels. numpy integers: numba types a Python int constant as a
+# literal, and compiles a kernel it is passed to once per value.
+ENV, SELF, SELF_HIT = np.int64(0), np.int64(1), np.int64(2)
+_NO_OBJECT = np.int64(-1)  # the y of a self-pair row
 
 
 class ExactShapes(NamedTuple):
@@ -220,18 +222,38 @@ class Candidates(NamedTuple):
 
 def robot_candidates(Q: np.ndarray, T_world_base: np.ndarray, chain: ChainTables, moving: MovingTable,
                      static: StaticTable, query: PairTable, first_only: bool) -> Candidates:
-    """Broad phase of robot configurations Q (m, n_dof) (C-contiguous float): forward kinematics
-    of the robot's ``chain`` from T_world_base (4, 4), the shapes placed on their frames
-    (``moving.frame``, ``moving.T_frame_shape``), then the tests of the module docstring.
-    ``first_only``: a configuration decided as colliding needs no other candidate."""
-    return Candidates(*_robot_kernel(Q, T_world_base, *chain, *moving.flat(), *static.flat(), *query, first_only))
+    """Broad phase of robot configurations Q (m, n_dof): forward kinematics of the robot's
+    ``chain`` from T_world_base (4, 4), the shapes placed on their frames (``moving.frame``,
+    ``moving.T_frame_shape``), then the tests of the module docstring. ``first_only``: a
+    configuration decided as colliding needs no other candidate."""
+    Q = kernel_array(Q)
+    if len(Q) == 0:
+        return _no_candidates()
+    return Candidates(*_candidates_kernel(Q, kernel_array(T_world_base), *chain, _NO_POSES, *moving.flat(),
+                                          *static.flat(), *query, first_only))
 
 
 def pose_candidates(T_shapes: np.ndarray, moving: MovingTable, static: StaticTable, query: PairTable,
                     first_only: bool) -> Candidates:
-    """Broad phase of m configurations given the moving shapes' world poses T_shapes (m, r, 4, 4)
-    (C-contiguous), as :func:`robot_candidates`."""
-    return Candidates(*_pose_kernel(T_shapes, *moving.flat(), *static.flat(), *query, first_only))
+    """Broad phase of m configurations given the moving shapes' world poses T_shapes (m, r, 4, 4),
+    as :func:`robot_candidates`."""
+    T_shapes = kernel_array(T_shapes)
+    if len(T_shapes) == 0:
+        return _no_candidates()
+    return Candidates(*_candidates_kernel(_NO_CONFIGURATIONS, _IDENTITY, *_NO_CHAIN, T_shapes, *moving.flat(),
+                                          *static.flat(), *query, first_only))
+
+
+def _no_candidates() -> Candidates:
+    return Candidates(np.zeros((0, 4), dtype=np.int64), np.zeros((0, 2, 4, 4)), np.zeros(0, dtype=bool))
+
+
+# What the kernel reads in place of the query kind it is not running (never written to).
+_NO_CONFIGURATIONS = np.zeros((0, 0))
+_IDENTITY = np.eye(4)
+_NO_CHAIN = ChainTables(np.zeros(0, dtype=np.int64), np.zeros((0, 4, 4)), np.zeros(0, dtype=bool),
+                        np.zeros(0, dtype=np.int64))
+_NO_POSES = np.zeros((0, 0, 4, 4))
 
 
 # ----- compiled geometry -------------------------------------------------------------------------
@@ -320,9 +342,11 @@ def _apart(a, ia, Ta, ka, b, ib, Tb, kb, axes):
 def segment_distance(a0, a1, b0, b1):
     """Distance [m] between segments a0-a1 and b0-b1 (3,) each, and the nearest points (3,) on each."""
     ends = np.empty((2, 3, 3))
-    ends[0, 1], ends[0, 2], ends[1, 1], ends[1, 2] = a0, a1, b0, b1
+    for d in range(3):
+        ends[0, 1, d], ends[0, 2, d], ends[1, 1, d], ends[1, 2, d] = a0[d], a1[d], b0[d], b1[d]
     nearest = np.empty((2, 3))
-    return _segment_distance_into(ends, 0, 1, nearest), nearest[0].copy(), nearest[1].copy()
+    gap = _segment_distance_into(ends, np.int64(0), np.int64(1), nearest)  # not literals: one compilation
+    return gap, nearest[0].copy(), nearest[1].copy()
 
 
 @njit(cache=True)
@@ -363,31 +387,43 @@ def _segment_distance_into(P, i, j, nearest):
 
 
 @njit(cache=True)
-def _push(pairs, poses, n, c, kind, x, y, T, ia, ib):
-    """Append the candidate row (c, kind, x, y) with poses T[ia], T[ib] (growing the buffers when
-    full); returns them and the new count."""
-    if n == pairs.shape[0]:
-        grown_pairs = np.empty((2 * n, 4), dtype=np.int64)
-        grown_poses = np.empty((2 * n, 2, 4, 4))
-        grown_pairs[:n] = pairs[:n]
-        grown_poses[:n] = poses[:n]
-        pairs, poses = grown_pairs, grown_poses
+def _write_row(pairs, poses, n, c, kind, x, y, T, ia, ib):
+    """Write candidate row n: (c, kind, x, y) with the poses T[ia], T[ib] (element by element: an
+    array assignment would compile numba's shape checks and their error messages)."""
     pairs[n, 0] = c
     pairs[n, 1] = kind
     pairs[n, 2] = x
     pairs[n, 3] = y
-    poses[n, 0] = T[ia]
-    poses[n, 1] = T[ib]
-    return pairs, poses, n + 1
+    for r in range(4):
+        for col in range(4):
+            poses[n, 0, r, col] = T[ia, r, col]
+            poses[n, 1, r, col] = T[ib, r, col]
+
+
+@njit(cache=True)
+def _grown(pairs, poses, n, need):
+    """Buffers of at least ``need`` rows holding the first n rows of ``pairs`` and ``poses``."""
+    size = max(2 * pairs.shape[0], need)
+    grown_pairs = np.empty((size, 4), dtype=np.int64)
+    grown_poses = np.empty((size, 2, 4, 4))
+    for k in range(n):
+        for d in range(4):
+            grown_pairs[k, d] = pairs[k, d]
+        for s in range(2):
+            for r in range(4):
+                for col in range(4):
+                    grown_poses[k, s, r, col] = poses[k, s, r, col]
+    return grown_pairs, grown_poses
 
 
 @njit(cache=True)
 def _config_candidates(c, T, centre, radius, capsule_a, capsule_b, moving_exact, T_obj_world, T_world_obj,
                        box_centre, box_half, static_exact, env_mask, a, b, sphere_reach, capsule_reach, exact,
                        first_only, pairs, poses, n, scratch):
-    """Broad phase of one configuration c, shape poses T (r, 4, 4). ``scratch`` holds the world
-    bound points (r, 3, 3): sphere centre, capsule ends. Returns the buffers, the new count and
-    whether an exact pair collides."""
+    """Broad phase of one configuration c, shape poses T (r, 4, 4), its candidate rows written
+    from row n on (the buffers hold every row it can write). ``scratch`` holds the world bound
+    points (r, 3, 3): sphere centre, capsule ends. Returns the new count and whether an exact pair
+    collides."""
     r = T.shape[0]
     for i in range(r):
         for d in range(3):
@@ -416,14 +452,16 @@ def _config_candidates(c, T, centre, radius, capsule_a, capsule_b, moving_exact,
             if gap <= capsule_reach[k] - _EXACT_MARGIN_M:
                 hit = True
                 if first_only:
-                    return pairs, poses, start, True  # nothing else needs checking
-                pairs, poses, n = _push(pairs, poses, n, c, SELF_HIT, k, -1, T, i, j)
+                    return start, True  # nothing else needs checking
+                _write_row(pairs, poses, n, c, SELF_HIT, k, _NO_OBJECT, T, i, j)
+                n += 1
             continue
         for d in range(3):
             axes[1, d] = nearest[1, d] - nearest[0, d]
         if _apart(moving_exact, i, T, i, moving_exact, j, T, j, axes):
             continue
-        pairs, poses, n = _push(pairs, poses, n, c, SELF, k, -1, T, i, j)
+        _write_row(pairs, poses, n, c, SELF, k, _NO_OBJECT, T, i, j)
+        n += 1
     for i in range(r):
         px, py, pz = scratch[i, 0, 0], scratch[i, 0, 1], scratch[i, 0, 2]
         for e in range(box_centre.shape[0]):
@@ -440,50 +478,42 @@ def _config_candidates(c, T, centre, radius, capsule_a, capsule_b, moving_exact,
                               + T_world_obj[e, d, 2] * nearest[0, 2] + T_world_obj[e, d, 3] - scratch[i, 0, d])
             if _apart(moving_exact, i, T, i, static_exact, e, T_world_obj, e, axes):
                 continue
-            pairs, poses, n = _push(pairs, poses, n, c, ENV, i, e, T, i, i)
-    return pairs, poses, n, hit
+            _write_row(pairs, poses, n, c, ENV, i, e, T, i, i)
+            n += 1
+    return n, hit
 
 
 @njit(cache=True)
-def _pose_kernel(T_shapes, centre, radius, capsule_a, capsule_b, kind, params, vertex_start, vertices, frame,
-                 T_frame_shape, T_obj_world, T_world_obj, box_centre, box_half, s_kind, s_params, s_vertex_start,
-                 s_vertices, env_mask, a, b, sphere_reach, capsule_reach, exact, first_only):
-    m, r = T_shapes.shape[0], T_shapes.shape[1]
-    pairs = np.empty((m + 8, 4), dtype=np.int64)
-    poses = np.empty((m + 8, 2, 4, 4))
-    decided = np.zeros(m, dtype=np.bool_)
-    scratch = np.empty((r, 3, 3))
-    moving_exact = (kind, params, vertex_start, vertices)
-    static_exact = (s_kind, s_params, s_vertex_start, s_vertices)
-    n = 0
-    for c in range(m):
-        pairs, poses, n, hit = _config_candidates(
-            c, T_shapes[c], centre, radius, capsule_a, capsule_b, moving_exact, T_obj_world, T_world_obj,
-            box_centre, box_half, static_exact, env_mask, a, b, sphere_reach, capsule_reach, exact, first_only,
-            pairs, poses, n, scratch)
-        decided[c] = hit
-    return pairs[:n], poses[:n], decided
-
-
-@njit(cache=True)
-def _robot_kernel(Q, T_world_base, q_cols, joint_static, revolute, frame_parent, centre, radius, capsule_a,
-                  capsule_b, kind, params, vertex_start, vertices, frame, T_frame_shape, T_obj_world, T_world_obj,
-                  box_centre, box_half, s_kind, s_params, s_vertex_start, s_vertices, env_mask, a, b, sphere_reach,
-                  capsule_reach, exact, first_only):
-    m, r = Q.shape[0], frame.shape[0]
+def _candidates_kernel(Q, T_world_base, q_cols, joint_static, revolute, frame_parent, T_shapes, centre, radius,
+                       capsule_a, capsule_b, kind, params, vertex_start, vertices, frame, T_frame_shape, T_obj_world,
+                       T_world_obj, box_centre, box_half, s_kind, s_params, s_vertex_start, s_vertices, env_mask, a,
+                       b, sphere_reach, capsule_reach, exact, first_only):
+    """The broad phase of m configurations: robot configurations Q (m, n_dof), the shapes placed
+    by forward kinematics, or (when Q has no rows) the shapes' world poses T_shapes (m, r, 4, 4).
+    One kernel for both, so that numba compiles the tests once. Returns the candidate rows, their
+    poses and the configurations decided (:class:`Candidates`)."""
+    from_poses = Q.shape[0] == 0
+    m = T_shapes.shape[0] if from_poses else Q.shape[0]
+    r = centre.shape[0]
+    per_config = a.shape[0] + r * box_centre.shape[0]  # the most rows one configuration writes
     frames = np.empty((q_cols.shape[0] + 1, 4, 4))
     T = np.empty((r, 4, 4))
-    pairs = np.empty((m + 8, 4), dtype=np.int64)
-    poses = np.empty((m + 8, 2, 4, 4))
+    pairs = np.empty((m + per_config, 4), dtype=np.int64)
+    poses = np.empty((m + per_config, 2, 4, 4))
     decided = np.zeros(m, dtype=np.bool_)
     scratch = np.empty((r, 3, 3))
     moving_exact = (kind, params, vertex_start, vertices)
     static_exact = (s_kind, s_params, s_vertex_start, s_vertices)
-    n = 0
+    n = np.int64(0)
     for c in range(m):
-        frames_into(Q[c], T_world_base, q_cols, joint_static, revolute, frame_parent, frames)
-        offsets_into(frames, frame, T_frame_shape, T)
-        pairs, poses, n, hit = _config_candidates(
+        if from_poses:
+            T = T_shapes[c]
+        else:
+            frames_into(Q[c], T_world_base, q_cols, joint_static, revolute, frame_parent, frames)
+            offsets_into(frames, frame, T_frame_shape, T)
+        if n + per_config > pairs.shape[0]:
+            pairs, poses = _grown(pairs, poses, n, n + per_config)
+        n, hit = _config_candidates(
             c, T, centre, radius, capsule_a, capsule_b, moving_exact, T_obj_world, T_world_obj, box_centre,
             box_half, static_exact, env_mask, a, b, sphere_reach, capsule_reach, exact, first_only, pairs, poses,
             n, scratch)

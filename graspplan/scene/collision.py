@@ -33,6 +33,7 @@ import numpy as np
 
 from graspplan.errors import SceneError
 from graspplan.robot.geometry import fcl_transform
+from graspplan.robot.kinematics import kernel_array
 from graspplan.scene.acm import AllowedCollisionMatrix, acm_for, shape_pairs
 from graspplan.scene.broad_phase import (
     ENV,
@@ -88,7 +89,7 @@ class _StaticSet:
     def box_distance(self, points_world: np.ndarray) -> np.ndarray:
         """Distance [m] from points (m, 3) to each bounding box, shape (m, n); 0 inside."""
         t = self.table
-        return box_distances(np.ascontiguousarray(points_world, dtype=float).reshape(-1, 3), t.T_obj_world,
+        return box_distances(kernel_array(np.asarray(points_world, dtype=float).reshape(-1, 3)), t.T_obj_world,
                              t.box_centre, t.box_half)
 
 
@@ -163,7 +164,7 @@ class CollisionWorld:
         self._T_palm_attached: np.ndarray | None = None
         self._T_world_target = np.array(target.T_world_obj, dtype=float)
         self._closing = False
-        self._T_world_base = np.array(robot.T_world_base, dtype=float)  # writable: one compiled kernel
+        self._T_world_base = np.array(robot.T_world_base, dtype=float)
         self._chain = robot.kinematics.tables
         self.collision_checks = 0
         self._rebuild()
@@ -403,8 +404,7 @@ class CollisionWorld:
 
     def _hand_candidates(self, T_shapes: np.ndarray, *, first_only: bool) -> Candidates:
         query = self._hand_query
-        return pose_candidates(np.ascontiguousarray(T_shapes), query.moving, self._static.table, query.checks,
-                               first_only)
+        return pose_candidates(T_shapes, query.moving, self._static.table, query.checks, first_only)
 
     def _hand_shape_poses(self, T_world_palms: np.ndarray, U: np.ndarray) -> np.ndarray:
         """(m, r, 4, 4) hand shape poses of palm poses (m, 4, 4) or (4, 4), hand coordinates U
