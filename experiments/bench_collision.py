@@ -26,7 +26,11 @@ JSON object with ``graspplan_single_cfg_per_s``, ``graspplan_cfg_per_s`` (batch)
 robot/scene with ``free`` and ``random`` figures, and ``agreement``: the smallest fraction of
 configurations on which graspplan's verdict equals the mirror's and the ordinary check's, and the
 largest gap (by the mirror, no margins) between the shapes of a configuration where the ordinary
-check disagrees. Details go to experiments/results/bench_collision.json.
+check disagrees; ``startup_cold_cpu_s`` and ``startup_warm_cpu_s``: the CPU seconds (user +
+system, the child process) of the README's main command run with a fresh numba cache directory
+(``NUMBA_CACHE_DIR``: every kernel compiled) and then again with that cache (kernels loaded), the
+other caches (``GRASPPLAN_CACHE``: URDFs, collision matrices, grasp sets) as the environment has
+them. Details go to experiments/results/bench_collision.json.
 
     python experiments/bench_collision.py --quick
 """
@@ -41,7 +45,11 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 import argparse  # noqa: E402
 import json  # noqa: E402
 import logging  # noqa: E402
+import resource  # noqa: E402
 import statistics  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
@@ -57,6 +65,7 @@ SCENES = ("tabletop_clutter", "shelf", "narrow_bin")
 ROBOTS = ("panda_gripper", "panda_barrett")
 RESULTS = ROOT / "experiments" / "results"
 SETS = ("free", "random")
+MAIN_COMMAND = ("run", "configs/tabletop_barrett.yaml")  # the README's main command (its --out a temporary one)
 
 
 class PybulletScene:
@@ -182,10 +191,25 @@ def bench_one(robot: str, scene_name: str, *, n_batch: int, seed: int, **sizes) 
         return {name: bench_set(scene, configurations[name], mirror, ordinary, **sizes) for name in SETS}
 
 
+def startup_cpu_s() -> tuple[float, float]:
+    """CPU seconds of the main command with a fresh numba cache (cold), then with that cache (warm)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        env = {**os.environ, "NUMBA_CACHE_DIR": str(Path(tmp) / "numba")}
+        cpu = []
+        for run in ("cold", "warm"):
+            before = resource.getrusage(resource.RUSAGE_CHILDREN)
+            subprocess.run([sys.executable, "-m", "graspplan.cli", *MAIN_COMMAND, "--out", str(Path(tmp) / run)],
+                           cwd=ROOT, env=env, check=True, stdout=subprocess.DEVNULL)
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+            cpu.append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
+    return cpu[0], cpu[1]
+
+
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer configurations and repeats (< 60 s)")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--no-startup", action="store_true", help="skip the main command's start-up cost")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.ERROR)  # mesh hull warnings are expected here
     if args.quick:
@@ -233,6 +257,10 @@ def main(argv: list[str] | None = None) -> dict:
         "timer": "process CPU time, one thread",
         "quick": args.quick,
     }
+    if not args.no_startup:
+        cold, warm = startup_cpu_s()
+        summary["startup_cold_cpu_s"], summary["startup_warm_cpu_s"] = round(cold, 2), round(warm, 2)
+        print(f"main command: {cold:.1f} s CPU with a fresh numba cache, {warm:.1f} s with it", flush=True)
     RESULTS.mkdir(parents=True, exist_ok=True)
     (RESULTS / "bench_collision.json").write_text(json.dumps({"summary": summary, "rows": rows}, indent=2))
     print(json.dumps(summary))

@@ -558,39 +558,63 @@ def _hands_collide(grasp_set, world, T_world_palm, approach_world, params: Ranki
 def _hand_distance(grasp_set, world, i: int, T_world_palm, approach_world, params: RankingParams,
                    cap: float) -> float:
     """Smallest hand-obstacle distance [m] of a collision-free grasp i at the grasp (closed) and at
-    the pre-grasp (pre-shape, ``approach_distance`` back), at most ``cap``."""
+    the pre-grasp (pre-shape, ``approach_distance`` back), at most ``cap``.
+
+    Both poses are among those :func:`_hands_collide` found free (the pre-grasp is the last
+    approach sample), so no collision tests are needed; the pre-grasp is measured only up to the
+    grasp's distance (the minimum is the same)."""
     u_pre = grasp_set_preshape_u(grasp_set, world.hand, i)
     T_pre = _pregrasp_poses(T_world_palm, approach_world, params)[-1]
-    return min(world.hand_distance(T_world_palm, grasp_set.u[i], cap=cap), world.hand_distance(T_pre, u_pre, cap=cap))
+    at_grasp = world.hand_distance(T_world_palm, grasp_set.u[i], cap=cap, free=True)
+    return min(at_grasp, world.hand_distance(T_pre, u_pre, cap=at_grasp, free=True))
 
 
 class _SurfaceClearance:
     """Per grasp: mean clearance [m] of the target's surface points facing the approaching hand.
 
-    The surface points are fixed samples (the same for every ranking of the scene); a grasp
-    selects the points whose outward normal lies within ``surface_cone_deg`` of -approach. Each
-    point's clearance (capped at ``clearance_scale``) is computed when a grasp first needs it.
+    The surface points are fixed samples of the scene's target at its pose (:func:`_surface_samples`,
+    shared by every ranking of the scene); a grasp selects the points whose outward normal lies
+    within ``surface_cone_deg`` of -approach.
     """
 
     def __init__(self, scene, T_world_obj, approach_world, params: RankingParams):
-        mesh = scene.target.mesh
-        rng = np.random.default_rng(0)  # fixed: the same points for every ranking of this scene
-        p_obj, face = trimesh.sample.sample_surface(mesh, params.surface_points, seed=rng)
-        self._p_world = p_obj @ T_world_obj[:3, :3].T + T_world_obj[:3, 3]
-        n_world = mesh.face_normals[face] @ T_world_obj[:3, :3].T
-        self._facing = (n_world @ -approach_world.T) >= np.cos(np.radians(params.surface_cone_deg))  # (points, n)
-        self._capped = np.full(len(p_obj), np.nan)
-        self._world = scene.collision
-        self._scale = params.clearance_scale
+        self._samples = _surface_samples(scene, np.asarray(T_world_obj, float).tobytes(), params.surface_points,
+                                         params.clearance_scale)
+        cone = np.cos(np.radians(params.surface_cone_deg))
+        self._facing = (self._samples.n_world @ -approach_world.T) >= cone  # (points, n)
 
     def of(self, i: int) -> float:
-        points = np.flatnonzero(self._facing[:, i])
+        return self._samples.mean_capped(np.flatnonzero(self._facing[:, i]))
+
+
+class _SurfaceSamples:
+    """Surface points of a scene's target (world frame) and their capped clearances, each computed
+    when a ranking first needs it and kept for the later rankings of the scene."""
+
+    def __init__(self, scene, T_world_obj: np.ndarray, n_points: int, scale: float):
+        mesh = scene.target.mesh
+        rng = np.random.default_rng(0)  # fixed: the same points for every ranking of this scene
+        p_obj, face = trimesh.sample.sample_surface(mesh, n_points, seed=rng)
+        self.p_world = p_obj @ T_world_obj[:3, :3].T + T_world_obj[:3, 3]
+        self.n_world = mesh.face_normals[face] @ T_world_obj[:3, :3].T
+        self._capped = np.full(len(p_obj), np.nan)
+        self._world = scene.collision
+        self._scale = scale
+
+    def mean_capped(self, points: np.ndarray) -> float:
+        """Mean clearance [m], capped at the scale, of the points (indices); the scale if none."""
         if len(points) == 0:
             return float(self._scale)
         missing = points[np.isnan(self._capped[points])]
         if len(missing):
-            self._capped[missing] = self._world.clearance(self._p_world[missing], cap=self._scale)
+            self._capped[missing] = self._world.clearance(self.p_world[missing], cap=self._scale)
         return float(self._capped[points].sum() / len(points))
+
+
+@functools.lru_cache(maxsize=8)
+def _surface_samples(scene, T_world_obj: bytes, n_points: int, scale: float) -> _SurfaceSamples:
+    """The surface samples of ``scene``'s target at the pose T_world_obj ((4, 4) float64 as bytes)."""
+    return _SurfaceSamples(scene, np.frombuffer(T_world_obj).reshape(4, 4), n_points, scale)
 
 
 @dataclass(frozen=True)

@@ -326,13 +326,14 @@ class CollisionWorld:
         _, found = self._narrow(candidates, self._robot_query, first_only=False)
         return tuple(sorted({(x, y) for _, x, y in found}))
 
-    def _min_distance(self, T_shapes: np.ndarray, query: _Query, cap: float) -> float:
+    def _min_distance(self, T_shapes: np.ndarray, query: _Query, cap: float, *, free: bool = False) -> float:
         """Minimum distance [m] of the query's shapes at T_shapes (r, 4, 4) to the static set, at
         most ``cap``.
 
         Negative (minus the deepest fcl penetration) or 0 when in collision. Pairs are visited in
         order of their bound-based lower bound and the search stops once that reaches the best
-        (the cap to begin with).
+        (the cap to begin with). ``free``: the shapes are known to touch nothing (the collision
+        query said so), so no pair needs fcl's collision test before its distance.
         """
         mv, static, rows = self._moving, self._static, query.rows
         centres = np.einsum("kij,kj->ki", T_shapes[:, :3, :3], mv.centre_shape[rows]) + T_shapes[:, :3, 3]
@@ -348,7 +349,7 @@ class CollisionWorld:
                 break
             obj = self._place(rows[s], T_shapes[s])
             result = fcl.CollisionResult()
-            if fcl.collide(obj, static.fcl_objects[e], collide_request, result):
+            if not free and fcl.collide(obj, static.fcl_objects[e], collide_request, result):
                 depth = max((c.penetration_depth for c in result.contacts), default=0.0)
                 deepest = depth if deepest is None else max(deepest, depth)
                 best = min(best, 0.0)
@@ -433,8 +434,10 @@ class CollisionWorld:
         _, found = self._narrow(self._hand_candidates(T_shapes, first_only=False), self._hand_query, first_only=False)
         return tuple(sorted({(x, y) for _, x, y in found}))
 
-    def hand_distance(self, T_world_palm: np.ndarray, u_hand: np.ndarray, *, cap: float = np.inf) -> float:
+    def hand_distance(self, T_world_palm: np.ndarray, u_hand: np.ndarray, *, cap: float = np.inf,
+                      free: bool = False) -> float:
         """Minimum distance [m] of the floating hand to the scene (as :meth:`distance`); with ``cap``
         [m] >= 0, min(distance, cap), and pairs whose bounds are at least ``cap`` apart are not
-        measured."""
-        return self._min_distance(self._hand_shape_poses(T_world_palm, u_hand)[0], self._hand_query, cap)
+        measured. ``free``: :meth:`hand_in_collision` is known to be False at this pose, so the
+        distance is measured without collision tests (the same value, faster)."""
+        return self._min_distance(self._hand_shape_poses(T_world_palm, u_hand)[0], self._hand_query, cap, free=free)

@@ -5,7 +5,7 @@ import pytest
 
 from graspplan.errors import PlanningError
 from graspplan.grasps import RankingParams, RankingWeights, SynthesisParams, get_grasp_set, rank_grasps
-from graspplan.grasps.ranking import LazyRanking, combine_scores, quality_scores
+from graspplan.grasps.ranking import LazyRanking, _surface_samples, combine_scores, quality_scores
 from graspplan.grasps.synthesis import ObjectModel
 
 WALL_SCENE = """
@@ -178,3 +178,24 @@ def test_lazy_ranking_yields_the_whole_ranking_s_prefix_scoring_less(wall_set, w
     # consumed again, then to the end, it is the whole ranking
     assert [g.index for g in lazy] == [g.index for g in whole.grasps]
     assert lazy.complete().ik_calls == whole.ik_calls
+
+
+def test_a_later_ranking_of_the_scene_reuses_the_surface_clearances_and_ranks_alike(wall_set, wall_scene,
+                                                                                   monkeypatch):
+    world = wall_scene.collision
+    calls = []
+    clearance = world.clearance
+
+    def counted(points, **kwargs):
+        calls.append(len(points))
+        return clearance(points, **kwargs)
+
+    monkeypatch.setattr(world, "clearance", counted)
+    _surface_samples.cache_clear()
+    params = RankingParams(seed=0, reachability="reach")
+    first = rank_grasps(wall_set, wall_scene, params)
+    assert sum(calls) > 0
+    measured = len(calls)
+    again = rank_grasps(wall_set, wall_scene, params)
+    assert len(calls) == measured  # every point's clearance was kept
+    assert [g.to_dict() for g in again.grasps] == [g.to_dict() for g in first.grasps]

@@ -149,6 +149,16 @@ def test_capped_hand_distance_is_the_distance_up_to_the_cap(tabletop):
             assert world.hand_distance(T_world_palm, hand.preshapes["open"], cap=cap) == min(d, cap)
 
 
+def test_hand_distance_without_collision_tests_is_the_same_at_free_poses(tabletop):
+    world, hand = tabletop.collision, tabletop.hand
+    for z in (0.02, 0.08, 0.3):
+        T_world_palm = _top_down_palm(hand, [0.7, 0.3, z])
+        assert not world.hand_in_collision(T_world_palm, hand.preshapes["open"])
+        d = world.hand_distance(T_world_palm, hand.preshapes["open"])
+        assert world.hand_distance(T_world_palm, hand.preshapes["open"], free=True) == d
+        assert world.hand_distance(T_world_palm, hand.preshapes["open"], cap=0.5 * d, free=True) == 0.5 * d
+
+
 def test_floating_hand_matches_the_arm(shipped_scene, robot_name):
     scene = shipped_scene("tabletop_clutter", robot_name)
     world, robot, hand = scene.collision, scene.robot, scene.hand
