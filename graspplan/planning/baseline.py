@@ -19,10 +19,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from graspplan.planning.cartesian import StepLimits, cartesian_path
-from graspplan.planning.grasp_rrt import HeldChecks, lift_path
+from graspplan.planning.grasp_rrt import HeldChecks, close_waypoints, lift_path
 from graspplan.planning.motion import DENSE_FACTOR, GoalConfigurations, plan_motion
 from graspplan.planning.problem import GraspOutcome, GraspProblem
-from graspplan.planning.result import GraspChoice, PathSegment, PlanResult, PlanStats, PlanStatus
+from graspplan.planning.result import (GraspChoice, PathSegment, PlanResult, PlanStats, PlanStatus,
+                                       grasp_force_fields)
 from graspplan.planning.space import ConfigSpace, check_configuration
 
 log = logging.getLogger(__name__)
@@ -193,13 +194,14 @@ def plan_ranked_rrtconnect(problem: GraspProblem, goals: Iterable[GraspGoal], *,
     segments = [
         PathSegment("transit", np.array([q(x) for x in motion.waypoints])),
         PathSegment("approach", np.array([q(x) for x in chosen.approach])),
-        PathSegment("close", np.array([q(x_grasp), q(outcome.x_closed)])),
+        PathSegment("close", np.array([q(x) for x in close_waypoints(x_grasp, outcome)])),
     ]
     if len(chosen.lift) > 1:
         segments.append(PathSegment("lift", np.array([q(x) for x in chosen.lift]), attached=True))
     grasp = GraspChoice(q_grasp=q(x_grasp), q_closed=q(outcome.x_closed), T_world_tcp=model.tcp_pose(x_grasp),
                         n_contacts=outcome.n_contacts, force_closure=outcome.force_closure,
                         epsilon=outcome.epsilon, score=chosen.goal.score,
-                        scores={**chosen.goal.scores, "epsilon_in_scene": outcome.epsilon})
+                        scores={**chosen.goal.scores, "epsilon_in_scene": outcome.epsilon},
+                        **grasp_force_fields(outcome.forces))
     return PlanResult(status=PlanStatus.SOLVED, planner="ranked_rrtconnect", joint_names=names,
                       segments=tuple(segments), grasp=grasp, stats=stats(motion.stats), seed=seed)

@@ -39,7 +39,8 @@ from graspplan.planning.cartesian import StepLimits, cartesian_path, cartesian_s
 from graspplan.planning.motion import DENSE_FACTOR, simplify_path
 from graspplan.planning.ompl_setup import seed_ompl
 from graspplan.planning.problem import GraspOutcome, GraspProblem, PlanningModel
-from graspplan.planning.result import GraspChoice, PathSegment, PlanResult, PlanStats, PlanStatus
+from graspplan.planning.result import (GraspChoice, PathSegment, PlanResult, PlanStats, PlanStatus,
+                                       grasp_force_fields)
 from graspplan.planning.space import ConfigSpace, check_configuration
 
 log = logging.getLogger(__name__)
@@ -244,6 +245,16 @@ def lift_path(model: PlanningModel, space: ConfigSpace, x_closed: np.ndarray, *,
     p_goal = T0[:3, 3] + height * direction / np.linalg.norm(direction)
     return cartesian_path(model, space, x_closed, p_goal, T0[:3, 2], limits, tolerance=tolerance,
                           max_steps=max_steps)
+
+
+def close_waypoints(x_grasp: np.ndarray, outcome: GraspOutcome) -> np.ndarray:
+    """Planning configurations (m, n) of the "close" segment from x_grasp: the evaluator's closing
+    motion when it gives one (fingers stopping one by one), else the straight line to x_closed."""
+    if outcome.close_path is None:
+        return np.array([x_grasp, outcome.x_closed])
+    path = np.array(outcome.close_path, dtype=float)
+    path[0] = x_grasp  # the same configuration (the approach ends where the closing starts)
+    return path
 
 
 @dataclass(frozen=True)
@@ -568,7 +579,7 @@ class GraspRRT(ob.Planner):
         segments = [
             PathSegment("transit", np.array([model.full_q(x) for x in transit])),
             PathSegment("approach", np.array([model.full_q(x) for x in approach])),
-            PathSegment("close", np.array([model.full_q(x_grasp), model.full_q(best.outcome.x_closed)])),
+            PathSegment("close", np.array([model.full_q(x) for x in close_waypoints(x_grasp, best.outcome)])),
         ]
         if len(best.lift) > 1:
             segments.append(PathSegment("lift", np.array([model.full_q(x) for x in best.lift]), attached=True))
@@ -582,6 +593,7 @@ class GraspRRT(ob.Planner):
             epsilon=outcome.epsilon,
             score=outcome.score,
             scores=outcome.scores,
+            **grasp_force_fields(outcome.forces),
         )
         return PlanResult(status=PlanStatus.SOLVED, planner="grasp_rrt", joint_names=names,
                           segments=tuple(segments), grasp=grasp, stats=self.stats(), seed=seed)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -71,6 +71,11 @@ class GraspOutcome:
         adjustment: configurations (k, n) the arm moved through after the given x to centre the
             hand before closing (a parallel-jaw gripper); the fingers closed from the last one.
             None or empty (0, n) when the hand closed where it was.
+        close_path: the closing motion (m, n), m >= 2: from the configuration the fingers closed
+            from to ``x_closed``, straight between rows (the plan's "close" segment); None: the
+            straight line between the two.
+        forces: what holding the object takes of the hand (a
+            :class:`graspplan.grasps.finger_forces.FingerForces`), None when not computed.
     """
 
     x_closed: np.ndarray
@@ -80,6 +85,8 @@ class GraspOutcome:
     score: float
     scores: dict[str, float] = field(default_factory=dict)
     adjustment: np.ndarray | None = None
+    close_path: np.ndarray | None = None
+    forces: Any = None
 
 
 class GraspEvaluator(Protocol):

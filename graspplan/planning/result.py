@@ -88,6 +88,17 @@ class GraspChoice:
         epsilon: Ferrari-Canny epsilon quality (unit-free, >= 0).
         score: the combined score the planner ranked grasps by (higher is better).
         scores: the named parts of ``score`` (e.g. quality, clearance, reachability).
+        contact_points: (k, 3) world contact points after closing [m], or None (not computed).
+        contact_normals: (k, 3) their unit inward normals, or None.
+        contact_forces: (k, 3) world force each finger applies to the object to hold it [N] (the
+            grasp-force solution for the safety factor times the weight plus the squeeze), or None.
+        joint_torques: (n_hand_joints,) hand joint efforts those forces take, tau_q = sum J^T f
+            [N m, or N for a prismatic joint], in the order of the robot's hand joints, or None.
+        actuator_efforts: (n_actuated,) >= 0, the effort each hand actuator's motor must exert to
+            hold the grasp [N m or N], in the convention of :mod:`graspplan.sim.world` (motor k at
+            effort e drives each joint j it moves with r_jk e): e_k = |tau_u_k| / sum_j r_jk^2 with
+            tau_u = coupling^T tau_q, i.e. |tau_u_k| on a fully actuated hand; at most
+            :func:`graspplan.sim.world.actuator_effort_limits`. None when not computed.
     """
 
     q_grasp: np.ndarray
@@ -98,6 +109,11 @@ class GraspChoice:
     epsilon: float
     score: float
     scores: dict[str, float] = field(default_factory=dict)
+    contact_points: np.ndarray | None = None
+    contact_normals: np.ndarray | None = None
+    contact_forces: np.ndarray | None = None
+    joint_torques: np.ndarray | None = None
+    actuator_efforts: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "q_grasp", _array(self.q_grasp, 1, "q_grasp"))
@@ -107,6 +123,17 @@ class GraspChoice:
             raise ValueError(f"T_world_tcp: expected shape (4, 4), got {T.shape}")
         object.__setattr__(self, "T_world_tcp", T)
         object.__setattr__(self, "scores", {str(k): float(v) for k, v in self.scores.items()})
+        for name, ndim in _FORCE_FIELDS.items():
+            value = getattr(self, name)
+            if value is not None:
+                value = _array(value, ndim, name)
+                if ndim == 2 and value.shape[1:] != (3,):
+                    raise ValueError(f"{name}: expected shape (k, 3), got {value.shape}")
+                object.__setattr__(self, name, value)
+        rows = {getattr(self, n).shape[0] for n in ("contact_points", "contact_normals", "contact_forces")
+                if getattr(self, n) is not None}
+        if len(rows) > 1:
+            raise ValueError(f"contact_points, contact_normals, contact_forces: row counts differ ({sorted(rows)})")
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -118,6 +145,7 @@ class GraspChoice:
             "epsilon": self.epsilon,
             "score": self.score,
             "scores": dict(self.scores),
+            **{name: None if getattr(self, name) is None else getattr(self, name).tolist() for name in _FORCE_FIELDS},
         }
 
     @classmethod
@@ -131,7 +159,23 @@ class GraspChoice:
             epsilon=float(data["epsilon"]),
             score=float(data["score"]),
             scores=dict(data["scores"]),
+            **{name: data.get(name) for name in _FORCE_FIELDS},  # absent in plans written before them
         )
+
+
+_FORCE_FIELDS = {"contact_points": 2, "contact_normals": 2, "contact_forces": 2, "joint_torques": 1,
+                 "actuator_efforts": 1}
+"""GraspChoice's optional force fields and their array dimensions."""
+
+
+def grasp_force_fields(forces) -> dict[str, Any]:
+    """GraspChoice's force fields from a :class:`graspplan.grasps.finger_forces.FingerForces`
+    (none of them when ``forces`` is None)."""
+    if forces is None:
+        return {}
+    return {"contact_points": forces.positions, "contact_normals": forces.normals,
+            "contact_forces": forces.contact_forces, "joint_torques": forces.joint_torques,
+            "actuator_efforts": forces.actuator_efforts}
 
 
 @dataclass(frozen=True)

@@ -97,10 +97,21 @@ class HandGraspEvaluator:
     """:class:`~graspplan.planning.problem.GraspEvaluator`: close the hand on the scene's target and
     score it.
 
-    The combined score is the ranking's weighted mean of quality (epsilon_l1 over
-    ``epsilon_ref``, capped at 1), clearance (smallest robot-obstacle distance at the closed
-    configuration over ``clearance_scale``, capped) and reachability (0.5 + 0.5 * manipulability over
-    the robot's reference manipulability, capped).
+    The fingers close until they touch the target; the obstacles (the table, walls) stop them too,
+    so no finger ends in or passes through one. The closing motion is returned with the outcome
+    (``close_path``), the plan's "close" segment.
+
+    The grasp must hold ``load_factor`` times the object's weight with every normal force at least
+    ``squeeze``: the grasp-force problem gives the contact forces, the hand Jacobian's transpose
+    the joint torques and the coupling the actuator efforts
+    (:func:`graspplan.grasps.finger_forces.finger_forces`), which must stay within the actuators'
+    limits (:func:`graspplan.sim.world.actuator_effort_limits`). The forces come with the outcome.
+
+    The combined score is the weighted mean of quality (epsilon_l1 over ``epsilon_ref``, capped at
+    1), clearance (smallest robot-obstacle distance at the closed configuration over
+    ``clearance_scale``, capped), reachability (0.5 + 0.5 * manipulability over the robot's
+    reference manipulability, capped), with the ranking's weights, and the effort margin
+    (1 - the largest actuator effort over its limit) with weight ``effort_weight``.
 
     Args:
         scene: the loaded scene.
@@ -112,21 +123,25 @@ class HandGraspEvaluator:
         centring_range, centring_tolerance: when only one jaw of a parallel-jaw hand touches, the
             palm shift (m) along the jaw axis that makes both touch is searched within +-range to
             the tolerance; the arm moves there (collision-checked) and closes again.
-        load_factor: the grasp must hold this multiple of the object's weight (lift accelerations,
-            squeeze imbalance) with contact forces the fingers can push: each contact's normal force
-            at most the finger's force limit (its first joint's effort over the lever to the
-            contact, or the effort of a prismatic jaw). 0 disables the check.
+        load_factor: the safety factor on the object's weight (lift accelerations, squeeze
+            imbalance); 0 checks only the squeeze.
+        squeeze: least normal force of every contact [N] (the internal force that holds the
+            object against what the load factor does not cover).
+        effort_weight: weight of the effort margin in the combined score (>= 0).
 
     Grasps whose contacts lie on fewer distinct fingers than ``required_contacts`` (two links of
-    one finger do not oppose each other) or that fail the load check are returned like grasps
-    without force closure (``force_closure=False``, score 0), so planners drop them.
+    one finger do not oppose each other) or that need more than the actuators can give are
+    returned like grasps without force closure (``force_closure=False``, score 0), so planners
+    drop them.
     """
 
     def __init__(self, scene, model: RobotPlanningModel, *, contact_model: str | None = None,
                  epsilon_ref: float = 0.1, clearance_scale: float = 0.05, weights=None,
-                 centring_range: float = 0.02, centring_tolerance: float = 1e-4, load_factor: float = 2.0):
+                 centring_range: float = 0.02, centring_tolerance: float = 1e-4, load_factor: float = 2.0,
+                 squeeze: float = 1.0, effort_weight: float = 1.0):
         from graspplan.grasps.params import RankingWeights
         from graspplan.grasps.ranking import obstacle_world, reach_model
+        from graspplan.sim.world import actuator_effort_limits
 
         self.scene, self.model = scene, model
         self.hand = scene.robot.hand
@@ -139,56 +154,36 @@ class HandGraspEvaluator:
         self._com_world = self._T_world_obj[:3, :3] @ target.center_of_mass + self._T_world_obj[:3, 3]
         self._torque_scale = float(np.max(np.linalg.norm(target.mesh.vertices - target.center_of_mass, axis=1)))
         self._obstacles = obstacle_world(scene)
+        self._closing_obstacles = ClosingObstacles(scene.obstacles, self.hand)
         self.centring_range, self.centring_tolerance = centring_range, centring_tolerance
         world = scene.collision
         self._space = ConfigSpace(model.coordinate_names, model.lower, model.upper,
                                   lambda x: not world.in_collision(model.full_q(x)), resolution=0.01)
         self._manipulability_ref = reach_model(scene.robot).manipulability_ref
-        if not load_factor >= 0.0:
-            raise InputError(f"expected a number >= 0, got {load_factor!r}", source="HandGraspEvaluator",
-                             field="load_factor")
-        self.load_factor = load_factor
+        for name, value in (("load_factor", load_factor), ("squeeze", squeeze), ("effort_weight", effort_weight)):
+            if not (isinstance(value, (int, float)) and np.isfinite(value) and value >= 0.0):
+                raise InputError(f"expected a finite number >= 0, got {value!r}", source="HandGraspEvaluator",
+                                 field=name)
+        self.load_factor, self.squeeze, self.effort_weight = float(load_factor), float(squeeze), float(effort_weight)
         self._weight_world = np.array([0.0, 0.0, -9.81 * target.mass, 0.0, 0.0, 0.0])  # [N, N m about the com]
-        self._finger_drive = self._finger_drives(scene.robot)
+        self.effort_limits = actuator_effort_limits(scene.robot)
 
-    def _finger_drives(self, robot) -> dict[str, tuple[str, float, bool]]:
-        """Per finger name: (its first link, the effort limit of the joint moving it [N m or N],
-        whether that joint is prismatic)."""
-        from graspplan.robot.urdf import parse_urdf
+    def close(self, T_world_palm: np.ndarray, u0: np.ndarray):
+        """Close the hand at T_world_palm (4, 4) from u0 on the target, the obstacles near the hand
+        stopping fingers too (a :class:`graspplan.robot.hand.ClosingResult`)."""
+        return self.hand.close_until_contact(T_world_palm, u0, self.scene.target.mesh, self._T_world_obj,
+                                             obstacles=self._closing_obstacles.near(T_world_palm))
 
-        joint_of_child = {j.child: j for j in parse_urdf(robot.urdf_path).joints}
-        drives = {}
-        for finger in self.hand.fingers:
-            joint = joint_of_child[finger.link_names[0]]
-            effort = float(robot.effort_limits[robot.joint_names.index(joint.name)])
-            drives[finger.name] = (finger.link_names[0], effort, joint.kind == "prismatic")
-        return drives
+    def finger_forces(self, contacts, grasp_contacts, u: np.ndarray, T_world_palm: np.ndarray):
+        """The :class:`~graspplan.grasps.finger_forces.FingerForces` of holding ``load_factor``
+        times the object's weight with every normal force at least ``squeeze``, hand at u and
+        T_world_palm (4, 4); ``contacts`` the closing's HandContacts, ``grasp_contacts`` them for
+        analysis."""
+        from graspplan.grasps.finger_forces import finger_forces
 
-    def force_limits(self, contacts, u: np.ndarray, T_world_palm: np.ndarray) -> np.ndarray:
-        """Largest normal force (N) each contact's finger can push at hand coordinates u, shape
-        (len(contacts),): a revolute finger joint's effort over the lever from its axis origin to
-        the contact, a prismatic jaw's effort as it is."""
-        T_world_link = self.hand.link_transforms(u, T_world_palm)
-        limits = []
-        for contact in contacts:
-            link, effort, prismatic = self._finger_drive[contact.finger]
-            if prismatic:
-                limits.append(effort)
-                continue
-            origin = T_world_link[self.hand.link_names.index(link), :3, 3]
-            limits.append(effort / max(float(np.linalg.norm(np.asarray(contact.position) - origin)), 1e-3))
-        return np.array(limits)
-
-    def holds_load(self, grasp_contacts, force_limits: np.ndarray) -> bool:
-        """Whether contact forces within the friction cones and the fingers' force limits hold
-        ``load_factor`` times the object's weight."""
-        from graspplan.grasp import grasp_forces
-
-        if self.load_factor == 0.0:
-            return True
-        result = grasp_forces(grasp_contacts, self.load_factor * self._weight_world, center_of_mass=self._com_world,
-                              torque_scale=self._torque_scale)
-        return result.feasible and result.max_normal_force <= float(np.min(force_limits))
+        return finger_forces(self.hand, u, T_world_palm, contacts, grasp_contacts,
+                             self.load_factor * self._weight_world, center_of_mass=self._com_world,
+                             torque_scale=self._torque_scale, squeeze=self.squeeze, effort_limits=self.effort_limits)
 
     def _jaw_axis(self, u0: np.ndarray) -> np.ndarray | None:
         """Unit axis (3,), palm frame, from the second jaw to the first, for a two-finger hand; else
@@ -220,7 +215,7 @@ class HandGraspEvaluator:
         def close(shift: float):
             T = T_palm.copy()
             T[:3, 3] += shift * axis_world
-            return self.hand.close_until_contact(T, u0, target.mesh, self._T_world_obj)
+            return self.close(T, u0)
 
         def side(closing) -> int:
             """0: enough contacts; +1 / -1: only the first / second jaw touches; None: neither."""
@@ -260,28 +255,27 @@ class HandGraspEvaluator:
                               StepLimits(max_translation=0.005), tolerance=self.centring_tolerance, max_steps=20)
         if path is None:
             return None  # the shifted hand would collide
-        closing = self.hand.close_until_contact(model.palm_pose(path[-1]), u0, target.mesh, self._T_world_obj)
-        return path[1:], closing
+        return path[1:], self.close(model.palm_pose(path[-1]), u0)
 
     def close_and_score(self, x: np.ndarray) -> GraspOutcome:
         from graspplan.grasp import analyze
 
         model, target = self.model, self.scene.target
         u0 = np.clip(x[model.n_arm :], self.hand.u_lower, self.hand.u_upper)
-        closing = self.hand.close_until_contact(model.palm_pose(x), u0, target.mesh, self._T_world_obj)
+        closing = self.close(model.palm_pose(x), u0)
         adjustment = np.zeros((0, len(x)))
         if 0 < len(closing.contacts) < self.required_contacts:
             centred = self._centre(x, u0)
             if centred is not None:
                 adjustment, closing = centred
         x_from = adjustment[-1] if len(adjustment) else x
-        x_closed = np.concatenate([x_from[: model.n_arm], closing.u])
+        close_path = np.column_stack([np.tile(x_from[: model.n_arm], (len(closing.path), 1)), closing.path])
+        x_closed = close_path[-1]
         contacts = closing.contacts
-        if len(contacts) < self.required_contacts:
-            return GraspOutcome(x_closed=x_closed, n_contacts=len(contacts), force_closure=False, epsilon=0.0,
-                                score=0.0, adjustment=adjustment)
         rejected = GraspOutcome(x_closed=x_closed, n_contacts=len(contacts), force_closure=False, epsilon=0.0,
-                                score=0.0, adjustment=adjustment)
+                                score=0.0, adjustment=adjustment, close_path=close_path)
+        if len(contacts) < self.required_contacts:
+            return rejected
         if len({c.finger for c in contacts}) < min(self.required_contacts, len(self.hand.fingers)):
             log.debug("grasp rejected: the contacts are on too few fingers")
             return rejected  # two links of one finger do not oppose each other
@@ -290,25 +284,58 @@ class HandGraspEvaluator:
         try:
             analysis = analyze(grasp_contacts, center_of_mass=self._com_world, torque_scale=self._torque_scale,
                                metrics={"epsilon_l1"})
-            if analysis.force_closure and not self.holds_load(
-                    grasp_contacts, self.force_limits(contacts, closing.u, model.palm_pose(x_from))):
-                log.debug("grasp rejected: the fingers cannot hold %.1f x the object's weight", self.load_factor)
+            if not analysis.force_closure:
                 return rejected
+            forces = self.finger_forces(contacts, grasp_contacts, closing.u, model.palm_pose(x_from))
         except (ContactError, InputError) as exc:  # e.g. coincident contacts
             log.debug("grasp analysis rejected the contacts: %s", exc)
+            return rejected
+        if not forces.within_limits:
+            log.debug("grasp rejected: holding %.1f x the object's weight needs efforts beyond the actuators' "
+                      "(margin %.3g)", self.load_factor, forces.effort_margin)
             return rejected
         epsilon = float(analysis.epsilon_l1 or 0.0)
         q_closed = model.full_q(x_closed)
         quality = min(epsilon / self.epsilon_ref, 1.0)
         clearance = float(np.clip(self._obstacles.distance(q_closed) / self.clearance_scale, 0.0, 1.0))
         reach = 0.5 + 0.5 * min(self.scene.robot.manipulability(q_closed) / self._manipulability_ref, 1.0)
+        margin = forces.effort_margin
         w = self.weights
-        score = (w.quality * quality + w.clearance * clearance + w.reachability * reach) / (
-            w.quality + w.clearance + w.reachability)
+        score = (w.quality * quality + w.clearance * clearance + w.reachability * reach
+                 + self.effort_weight * margin) / (w.quality + w.clearance + w.reachability + self.effort_weight)
         return GraspOutcome(x_closed=x_closed, n_contacts=len(contacts), force_closure=analysis.force_closure,
                             epsilon=epsilon, score=float(score),
-                            scores={"quality": quality, "clearance": clearance, "reachability": reach},
-                            adjustment=adjustment)
+                            scores={"quality": quality, "clearance": clearance, "reachability": reach,
+                                    "effort_margin": margin},
+                            adjustment=adjustment, close_path=close_path, forces=forces)
+
+
+class ClosingObstacles:
+    """The scene's obstacles as fcl objects for closing (:meth:`Hand.close_until_contact`), those
+    the hand can reach from a palm pose picked by their bounding boxes.
+
+    Args:
+        obstacles: :class:`graspplan.scene.SceneObject` obstacles.
+        hand: the hand (its ``reach_radius`` bounds how far from the palm origin it reaches).
+    """
+
+    def __init__(self, obstacles, hand):
+        import fcl
+
+        from graspplan.robot.geometry import fcl_transform
+        from graspplan.scene.geometry import fcl_object_geometry
+
+        self._objects = [fcl.CollisionObject(fcl_object_geometry(o), fcl_transform(np.asarray(o.T_world_obj)))
+                         for o in obstacles]
+        bounds = np.array([o.mesh_world.bounds for o in obstacles]).reshape(-1, 2, 3)
+        self._lower, self._upper = bounds[:, 0], bounds[:, 1]
+        self.reach = hand.reach_radius
+
+    def near(self, T_world_palm: np.ndarray) -> list:
+        """The fcl objects of the obstacles whose bounding box is within reach of the palm."""
+        p = np.asarray(T_world_palm, dtype=float)[:3, 3]
+        gap = np.linalg.norm(np.maximum(np.maximum(self._lower - p, p - self._upper), 0.0), axis=1)
+        return [self._objects[i] for i in np.flatnonzero(gap <= self.reach)]
 
 
 class HeldObjectValidity:

@@ -13,7 +13,11 @@ onto the object mesh (trimesh) for the point and the face normal. Fingers that s
 (the two jaws of a parallel gripper) close together and stop when the first of them touches.
 When a link touches, the actuators that move it stop and the finger's other closing actuators go
 on (a fully actuated finger wraps its distal links around the object); coupled joints stay coupled,
-so a Barrett finger stops as a whole (no breakaway).
+so a Barrett finger stops as a whole (no breakaway). Obstacles (the table under the object, a bin
+wall) stop a finger the same way, without a contact: no finger passes through them. The result
+carries the closing motion itself (:attr:`ClosingResult.path`): all fingers start together and
+move at one rate along their closing directions, each stopping where it stopped, so a timed
+"close" segment through those waypoints sweeps exactly what was checked.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ from __future__ import annotations
 import logging
 import weakref
 from dataclasses import dataclass
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -89,13 +94,17 @@ class ClosingResult:
         q_hand: (len(robot.hand_indices),) final hand joint values (couplings applied).
         contacts: one HandContact per touching link.
         finger_stopped_by_contact: per finger (Hand.fingers order), True if it touches the object,
-            False if it reached its joint limit (or its jaw partner touched first).
+            False if it reached its joint limit, an obstacle, or its jaw partner touched first.
+        path: (k, n_actuated) the closing motion, k >= 2: u from the pre-shape (first row) to ``u``
+            (last row) through every point where some finger stopped or changed direction; straight
+            between rows.
     """
 
     u: np.ndarray
     q_hand: np.ndarray
     contacts: tuple[HandContact, ...]
     finger_stopped_by_contact: tuple[bool, ...]
+    path: np.ndarray
 
 
 class Hand:
@@ -110,6 +119,8 @@ class Hand:
         fingers: the fingers, each with its links and closing direction in u.
         preshapes: name -> u (n_actuated,), at least "open", "wide" and "pinch".
         T_palm_tcp: (4, 4) the grasp centre frame in the palm frame (z = approach direction).
+        reach_radius: bound [m] on the distance of any point of the hand's collision geometry from
+            the palm origin, in any configuration.
     """
 
     def __init__(self, spec: HandSpec, spec_path: Path, urdf: UrdfRobot, robot: RobotModel, T_palm_tcp: np.ndarray):
@@ -152,7 +163,7 @@ class Hand:
             if np.any(bad):
                 raise RobotError(f"actuator limits drive joints {[n for n, b in zip(self.joint_names, bad) if b]} "
                                  "outside their URDF limits", source=spec_path, field="hand.actuators")
-        self.fingers = tuple(self._finger(f, k, spec_path) for k, f in enumerate(spec.fingers))
+        self.fingers = tuple(self._finger(f, k, spec_path, urdf) for k, f in enumerate(spec.fingers))
         self.preshapes = {}
         for name, values in spec.preshapes.items():
             u = np.array(values, dtype=float)
@@ -168,36 +179,69 @@ class Hand:
         for array in (self.u_lower, self.u_upper, self.coupling, self.T_palm_tcp):
             array.setflags(write=False)
         self._link_index = {n: i for i, n in enumerate(self.link_names)}
+        self._joint_column = {n: j for j, n in enumerate(self.joint_names)}
         self._shapes = tuple(s for s in robot.collision_shapes if s.link in self._link_index)
         self._fcl = tuple(fcl_geometry(s) for s in self._shapes)
         self._reach = self._reach_bounds(urdf)
+        self.reach_radius = max(self._span_from_palm(urdf, s) for s in self._shapes) if self._shapes else 0.0
         # (n_shapes, n_actuated): which actuators move each shape
         self._moved_by = (self._reach > 0).astype(float) @ (self.coupling != 0) > 0
+        # bounding sphere of each shape in its link frame (centre (n, 4) homogeneous, radius (n,))
+        centroids = [s.mesh.vertices.mean(axis=0) for s in self._shapes]
+        self._sphere_centre = np.array([s.T_link_shape @ np.r_[c, 1.0] for s, c in zip(self._shapes, centroids)]
+                                       ).reshape(-1, 4)
+        self._sphere_radius = np.array([np.max(np.linalg.norm(s.mesh.vertices - c, axis=1))
+                                        for s, c in zip(self._shapes, centroids)])
+        self._shape_link_row = np.array([self._link_index[s.link] for s in self._shapes], dtype=int)
+        # shape pairs that closing keeps apart: different links, not joined by a joint
+        self._self_pairs = np.array([(a, b) for a in range(len(self._shapes)) for b in range(a + 1, len(self._shapes))
+                                     if self._shapes[a].link != self._shapes[b].link
+                                     and frozenset((self._shapes[a].link, self._shapes[b].link))
+                                     not in robot.adjacent_links], dtype=int).reshape(-1, 2)
 
     def _reach_bounds(self, urdf: UrdfRobot) -> np.ndarray:
         """(n_shapes, n_hand_joints): for each shape and each joint that moves it, a bound on the
         distance of the shape's points from the joint axis (m; 1 for a prismatic joint), so that
         sum_j reach[s, j] |dq_j| bounds the speed of the shape's points."""
-        joints = {j.name: j for j in urdf.joints}
         reach = np.zeros((len(self._shapes), len(self.joint_names)))
         for row, shape in enumerate(self._shapes):
-            # radius of the shape about its link's origin, then up the chain by the joint offsets
-            span = np.linalg.norm(shape.T_link_shape[:3, 3]) + np.max(np.linalg.norm(shape.mesh.vertices, axis=1))
-            i = self.link_names.index(shape.link)
-            while self._tree.parent_joint[i] is not None:
-                joint = joints[self._tree.parent_joint[i]]
-                if joint.kind != "fixed":
+            for joint, span in self._chain_spans(urdf, shape):
+                if joint is not None and joint.kind != "fixed":
                     reach[row, self.joint_names.index(joint.name)] = 1.0 if joint.kind == "prismatic" else span
-                span += np.linalg.norm(joint.T_parent_joint[:3, 3])
-                i = self._tree.parent_link[i]
         return reach
 
-    def _finger(self, spec, k: int, spec_path: Path) -> Finger:
+    def _chain_spans(self, urdf: UrdfRobot, shape: LinkShape) -> list:
+        """(joint, bound on the distance of the shape's points from that joint's origin [m]) for
+        each joint from the shape's link up to the palm: the shape's radius about its link origin,
+        plus the joint offsets passed on the way (a prismatic joint's travel is not counted)."""
+        joints = {j.name: j for j in urdf.joints}
+        span = np.linalg.norm(shape.T_link_shape[:3, 3]) + np.max(np.linalg.norm(shape.mesh.vertices, axis=1))
+        out = []
+        i = self.link_names.index(shape.link)
+        while self._tree.parent_joint[i] is not None:
+            joint = joints[self._tree.parent_joint[i]]
+            out.append((joint, span))
+            span += np.linalg.norm(joint.T_parent_joint[:3, 3])
+            i = self._tree.parent_link[i]
+        out.append((None, span))
+        return out
+
+    def _span_from_palm(self, urdf: UrdfRobot, shape: LinkShape) -> float:
+        """Bound [m] on the distance of the shape's points from the palm origin (any u), plus the
+        travel of the prismatic joints moving it."""
+        spans = self._chain_spans(urdf, shape)
+        travel = sum(max(abs(j.lower), abs(j.upper)) for j, _ in spans if j is not None and j.kind == "prismatic")
+        return float(spans[-1][1] + travel)
+
+    def _finger(self, spec, k: int, spec_path: Path, urdf: UrdfRobot) -> Finger:
         field = f"hand.fingers[{k}]"
         for link in spec.links:
             if link not in self.link_names:
                 raise RobotError(f"{link!r} is not a hand link; hand links: {', '.join(self.link_names)}",
                                  source=spec_path, field=f"{field}.links")
+            if not urdf.link(link).collisions:
+                raise RobotError(f"link {link!r} has no <collision> geometry in {urdf.path}; a finger link needs "
+                                 "one to touch anything", source=spec_path, field=f"{field}.links")
         direction = np.zeros(self.n_actuated)
         for name, value in spec.closing.items():
             if name not in self.actuated_names:
@@ -235,6 +279,31 @@ class Hand:
         U = np.asarray(U, dtype=float)
         return self._tree.link_transforms_batch(U @ self.coupling.T, np.asarray(T_world_palm, dtype=float))
 
+    def point_jacobian(self, u: np.ndarray, T_world_palm: np.ndarray, link: str, p_world: np.ndarray) -> np.ndarray:
+        """(6, len(joint_names)) Jacobian of a point p_world (3,) fixed to ``link``, the palm held at
+        T_world_palm (4, 4): rows [v (m per rad or m); w (rad per rad)] in the world frame, columns
+        the hand joints. A force f (3,) and moment m (3,) the link applies there need the joint
+        efforts J^T [f; m]; per actuated coordinate, coupling^T J^T [f; m]."""
+        tree = self._tree
+        if link not in self._link_index:
+            raise RobotError(f"{link!r} is not a hand link; hand links: {', '.join(self.link_names)}", field="link")
+        p_world = np.asarray(p_world, dtype=float)
+        frames = tree.frames(self.expand(u), np.asarray(T_world_palm, dtype=float))
+        J = np.zeros((6, len(self.joint_names)))
+        i = self._link_index[link]
+        while tree.parent_joint[i] is not None:
+            name = tree.parent_joint[i]
+            if name in self._joint_column:
+                j = self._joint_column[name]
+                F = frames[tree.joint_frame[j]]  # z axis: the joint axis; origin on it
+                if tree.joint_revolute[j]:
+                    J[:3, j] = np.cross(F[:3, 2], p_world - F[:3, 3])
+                    J[3:, j] = F[:3, 2]
+                else:
+                    J[:3, j] = F[:3, 2]
+            i = tree.parent_link[i]
+        return J
+
     # ---- closing ----------------------------------------------------------------------------------
     def _finger_groups(self) -> list[list[int]]:
         """Fingers that share an actuator in their closing direction close together."""
@@ -250,13 +319,15 @@ class Hand:
         return groups
 
     def close_until_contact(self, T_world_palm: np.ndarray, u_preshape: np.ndarray, obj_mesh: trimesh.Trimesh,
-                            T_world_obj: np.ndarray, *, max_steps: int = 200,
-                            resolution: float = 1e-4) -> ClosingResult:
+                            T_world_obj: np.ndarray, *, obstacles: Sequence[fcl.CollisionObject] = (),
+                            max_steps: int = 200, resolution: float = 1e-4, clearance: float = 1e-3) -> ClosingResult:
         """Close every finger from ``u_preshape`` until it touches ``obj_mesh`` (posed at T_world_obj,
         4x4) or reaches its limit. A link touches when its gap to the object is below ``resolution``
-        (m). Fingers advance by conservative steps (gap / bound on the links' speed), so they never
-        pass through a thin object; ``max_steps`` caps the steps per finger. Palm contacts are not
-        reported."""
+        (m). ``obstacles``: fcl collision objects placed in the world frame (the table, a wall); a
+        link that comes within ``clearance`` (m) of one, or of another finger or the palm, stops
+        like a touching link, without a contact. All fingers close at once; they advance by
+        conservative steps (gap / bound on the links' speed), so they never pass through a thin
+        object; ``max_steps`` caps the steps between two stops. Palm contacts are not reported."""
         from graspplan.robot.model import check_transform
 
         T_world_palm = check_transform(T_world_palm, "T_world_palm")
@@ -264,90 +335,99 @@ class Hand:
         u0 = self.check_u(u_preshape, "u_preshape")
         if np.any(u0 < self.u_lower - 1e-9) or np.any(u0 > self.u_upper + 1e-9):
             raise RobotError("pre-shape outside the actuator limits", field="u_preshape")
-        if max_steps < 1 or resolution <= 0:
-            raise RobotError("max_steps must be >= 1 and resolution > 0", field="max_steps")
-        obj = _fcl_mesh_object(obj_mesh, T_world_obj)
-        u_final = u0.copy()
+        if max_steps < 1 or resolution <= 0 or clearance < resolution:
+            raise RobotError("max_steps must be >= 1, resolution > 0 and clearance >= resolution", field="max_steps")
+        scene = _ClosingScene(self, T_world_palm, u0, obj_mesh, T_world_obj, tuple(obstacles), resolution, clearance)
+        # groups move disjoint actuators: one direction closes them all at one rate
+        direction = np.sum([self.fingers[group[0]].closing_direction for group in self._finger_groups()], axis=0)
+        u_final, touching, stages = u0, [], []
+        t_total = 0.0
+        while True:
+            t, touched, blocked = self._advance(scene, u_final, direction, max_steps)
+            if t > 0.0:
+                stages.append((t_total, t_total + t, direction))
+                t_total += t
+                u_final = u_final + t * direction
+            touching += touched
+            stopping = [i for i, *_ in touched] + blocked
+            if not stopping:
+                break
+            # the actuators moving a stopped link stop; the finger's others go on (GraspIt!'s auto-grasp)
+            direction = np.where(self._moved_by[stopping].any(axis=0), 0.0, direction)
+            if not np.any(direction):
+                break
         stopped = [False] * len(self.fingers)
         contacts: list[HandContact] = []
-        for group in self._finger_groups():
-            shapes = [i for i, s in enumerate(self._shapes) if any(s.link in self.fingers[k].link_names for k in group)]
-            u_end, touching = self._close_group(T_world_palm, u0, self.fingers[group[0]].closing_direction, shapes,
-                                                obj, obj_mesh, T_world_obj, max_steps, resolution)
-            u_final += u_end - u0  # groups move disjoint actuators
-            for k in group:
-                for link in self.fingers[k].link_names:
-                    on_link = [touch for touch in touching if self._shapes[touch[0]].link == link]
-                    if on_link:
-                        stopped[k] = True
-                        contacts.append(self._contact(min(on_link, key=lambda touch: touch[1]), obj_mesh,
-                                                      T_world_obj, link, self.fingers[k].name))
-        return ClosingResult(u_final, self.coupling @ u_final, tuple(contacts), tuple(stopped))
+        for k, finger in enumerate(self.fingers):
+            for link in finger.link_names:
+                on_link = [touch for touch in touching if self._shapes[touch[0]].link == link]
+                if on_link:
+                    stopped[k] = True
+                    contacts.append(self._contact(min(on_link, key=lambda touch: touch[1]), obj_mesh, T_world_obj,
+                                                  link, finger.name))
+        return ClosingResult(u_final, self.coupling @ u_final, tuple(contacts), tuple(stopped),
+                             _closing_path(u0, stages, u_final))
 
-    def _close_group(self, T_world_palm, u0, direction, shapes, obj, obj_mesh, T_world_obj, max_steps, resolution):
-        """Close one finger group from u0 (GraspIt!'s auto-grasp): advance along ``direction``; when
-        links touch, stop the actuators that move them and go on with the others (the distal joints
-        of a fully actuated finger keep curling), until nothing moves. Returns the final u and the
-        touching shapes as (shape index, gap, object point (3,) world, approach (3,) world)."""
-        u, touching = u0, []
-        while True:
-            u, touched = self._advance(T_world_palm, u, direction, shapes, obj, obj_mesh, T_world_obj,
-                                       max_steps, resolution)
-            touching += touched
-            if not touched:
-                return u, touching
-            frozen = self._moved_by[[i for i, *_ in touched]].any(axis=0)
-            direction = np.where(frozen, 0.0, direction)
-            shapes = [i for i in shapes if np.any(self._moved_by[i] & (direction != 0))]
-            if not shapes:
-                return u, touching
-
-    def _advance(self, T_world_palm, u0, direction, shapes, obj, obj_mesh, T_world_obj, max_steps, resolution):
-        """Move u = u0 + t * direction from t = 0 until a shape's gap to the object is below
-        ``resolution`` or t reaches the actuator limits. Returns u there and the touching shapes."""
+    def _advance(self, scene: _ClosingScene, u0: np.ndarray, direction: np.ndarray, max_steps: int):
+        """Move u = u0 + t * direction from t = 0 until a finger shape comes within the resolution
+        of the object, an obstacle, another finger or the palm, or t reaches the actuator limits.
+        Returns t there, the shapes touching the object as (shape index, gap, object point (3,)
+        world, approach (3,) world) and the shapes stopped by anything else (indices)."""
         moving = direction != 0
         room = np.where(direction[moving] > 0, self.u_upper[moving] - u0[moving], self.u_lower[moving] - u0[moving])
         t_max = max(float(np.min(room / direction[moving])), 0.0)
         # Bound on how fast (m per unit t) any point of each shape moves along the closing motion;
-        # shapes this motion does not move cannot come into contact.
-        speed = self._reach[shapes] @ np.abs(self.coupling @ direction)
-        shapes, speed = [i for i, v in zip(shapes, speed) if v > 0], speed[speed > 0]
-        if not shapes:
-            return u0, []
-        objects = [fcl.CollisionObject(self._fcl[i], fcl.Transform()) for i in shapes]
-        request = fcl.DistanceRequest(enable_nearest_points=True)
-        # Lower bounds on each shape's gap: exact where fcl was asked, else the last exact gap less
-        # the most the shape can have moved since. Only shapes that may decide the next step (or
-        # may touch) are asked again, which saves most distance queries.
-        bound = np.zeros(len(shapes))
+        # shapes this motion does not move cannot come into contact (except with a moving one).
+        speed = self._reach @ np.abs(self.coupling @ direction)
+        shapes = np.flatnonzero(speed > 0)
+        if len(shapes) == 0:
+            return 0.0, [], []
+        pairs = scene.pairs[(speed[scene.pairs[:, 0]] > 0) | (speed[scene.pairs[:, 1]] > 0)]
+        pair_speed = speed[pairs[:, 0]] + speed[pairs[:, 1]]
+        # Lower bounds on the gaps (shape-object, shape-obstacle, shape-shape): exact where fcl was
+        # asked, else the last exact gap less the most the pair can have closed since. Only gaps
+        # that may decide the next step (or may touch) are asked again, which saves most queries
+        # (an obstacle far from the fingers is asked once).
+        # A shape stops within ``resolution`` of the object (touching) and within ``clearance`` of
+        # an obstacle or another hand shape (columns of ``stop``).
+        stop = np.r_[scene.resolution, np.full(len(scene.obstacles), scene.clearance)]
+        bound = np.zeros((len(shapes), 1 + len(scene.obstacles)))
+        pair_bound = np.zeros(len(pairs))
         t = 0.0
         for _ in range(max_steps):
-            poses = self.link_transforms(u0 + t * direction, T_world_palm)
-            horizon = bound / speed
-            ask = (bound <= resolution) | (horizon <= 2.0 * np.min(horizon))
-            touching = []
-            for k in np.flatnonzero(ask):
-                i, o = shapes[k], objects[k]
-                shape = self._shapes[i]
-                T_world_link = poses[self._link_index[shape.link]]
-                o.setTransform(fcl_transform(T_world_link @ shape.T_link_shape))
-                result = fcl.DistanceResult()
-                bound[k] = fcl.distance(o, obj, request, result)
-                if bound[k] <= 0:  # overlapping (only possible at the pre-shape)
-                    depth, p_object = _penetration_point(o, obj, shape, T_world_link)
-                    touching.append((i, depth, p_object, np.zeros(3)))
-                elif bound[k] <= resolution:
-                    p_link, p_object = _nearest_points(result, shape, T_world_link, obj_mesh, T_world_obj)
-                    touching.append((i, float(bound[k]), p_object, p_object - p_link))
-            if touching:
-                return u0 + t * direction, touching
+            scene.place(u0 + t * direction)
+            pair_bound = np.maximum(pair_bound, scene.sphere_gaps(pairs))  # both are lower bounds
+            horizon = bound / speed[shapes, None]
+            pair_horizon = pair_bound / pair_speed
+            nearest = min(float(np.min(horizon)), float(np.min(pair_horizon, initial=np.inf)))
+            ask = (bound <= stop) | (horizon <= 2.0 * nearest)
+            ask_pairs = (pair_bound <= scene.clearance) | (pair_horizon <= 2.0 * nearest)
+            touching, blocked = [], set()
+            for k in np.flatnonzero(ask.any(axis=1)):
+                i = shapes[k]
+                for j in np.flatnonzero(ask[k, 1:]):
+                    bound[k, 1 + j] = scene.obstacle_distance(i, j)
+                if np.any(bound[k, 1:] <= scene.clearance):
+                    blocked.add(i)
+                if ask[k, 0]:
+                    bound[k, 0], touch = scene.object_touch(i)
+                    if touch is not None:
+                        touching.append(touch)
+            for m in np.flatnonzero(ask_pairs):
+                a, b = pairs[m]
+                pair_bound[m] = scene.pair_distance(a, b)
+                if pair_bound[m] <= scene.clearance:
+                    blocked.update(int(i) for i in (a, b) if speed[i] > 0)
+            if touching or blocked:
+                return t, touching, sorted(blocked)
             if t >= t_max:
-                return u0 + t_max * direction, []
-            step = min(float(np.min(bound / speed)), t_max - t)
-            bound -= speed * step
+                return t_max, [], []
+            step = min(nearest, t_max - t)  # no gap can close in it
+            bound -= speed[shapes, None] * step
+            pair_bound -= pair_speed * step
             t += step
-        log.debug("closing stopped after %d steps without contact (gap >= %.2g m)", max_steps, float(np.min(bound)))
-        return u0 + t * direction, []
+        log.debug("closing stopped after %d steps without contact (room >= %.2g m)", max_steps, float(np.min(room)))
+        return t, [], []
 
     def _contact(self, touch, obj_mesh, T_world_obj, link: str, finger: str) -> HandContact:
         """Contact of one link from (shape, gap, object point, approach): the point projected onto
@@ -361,6 +441,82 @@ class Hand:
         n_obj = inward[np.argmax(inward @ (R_world_obj.T @ approach))]
         position = R_world_obj @ closest[0] + p_world_obj
         return HandContact(position, R_world_obj @ n_obj, link, finger)
+
+
+class _ClosingScene:
+    """What closing tests against, posed for one palm pose: the hand's shapes (placed per u), the
+    object, the obstacles, and the pairs of hand shapes that must not meet (links of different
+    bodies not joined by a joint, apart at the pre-shape)."""
+
+    def __init__(self, hand: Hand, T_world_palm: np.ndarray, u0: np.ndarray, obj_mesh: trimesh.Trimesh,
+                 T_world_obj: np.ndarray, obstacles: tuple, resolution: float, clearance: float):
+        self.hand, self.T_world_palm = hand, T_world_palm
+        self.resolution, self.clearance = resolution, clearance
+        self.obj_mesh, self.T_world_obj = obj_mesh, T_world_obj
+        self.obj = _fcl_mesh_object(obj_mesh, T_world_obj)
+        self.obstacles = obstacles
+        self.objects = [fcl.CollisionObject(g, fcl.Transform()) for g in hand._fcl]
+        self._request = fcl.DistanceRequest(enable_nearest_points=True)
+        self._plain = fcl.DistanceRequest()
+        self.place(u0)
+        pairs = hand._self_pairs
+        near = self.sphere_gaps(pairs) <= clearance
+        apart = np.ones(len(pairs), dtype=bool)
+        apart[near] = [self.pair_distance(a, b) > clearance for a, b in pairs[near]]
+        self.pairs = pairs[apart]
+
+    def place(self, u: np.ndarray) -> None:
+        """Pose the hand at coordinates u: link poses and bounding spheres now, each shape's fcl
+        object when it is first asked about (most shapes are not asked at most steps)."""
+        T_world_link = self.hand.link_transforms(u, self.T_world_palm)
+        self._poses = T_world_link
+        self._placed = np.zeros(len(self.objects), dtype=bool)
+        self.centres = np.einsum("nij,nj->ni", T_world_link[self.hand._shape_link_row, :3], self.hand._sphere_centre)
+
+    def _object(self, i: int) -> fcl.CollisionObject:
+        """Shape i's fcl object, posed at the last :meth:`place`."""
+        if not self._placed[i]:
+            shape = self.hand._shapes[i]
+            self.objects[i].setTransform(fcl_transform(self._poses[self.hand._shape_link_row[i]] @ shape.T_link_shape))
+            self._placed[i] = True
+        return self.objects[i]
+
+    def sphere_gaps(self, pairs: np.ndarray) -> np.ndarray:
+        """Lower bounds (m,) [m] on the gaps of shape pairs (m, 2) from their bounding spheres."""
+        c, r = self.centres, self.hand._sphere_radius
+        return (np.linalg.norm(c[pairs[:, 0]] - c[pairs[:, 1]], axis=1) - r[pairs[:, 0]] - r[pairs[:, 1]]
+                if len(pairs) else np.zeros(0))
+
+    def obstacle_distance(self, i: int, j: int) -> float:
+        return fcl.distance(self._object(i), self.obstacles[j], self._plain, fcl.DistanceResult())
+
+    def pair_distance(self, a: int, b: int) -> float:
+        return fcl.distance(self._object(a), self._object(b), self._plain, fcl.DistanceResult())
+
+    def object_touch(self, i: int):
+        """(gap [m], the touch (shape, gap, object point, approach) or None) of shape i."""
+        shape, o = self.hand._shapes[i], self._object(i)
+        T_world_link = self._poses[self.hand._shape_link_row[i]]
+        result = fcl.DistanceResult()
+        gap = fcl.distance(o, self.obj, self._request, result)
+        if gap <= 0:  # overlapping (only possible at the pre-shape)
+            depth, p_object = _penetration_point(o, self.obj, shape, T_world_link)
+            return gap, (i, depth, p_object, np.zeros(3))
+        if gap <= self.resolution:
+            p_link, p_object = _nearest_points(result, shape, T_world_link, self.obj_mesh, self.T_world_obj)
+            return gap, (i, float(gap), p_object, p_object - p_link)
+        return gap, None
+
+
+def _closing_path(u0: np.ndarray, stages: list[tuple[float, float, np.ndarray]], u_final: np.ndarray) -> np.ndarray:
+    """(k, n_actuated) the closing motion of all finger groups started together at one rate: u at
+    t = 0 and at every stage boundary of any group, each group's stages summed (they move disjoint
+    actuators); the last row is ``u_final``."""
+    times = sorted({0.0, *(t for stage in stages for t in stage[:2])})
+    path = [u0 + sum((d * np.clip(t - t0, 0.0, t1 - t0) for t0, t1, d in stages), np.zeros_like(u0)) for t in times]
+    path = np.array(path if len(path) > 1 else [u0, u0], dtype=float)
+    path[-1] = u_final
+    return path
 
 
 def _nearest_points(result: fcl.DistanceResult, shape: LinkShape, T_world_link: np.ndarray,

@@ -44,7 +44,8 @@ class RobotModel:
         name, urdf_path: the robot's name and the (assembled) URDF loaded.
         joint_names: every movable joint, arm joints first, then hand joints (coupled ones too).
         n_dof; arm_indices, hand_indices: index arrays into q.
-        lower, upper, velocity_limits, acceleration_limits, effort_limits: (n_dof,), SI units.
+        lower, upper, velocity_limits, acceleration_limits, effort_limits: (n_dof,), SI units (hand
+            efforts from the spec's actuator ``effort`` where given, else from the URDF).
         q_home: (n_dof,) a ready pose with the hand in its home pre-shape.
         link_names: row i of ``link_transforms`` is link i. T_world_base: (4, 4).
         hand: the :class:`Hand`.
@@ -107,6 +108,10 @@ class RobotModel:
         self._urdf = urdf
         self.adjacent_links = _adjacent_links(urdf)
         self.hand = Hand(spec.hand, spec_path, urdf, self, self._rigid_tcp(palm, spec_path))
+        for k, actuator in enumerate(spec.hand.actuators):
+            if actuator.effort is not None:  # the motor's limit replaces the URDF's for the joints it drives
+                rows = np.flatnonzero(self.hand.coupling[:, k])
+                self.effort_limits[self.hand_indices[rows]] = np.abs(self.hand.coupling[rows, k]) * actuator.effort
         if len(spec.arm_home) != len(self.arm_indices):
             raise RobotError(f"expected {len(self.arm_indices)} values, got {len(spec.arm_home)}",
                              source=spec_path, field="arm_home")

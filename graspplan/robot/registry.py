@@ -56,6 +56,7 @@ def _load_robot(path: Path, mtime_ns: int, T_world_base: bytes) -> RobotModel:
         urdf_path = assemble_urdf(urdf_path, remove_links=tuple(mount.remove_links),
                                   hand_path=mount.hand_urdf.resolve(path, "mount.hand_urdf"),
                                   mount_link=mount.parent_link, mount_xyz=tuple(mount.xyz),
-                                  mount_rpy=tuple(mount.rpy), name=spec.name, cache_dir=default_cache_dir())
+                                  mount_rpy=tuple(mount.rpy), name=spec.name, cache_dir=default_cache_dir(),
+                                  hand_joint_damping=mount.hand_joint_damping)
     urdf = parse_urdf(urdf_path)
     return RobotModel(spec, path, urdf, np.frombuffer(T_world_base).reshape(4, 4).copy())

@@ -67,15 +67,24 @@ class Mount(StrictModel):
     xyz: list[float] = Field(default_factory=lambda: [0.0, 0.0, 0.0], min_length=3, max_length=3)
     rpy: list[float] = Field(default_factory=lambda: [0.0, 0.0, 0.0], min_length=3, max_length=3)
     remove_links: list[str] = Field(default_factory=list)
+    hand_joint_damping: float | None = Field(default=None, ge=0)
+    """Viscous damping [N m s/rad or N s/m] written into every hand joint's ``<dynamics>`` in the
+    assembled URDF, replacing the hand URDF's (None keeps it). Physics engines read it; a damping
+    far above what a link's inertia can bear at the simulation step makes them unstable."""
 
 
 class Actuator(StrictModel):
-    """One hand coordinate u_i: each listed joint moves by ratio * u_i (coupling)."""
+    """One hand coordinate u_i: each listed joint moves by ratio * u_i (coupling).
+
+    ``effort`` [N m, or N for a prismatic coordinate]: the largest generalised force of the
+    actuator's motor; when given it replaces the URDF effort limits of the joints it drives
+    (joint effort = |ratio| * effort), for hand URDFs whose limits are not the hardware's."""
 
     name: str
     lower: float
     upper: float
     joints: dict[str, float] = Field(min_length=1)
+    effort: float | None = Field(default=None, gt=0)
 
 
 class FingerSpec(StrictModel):

@@ -279,9 +279,12 @@ def _read_xml(path: Path) -> ET.Element:
 
 
 def assemble_urdf(arm_path: Path, *, remove_links: tuple[str, ...], hand_path: Path, mount_link: str,
-                  mount_xyz: tuple[float, ...], mount_rpy: tuple[float, ...], name: str, cache_dir: Path) -> Path:
+                  mount_xyz: tuple[float, ...], mount_rpy: tuple[float, ...], name: str, cache_dir: Path,
+                  hand_joint_damping: float | None = None) -> Path:
     """Write ``arm_path`` minus ``remove_links`` (and the joints touching them) plus ``hand_path``
     mounted on ``mount_link`` by a fixed joint, with absolute mesh paths, to ``cache_dir``.
+    ``hand_joint_damping`` (if given) replaces the damping of every movable hand joint's
+    ``<dynamics>`` (its friction is kept).
 
     The file name carries a hash of the content, so concurrent loads agree and stale files are
     never reused. Returns the path of the assembled URDF.
@@ -308,6 +311,13 @@ def assemble_urdf(arm_path: Path, *, remove_links: tuple[str, ...], hand_path: P
     clash = arm_links & {e.get("name") for e in hand.findall("link")}
     if clash:
         raise RobotError(f"link names used by both arm and hand: {sorted(clash)}", source=hand_path)
+    if hand_joint_damping is not None:
+        for joint in hand.findall("joint"):
+            if joint.get("type") in MOVABLE_JOINT_TYPES:
+                dynamics = joint.find("dynamics")
+                if dynamics is None:
+                    dynamics = ET.SubElement(joint, "dynamics")
+                dynamics.set("damping", repr(float(hand_joint_damping)))
     for elem in hand:
         arm.append(elem)
     mount = ET.SubElement(arm, "joint", name=f"{mount_link}_to_{hand_roots[0]}", type="fixed")

@@ -151,13 +151,40 @@ def test_panda_gripper_closes_on_a_box(panda_gripper):
         assert link_distance(panda_gripper, c.link, result.u, T_world_palm, c.position) < 1e-3
 
 
-def test_fingers_without_an_object_close_to_their_limit(panda_barrett):
+def finger_gap(robot, u, link_a, link_b):
+    """Smallest fcl distance (m) between the collision shapes of two hand links at u (palm at identity)."""
+    poses = robot.hand.link_transforms(u, np.eye(4))
+    names = robot.hand.link_names
+
+    def objects(link):
+        return [fcl.CollisionObject(fcl_geometry(s), fcl_transform(poses[names.index(link)] @ s.T_link_shape))
+                for s in robot.collision_shapes if s.link == link]
+
+    return min(fcl.distance(a, b, fcl.DistanceRequest(), fcl.DistanceResult())
+               for a in objects(link_a) for b in objects(link_b))
+
+
+def test_fingers_without_an_object_close_until_they_meet(panda_barrett):
+    """Nothing to grasp: the fingers close until they meet the palm or one another, never through them."""
     hand = panda_barrett.hand
     far = pose([1.0, 1.0, 1.0])
     result = hand.close_until_contact(np.eye(4), hand.preshapes["open"], trimesh.creation.icosphere(radius=0.05), far)
     assert result.contacts == () and result.finger_stopped_by_contact == (False, False, False)
-    np.testing.assert_allclose(result.u[1:], hand.u_upper[1:])
     assert result.u[0] == hand.preshapes["open"][0]
+    assert np.all(result.u[1:] > 1.0) and np.all(result.u[1:] < hand.u_upper[1:])  # well closed, short of the limit
+    others = {f"bh_f{k}_dist": ["bh_palm"] + [f"bh_f{j}_{part}" for j in (1, 2, 3) if j != k for part in ("prox", "dist")]
+              for k in (1, 2, 3)}
+    # each distal link ends touching the palm or another finger, not inside it
+    for link, obstacles in others.items():
+        assert 0.0 <= min(finger_gap(panda_barrett, result.u, link, other) for other in obstacles) < 1e-3
+    # the closing motion starts at the pre-shape, ends at u and never lets a finger overlap them
+    np.testing.assert_array_equal(result.path[0], hand.preshapes["open"])
+    np.testing.assert_array_equal(result.path[-1], result.u)
+    for a, b in zip(result.path[:-1], result.path[1:]):
+        for f in np.linspace(0.0, 1.0, 11):
+            u = a + f * (b - a)
+            for link, obstacles in others.items():
+                assert min(finger_gap(panda_barrett, u, link, other) for other in obstacles) >= 0.0
 
 
 def test_finger_touching_at_the_preshape_does_not_move(panda_barrett):
@@ -167,7 +194,7 @@ def test_finger_touching_at_the_preshape_does_not_move(panda_barrett):
     result = hand.close_until_contact(np.eye(4), hand.preshapes["open"], trimesh.creation.icosphere(radius=0.012),
                                       T_world_obj)
     assert result.finger_stopped_by_contact == (False, False, True)
-    assert result.u[3] == 0.0 and result.u[1] == pytest.approx(hand.u_upper[1])
+    assert result.u[3] == 0.0 and result.u[1] > 1.0  # finger 3 stays, finger 1 closes (until it meets finger 2)
     (contact,) = result.contacts
     assert contact.link == "bh_f3_prox"
     assert np.linalg.norm(contact.position - T_world_obj[:3, 3]) == pytest.approx(0.012, abs=1e-3)
@@ -187,7 +214,7 @@ def test_allegro_power_grasp_of_a_ball_at_the_tcp():
 
     robot = load_robot("panda_allegro")
     hand = robot.hand
-    radius = 0.03
+    radius = 0.035  # the four fingers' inner edges span 6.2 cm: a smaller ball slips between index and ring
     ball = trimesh.creation.icosphere(radius=radius, subdivisions=3)
     T_world_palm = pose([0.2, 0.1, 0.4], [0.3, 0.2, -0.5])
     T_world_obj = T_world_palm @ hand.T_palm_tcp

@@ -1,5 +1,5 @@
-"""Grasp acceptance that predicts physical holding (HandGraspEvaluator's edge, squeeze-balance and
-load checks) and the squeeze ramp of the replay."""
+"""Grasp acceptance that predicts physical holding: HandGraspEvaluator's load check (the finger
+forces and the efforts they take) against Coulomb friction and against pybullet."""
 
 from __future__ import annotations
 
@@ -48,34 +48,25 @@ def test_load_check_matches_coulomb_friction(mug):
     target = scene.target
     grasp_contacts = [c.to_grasp_contact("point_friction", friction=target.friction) for c in contacts]
     needed = evaluator.load_factor * 9.81 * target.mass / (3 * target.friction)
+    assert needed > evaluator.squeeze  # the squeeze does not decide here
+    u = np.asarray(scene.hand.preshapes["spherical"], dtype=float)
+    forces = evaluator.finger_forces(contacts, grasp_contacts, u, np.eye(4))
+    assert forces.feasible
+    normal = np.sum(forces.contact_forces * forces.normals, axis=1)
     # the LP's inscribed 8-edge cone may be up to cos(pi/8) narrower than the true cone
-    assert evaluator.holds_load(grasp_contacts, np.full(3, 1.1 * needed / np.cos(np.pi / 8)))
-    assert not evaluator.holds_load(grasp_contacts, np.full(3, 0.95 * needed))
-
-
-def test_finger_force_limit_is_the_joint_effort_over_the_lever(mug):
-    scene, evaluator = mug
-    hand = scene.hand
-    u = np.asarray(hand.preshapes["spherical"], dtype=float)
-    T_world_link = hand.link_transforms(u, np.eye(4))
-    origin = T_world_link[hand.link_names.index("bh_f1_prox"), :3, 3]
-    contact = HandContact(position=origin + [0.0, 0.0, 0.1], normal=np.array([1.0, 0.0, 0.0]), link="bh_f1_dist",
-                          finger="f1")
-    effort = scene.robot.effort_limits[scene.robot.joint_names.index("bh_f1_prox_joint")]
-    np.testing.assert_allclose(evaluator.force_limits([contact], u, np.eye(4)), [effort / 0.1])
-    assert 10.0 <= effort / 0.13 <= 20.0  # about the BH8-280's 15 N fingertip force at full finger length
-
+    assert np.all(normal >= needed * (1 - 1e-6)) and np.all(normal <= needed / np.cos(np.pi / 8) * (1 + 1e-6))
 
 
 @pytest.mark.parametrize("factor", [2.0, 0.5])
 def test_load_check_agrees_with_physics_on_a_side_grasp_of_a_box(box_scene, factor):
-    """The jaws squeeze the box with a force ``factor`` times what friction needs against its
-    weight: the evaluator accepts the grasp exactly when pybullet holds it."""
+    """The jaws can squeeze the box with ``factor`` times the effort that holding its weight takes
+    (the finger forces' actuator effort): the evaluator accepts the grasp exactly when pybullet
+    holds it."""
     from graspplan.sim import ValidationParams, validate_grasp
 
     from .conftest import side_grasp_trajectory
 
-    evaluator = problem_from_scene(box_scene, preshape="open", lift=False, load_factor=1.0).evaluator
+    evaluator = problem_from_scene(box_scene, preshape="open", lift=False, load_factor=1.0, squeeze=0.0).evaluator
     target = box_scene.target
     centre = np.asarray(target.T_world_obj)[:3, 3]
     contacts = [HandContact(position=centre + [0.0, side * 0.025, 0.0], normal=np.array([0.0, -side, 0.0]),
@@ -83,11 +74,14 @@ def test_load_check_agrees_with_physics_on_a_side_grasp_of_a_box(box_scene, fact
                 for side, link, finger in ((1.0, "panda_leftfinger", "left"), (-1.0, "panda_rightfinger", "right"))]
     grasp_contacts = [c.to_grasp_contact(evaluator.contact_model, friction=target.friction,
                                          torsional_friction=target.torsional_friction) for c in contacts]
-    jaw_force = evaluator.force_limits(contacts, np.zeros(1), np.eye(4))
-    np.testing.assert_allclose(jaw_force, box_scene.robot.effort_limits[box_scene.robot.hand_indices[0]])
-    fraction = factor * target.mass * 9.81 / (2.0 * target.friction) / jaw_force[0]
-    accepted = evaluator.holds_load(grasp_contacts, fraction * jaw_force)
+    needed = evaluator.finger_forces(contacts, grasp_contacts, np.zeros(1), np.eye(4))
+    # two jaws on one actuator: the effort is a jaw's force, here m g / (2 mu) (the soft-finger LP
+    # may trade some of it for torsion)
+    assert needed.actuator_efforts[0] == pytest.approx(target.mass * 9.81 / (2 * target.friction), rel=0.1)
+    jaw_limit = box_scene.robot.effort_limits[box_scene.robot.hand_indices[0]]
+    evaluator.effort_limits = np.array([factor * needed.actuator_efforts[0]])
+    accepted = evaluator.finger_forces(contacts, grasp_contacts, np.zeros(1), np.eye(4)).within_limits
     verdict = validate_grasp(box_scene, side_grasp_trajectory(box_scene),
-                             params=ValidationParams(grip_effort_fraction=fraction))
+                             params=ValidationParams(grip_effort_fraction=factor * needed.actuator_efforts[0] / jaw_limit))
     assert accepted is (factor > 1.0)
     assert verdict.success is accepted, verdict.reason

@@ -1,0 +1,130 @@
+"""Finger forces: the contact forces a closed hand must apply to hold an object, and the joint and
+actuator efforts they take.
+
+The grasp-force problem (:func:`graspplan.grasp.grasp_forces`) gives contact forces inside the
+friction cones that balance a load (the object's weight times a safety factor) with every normal
+force at least a chosen squeeze, the smallest largest normal force among them. Contact c pushes on
+the object with the world force f_c (and, for a soft finger, the moment m_c about its normal) at
+the point p_c of finger link l_c. By virtual work the hand joints must exert
+
+    tau_q = sum_c J_c^T [f_c; m_c]        (J_c: :meth:`graspplan.robot.hand.Hand.point_jacobian`)
+
+and, since q_hand = coupling @ u, the actuators the generalised forces tau_u = coupling^T tau_q.
+
+Actuator efforts are stated as the simulated hardware takes them (:mod:`graspplan.sim.world`):
+actuator k's motor, at effort e_k, drives each joint j it moves with r_jk e_k, and the rigid
+coupling adds these up to the generalised force (sum_j r_jk^2) e_k along u_k. The effort that
+holds the grasp is therefore e_k = |tau_u_k| / sum_j r_jk^2 (|tau_u_k| itself for an actuator
+driving one joint with ratio 1, as on a fully actuated hand), and a grasp that needs more than
+the hand can give (some e_k above :func:`graspplan.sim.world.actuator_effort_limits`) does not
+hold; the margin 1 - max_k e_k / limit_k says by how much it does. The fingers' own weight is not
+counted.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from graspplan.errors import InputError
+
+
+@dataclass(frozen=True, eq=False)
+class FingerForces:
+    """What holding a load takes of a closed hand (world frame).
+
+    Attributes:
+        feasible: whether forces inside the (linearised) friction cones, each normal force at least
+            the squeeze, balance the load; when False the arrays below are zeros.
+        positions: (k, 3) contact points [m]; normals: (k, 3) unit inward normals; links: (k,)
+            the finger link touching at each.
+        contact_forces: (k, 3) the force each finger applies to the object [N].
+        contact_moments: (k, 3) the moment each applies about its contact normal [N m] (soft
+            fingers; zeros for point contacts).
+        joint_torques: (len(hand.joint_names),) tau_q [N m, or N for prismatic joints].
+        generalised_efforts: (n_actuated,) tau_u = coupling^T tau_q, signed along +u [N m or N].
+        actuator_efforts: (n_actuated,) e_k = |tau_u_k| / sum_j r_jk^2 >= 0, the effort each
+            actuator's motor must exert (the sim's convention, see the module docstring).
+        effort_limits: (n_actuated,) each actuator's effort limit [N m or N], same convention.
+    """
+
+    feasible: bool
+    positions: np.ndarray
+    normals: np.ndarray
+    links: tuple[str, ...]
+    contact_forces: np.ndarray
+    contact_moments: np.ndarray
+    joint_torques: np.ndarray
+    generalised_efforts: np.ndarray
+    actuator_efforts: np.ndarray
+    effort_limits: np.ndarray
+
+    @property
+    def effort_margin(self) -> float:
+        """1 - max_k e_k / limit_k (1: no effort needed, < 0: beyond the hand); -inf when
+        infeasible."""
+        if not self.feasible:
+            return -np.inf
+        return float(1.0 - np.max(self.actuator_efforts / self.effort_limits, initial=0.0))
+
+    @property
+    def within_limits(self) -> bool:
+        """Whether the hand can apply these forces (feasible and every actuator within its limit)."""
+        return self.feasible and self.effort_margin >= 0.0
+
+
+def finger_forces(hand, u: np.ndarray, T_world_palm: np.ndarray, hand_contacts: Sequence, grasp_contacts: Sequence,
+                  load_wrench: np.ndarray, *, center_of_mass: np.ndarray, torque_scale: float | None = None,
+                  squeeze: float = 0.0, effort_limits: np.ndarray) -> FingerForces:
+    """The forces and efforts with which a closed hand holds ``load_wrench``.
+
+    Args:
+        hand: the :class:`graspplan.robot.hand.Hand`.
+        u: (n_actuated,) closed hand coordinates; T_world_palm: (4, 4).
+        hand_contacts: the closing's :class:`~graspplan.robot.hand.HandContact` list (links).
+        grasp_contacts: the same contacts as :class:`graspplan.grasp.Contact` (model, friction).
+        load_wrench: (6,) external wrench on the object [N, N m about ``center_of_mass``], e.g.
+            the weight times a safety factor.
+        center_of_mass: (3,) world [m]; torque_scale: [m] (see :func:`graspplan.grasp.grasp_forces`).
+        squeeze: least normal force of every contact [N] (the internal squeeze).
+        effort_limits: (n_actuated,) > 0, the actuators' limits [N m or N]
+            (:func:`graspplan.sim.world.actuator_effort_limits`).
+
+    Raises:
+        InputError: contact lists of different lengths or a limit that is not positive.
+    """
+    from graspplan.grasp import grasp_forces, tangent_bases
+
+    if len(hand_contacts) != len(grasp_contacts):
+        raise InputError(f"{len(hand_contacts)} hand contacts but {len(grasp_contacts)} grasp contacts",
+                         field="grasp_contacts")
+    limits = np.array(effort_limits, dtype=float)
+    if limits.shape != (hand.n_actuated,) or not np.all(limits > 0):
+        raise InputError(f"expected {hand.n_actuated} limits > 0, got {limits}", field="effort_limits")
+    k = len(grasp_contacts)
+    positions = np.array([c.position for c in grasp_contacts], dtype=float).reshape(k, 3)
+    normals = np.array([c.normal for c in grasp_contacts], dtype=float).reshape(k, 3)
+    links = tuple(c.link for c in hand_contacts)
+    solution = grasp_forces(grasp_contacts, load_wrench, min_normal_force=squeeze, center_of_mass=center_of_mass,
+                            torque_scale=torque_scale)
+    forces, moments = np.zeros((k, 3)), np.zeros((k, 3))
+    if solution.feasible:
+        tangents = tangent_bases(normals)  # the grasp matrix's local axes (n, t1, t2)
+        for c, (contact, local) in enumerate(zip(grasp_contacts, solution.forces)):
+            forces[c] = local[0] * normals[c]
+            if contact.model != "frictionless":
+                forces[c] += local[1] * tangents[c, 0] + local[2] * tangents[c, 1]
+            if contact.model == "soft_finger":
+                moments[c] = local[3] * normals[c]
+    tau_q = np.zeros(len(hand.joint_names))
+    for c, link in enumerate(links):
+        J = hand.point_jacobian(u, T_world_palm, link, positions[c])
+        tau_q += J[:3].T @ forces[c] + J[3:].T @ moments[c]
+    coupling = np.asarray(hand.coupling, dtype=float)
+    tau_u = coupling.T @ tau_q
+    efforts = np.abs(tau_u) / np.sum(coupling**2, axis=0)
+    for array in (positions, normals, forces, moments, tau_q, tau_u, efforts, limits):
+        array.setflags(write=False)
+    return FingerForces(solution.feasible, positions, normals, links, forces, moments, tau_q, tau_u, efforts, limits)
