@@ -86,7 +86,9 @@ def finger_forces(hand, u: np.ndarray, T_world_palm: np.ndarray, hand_contacts: 
         hand_contacts: the closing's :class:`~graspplan.robot.hand.HandContact` list (links).
         grasp_contacts: the same contacts as :class:`graspplan.grasp.Contact` (model, friction).
         load_wrench: (6,) external wrench on the object [N, N m about ``center_of_mass``], e.g.
-            the weight times a safety factor.
+            the weight times a safety factor; or (L, 6) load cases, all of which the grasp must
+            hold: the contact forces and joint torques are those of the first case, the actuator
+            efforts the largest over all cases (what holds against every one).
         center_of_mass: (3,) world [m]; torque_scale: [m] (see :func:`graspplan.grasp.grasp_forces`).
         squeeze: least normal force of every contact [N] (the internal squeeze).
         effort_limits: (n_actuated,) > 0, the actuators' limits [N m or N]
@@ -95,19 +97,35 @@ def finger_forces(hand, u: np.ndarray, T_world_palm: np.ndarray, hand_contacts: 
     Raises:
         InputError: contact lists of different lengths or a limit that is not positive.
     """
-    from graspplan.grasp import grasp_forces, tangent_bases
-
     if len(hand_contacts) != len(grasp_contacts):
         raise InputError(f"{len(hand_contacts)} hand contacts but {len(grasp_contacts)} grasp contacts",
                          field="grasp_contacts")
     limits = np.array(effort_limits, dtype=float)
     if limits.shape != (hand.n_actuated,) or not np.all(limits > 0):
         raise InputError(f"expected {hand.n_actuated} limits > 0, got {limits}", field="effort_limits")
+    loads = np.atleast_2d(np.asarray(load_wrench, dtype=float))
     k = len(grasp_contacts)
     positions = np.array([c.position for c in grasp_contacts], dtype=float).reshape(k, 3)
     normals = np.array([c.normal for c in grasp_contacts], dtype=float).reshape(k, 3)
     links = tuple(c.link for c in hand_contacts)
-    solution = grasp_forces(grasp_contacts, load_wrench, min_normal_force=squeeze, center_of_mass=center_of_mass,
+    jacobians = [hand.point_jacobian(u, T_world_palm, link, p) for link, p in zip(links, positions)]
+    coupling = np.asarray(hand.coupling, dtype=float)
+    cases = [_one_load(grasp_contacts, normals, jacobians, coupling, load, center_of_mass, torque_scale, squeeze)
+             for load in loads]
+    feasible = all(case[0] for case in cases)
+    _, forces, moments, tau_q, tau_u = cases[0]
+    efforts = np.max([np.abs(case[4]) for case in cases], axis=0) / np.sum(coupling**2, axis=0)
+    for array in (positions, normals, forces, moments, tau_q, tau_u, efforts, limits):
+        array.setflags(write=False)
+    return FingerForces(feasible, positions, normals, links, forces, moments, tau_q, tau_u, efforts, limits)
+
+
+def _one_load(grasp_contacts, normals, jacobians, coupling, load, center_of_mass, torque_scale, squeeze):
+    """(feasible, world forces (k, 3), moments (k, 3), tau_q, tau_u) for one load wrench."""
+    from graspplan.grasp import grasp_forces, tangent_bases
+
+    k = len(grasp_contacts)
+    solution = grasp_forces(grasp_contacts, load, min_normal_force=squeeze, center_of_mass=center_of_mass,
                             torque_scale=torque_scale)
     forces, moments = np.zeros((k, 3)), np.zeros((k, 3))
     if solution.feasible:
@@ -118,13 +136,7 @@ def finger_forces(hand, u: np.ndarray, T_world_palm: np.ndarray, hand_contacts: 
                 forces[c] += local[1] * tangents[c, 0] + local[2] * tangents[c, 1]
             if contact.model == "soft_finger":
                 moments[c] = local[3] * normals[c]
-    tau_q = np.zeros(len(hand.joint_names))
-    for c, link in enumerate(links):
-        J = hand.point_jacobian(u, T_world_palm, link, positions[c])
-        tau_q += J[:3].T @ forces[c] + J[3:].T @ moments[c]
-    coupling = np.asarray(hand.coupling, dtype=float)
-    tau_u = coupling.T @ tau_q
-    efforts = np.abs(tau_u) / np.sum(coupling**2, axis=0)
-    for array in (positions, normals, forces, moments, tau_q, tau_u, efforts, limits):
-        array.setflags(write=False)
-    return FingerForces(solution.feasible, positions, normals, links, forces, moments, tau_q, tau_u, efforts, limits)
+    tau_q = np.zeros(coupling.shape[0])
+    for J, f, m in zip(jacobians, forces, moments):
+        tau_q += J[:3].T @ f + J[3:].T @ m
+    return solution.feasible, forces, moments, tau_q, coupling.T @ tau_q

@@ -88,6 +88,14 @@ class MeshTarget:
         return points[0]
 
 
+LOAD_DIRECTIONS = {
+    "gravity": np.array([[0.0, 0.0, -1.0]]),
+    "six": np.array([[0.0, 0.0, -1.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0],
+                     [0.0, -1.0, 0.0]]),
+}
+"""Unit directions of the weight in the evaluator's load cases (world frame), the first straight down."""
+
+
 def required_contacts(hand) -> int:
     """Contacts a grasp needs: 3 for a hand of three or more fingers, 2 (one jaw pair) otherwise."""
     return 3 if len(hand.fingers) >= 3 else 2
@@ -125,6 +133,11 @@ class HandGraspEvaluator:
             the tolerance; the arm moves there (collision-checked) and closes again.
         load_factor: the safety factor on the object's weight (lift accelerations, squeeze
             imbalance); 0 checks only the squeeze.
+        load_directions: "gravity": the load is the weight (times the factor) straight down;
+            "six": the weight along each of -z, +z, +x, -x, +y, -y of the world in turn, all of
+            which the grasp must hold (the hand carries the object through turns and jolts; the
+            physics verdict's gravity test applies m g along these six). The forces reported are
+            those for the weight straight down, the actuator efforts the largest over the cases.
         squeeze: least normal force of every contact [N] (the internal force that holds the
             object against what the load factor does not cover).
         effort_weight: weight of the effort margin in the combined score (>= 0).
@@ -138,7 +151,7 @@ class HandGraspEvaluator:
     def __init__(self, scene, model: RobotPlanningModel, *, contact_model: str | None = None,
                  epsilon_ref: float = 0.1, clearance_scale: float = 0.05, weights=None,
                  centring_range: float = 0.02, centring_tolerance: float = 1e-4, load_factor: float = 2.0,
-                 squeeze: float = 1.0, effort_weight: float = 1.0):
+                 squeeze: float = 1.0, effort_weight: float = 1.0, load_directions: str = "six"):
         from graspplan.grasps.params import RankingWeights
         from graspplan.grasps.ranking import obstacle_world, reach_model
         from graspplan.sim.world import actuator_effort_limits
@@ -165,7 +178,12 @@ class HandGraspEvaluator:
                 raise InputError(f"expected a finite number >= 0, got {value!r}", source="HandGraspEvaluator",
                                  field=name)
         self.load_factor, self.squeeze, self.effort_weight = float(load_factor), float(squeeze), float(effort_weight)
-        self._weight_world = np.array([0.0, 0.0, -9.81 * target.mass, 0.0, 0.0, 0.0])  # [N, N m about the com]
+        if load_directions not in LOAD_DIRECTIONS:
+            raise InputError(f"expected one of {', '.join(LOAD_DIRECTIONS)}, got {load_directions!r}",
+                             source="HandGraspEvaluator", field="load_directions")
+        directions = LOAD_DIRECTIONS[load_directions]
+        # load cases [N, N m about the com], the weight straight down first
+        self._loads = np.column_stack([9.81 * target.mass * directions, np.zeros((len(directions), 3))])
         self.effort_limits = actuator_effort_limits(scene.robot)
 
     def close(self, T_world_palm: np.ndarray, u0: np.ndarray):
@@ -176,13 +194,13 @@ class HandGraspEvaluator:
 
     def finger_forces(self, contacts, grasp_contacts, u: np.ndarray, T_world_palm: np.ndarray):
         """The :class:`~graspplan.grasps.finger_forces.FingerForces` of holding ``load_factor``
-        times the object's weight with every normal force at least ``squeeze``, hand at u and
-        T_world_palm (4, 4); ``contacts`` the closing's HandContacts, ``grasp_contacts`` them for
-        analysis."""
+        times the object's weight (in the load directions) with every normal force at least
+        ``squeeze``, hand at u and T_world_palm (4, 4); ``contacts`` the closing's HandContacts,
+        ``grasp_contacts`` them for analysis."""
         from graspplan.grasps.finger_forces import finger_forces
 
         return finger_forces(self.hand, u, T_world_palm, contacts, grasp_contacts,
-                             self.load_factor * self._weight_world, center_of_mass=self._com_world,
+                             self.load_factor * self._loads, center_of_mass=self._com_world,
                              torque_scale=self._torque_scale, squeeze=self.squeeze, effort_limits=self.effort_limits)
 
     def _jaw_axis(self, u0: np.ndarray) -> np.ndarray | None:

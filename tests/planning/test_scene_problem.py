@@ -185,3 +185,82 @@ def test_parallel_jaw_grasp_is_centred_until_both_jaws_touch():
     shift = model.tcp_pose(outcome.adjustment[-1])[:3, 3] - model.tcp_pose(x)[:3, 3]
     assert 0.002 < np.linalg.norm(shift) < 0.012
     assert abs(np.dot(shift, T[:3, 2])) < 1e-3
+
+
+BOX_SCENE = Path(__file__).resolve().parents[1] / "sim" / "box_on_table.yaml"
+
+
+def _top_grasp(scene, problem, preshape):
+    """Planning coordinates with the hand above the box (tcp 2 cm below its top, straight down) in
+    ``preshape``, by IK from the scene's start."""
+    hand = scene.hand
+    T = np.eye(4)
+    T[:3, :3] = np.diag([1.0, -1.0, -1.0])
+    T[:3, 3] = np.asarray(scene.target.T_world_obj)[:3, 3] + [0.0, 0.0, 0.04]
+    q = scene.robot.ik(T, rng=np.random.default_rng(0), q_seed=scene.q_start,
+                       q_hand=hand.expand(hand.preshapes[preshape]))
+    x = problem.model.x_of(q)
+    assert problem.is_valid(x)
+    return x
+
+
+def test_a_grasp_needing_more_torque_than_the_fingers_have_is_rejected():
+    """The Salisbury hand closes on the box from above; the grasp holds the 0.2 kg box within the
+    actuators' limits, and the same grasp of the same box weighing 20 kg needs more than the
+    fingers' joint torques give: rejected, though its contacts are in force closure."""
+    import dataclasses
+
+    scene = graspplan.load_scene(BOX_SCENE, robot="panda_salisbury")
+    problem = problem_from_scene(scene, preshape="wide", lift=False)
+    x = _top_grasp(scene, problem, "wide")
+    outcome = problem.evaluator.close_and_score(x)
+    assert outcome.force_closure and outcome.n_contacts >= 3 and outcome.score > 0
+    forces = outcome.forces
+    assert forces.within_limits and 0.0 < outcome.scores["effort_margin"] < 1.0
+    assert outcome.scores["effort_margin"] == pytest.approx(forces.effort_margin)
+    # the efforts hold the load: e_k / limit_k, most loaded actuator, is 1 - margin
+    assert np.max(forces.actuator_efforts / forces.effort_limits) == pytest.approx(1.0 - forces.effort_margin)
+
+    heavy = dataclasses.replace(scene, target=dataclasses.replace(scene.target, mass=20.0))
+    heavy_problem = problem_from_scene(heavy, preshape="wide", lift=False)
+    rejected = heavy_problem.evaluator.close_and_score(x)
+    assert rejected.n_contacts == outcome.n_contacts  # the same closing
+    assert not rejected.force_closure and rejected.score == 0.0
+    # why: the forces needed (computed as the evaluator does) exceed an actuator's limit
+    closing = heavy_problem.evaluator.close(heavy_problem.model.palm_pose(x), x[heavy_problem.model.n_arm:])
+    grasp_contacts = [c.to_grasp_contact("point_friction", friction=heavy.target.friction) for c in closing.contacts]
+    needed = heavy_problem.evaluator.finger_forces(closing.contacts, grasp_contacts, closing.u,
+                                                   heavy_problem.model.palm_pose(x))
+    assert not needed.within_limits and (not needed.feasible or needed.effort_margin < 0.0)
+
+
+def test_the_plans_grasp_carries_its_forces_and_the_close_segment_is_the_closing_motion(scene, problem):
+    """Grasp-RRT on the tabletop: plan.json's grasp has the contact forces, joint torques and
+    actuator efforts the evaluator found; the close segment runs through the closing's stops."""
+    from graspplan.planning.grasp_rrt import GraspRRTParams, plan_grasp_rrt
+    from graspplan.planning.result import GraspChoice
+
+    result = plan_grasp_rrt(problem, time_limit=10.0, seed=0, params=GraspRRTParams(p_grasp=0.3, lift_height=0.0))
+    assert result.status is PlanStatus.SOLVED, result.message
+    grasp = result.grasp
+    hand = scene.hand
+    k = grasp.n_contacts
+    assert grasp.contact_points.shape == grasp.contact_normals.shape == grasp.contact_forces.shape == (k, 3)
+    assert grasp.joint_torques.shape == (len(hand.joint_names),)
+    assert grasp.actuator_efforts.shape == (hand.n_actuated,)
+    # the efforts hold every load case, the weight straight down (whose torques are reported) among them
+    down = np.abs(hand.coupling.T @ grasp.joint_torques) / np.sum(hand.coupling**2, axis=0)
+    assert np.all(grasp.actuator_efforts >= down - 1e-12) and np.max(grasp.actuator_efforts) > 0.0
+    assert np.all(grasp.actuator_efforts <= problem.evaluator.effort_limits)
+    # the forces hold the object against load_factor times its weight (straight down, the first case)
+    weight = problem.evaluator.load_factor * 9.81 * scene.target.mass
+    np.testing.assert_allclose(grasp.contact_forces.sum(axis=0), [0.0, 0.0, weight], atol=1e-6)
+    again = GraspChoice.from_dict(grasp.to_dict())
+    np.testing.assert_array_equal(again.actuator_efforts, grasp.actuator_efforts)
+    np.testing.assert_array_equal(again.contact_forces, grasp.contact_forces)
+    close = result.segment("close").waypoints
+    np.testing.assert_array_equal(close[0], grasp.q_grasp)
+    np.testing.assert_array_equal(close[-1], grasp.q_closed)
+    # the arm stands still while the fingers close
+    np.testing.assert_array_equal(close[:, scene.robot.arm_indices], np.tile(grasp.q_grasp[scene.robot.arm_indices],
+                                                                             (len(close), 1)))

@@ -258,3 +258,111 @@ def test_closing_rejects_bad_input(panda_barrett):
         hand.close_until_contact(np.eye(4), hand.preshapes["open"], ball, 2.0 * np.eye(4))
     with pytest.raises(RobotError, match="obj_mesh: expected a non-empty trimesh.Trimesh"):
         hand.close_until_contact(np.eye(4), hand.preshapes["open"], ball.vertices, np.eye(4))
+
+
+TABLE = fcl.CollisionObject(fcl.Box(0.6, 0.6, 0.04), fcl.Transform(np.array([0.0, 0.0, -0.02])))  # top at z = 0
+
+
+def table_gap(robot, u, T_world_palm):
+    """Smallest fcl distance (m) between the hand's collision shapes and TABLE (< 0: overlapping)."""
+    hand = robot.hand
+    poses = hand.link_transforms(u, T_world_palm)
+    return min(fcl.distance(fcl.CollisionObject(fcl_geometry(s), fcl_transform(poses[hand.link_names.index(s.link)]
+                                                                              @ s.T_link_shape)),
+                            TABLE, fcl.DistanceRequest(), fcl.DistanceResult())
+               for s in robot.collision_shapes if s.link in hand.link_names)
+
+
+def standing(kind):
+    """A cylinder (radius 3 cm) or a box (5 x 6 cm), 12 cm tall, standing on TABLE at the origin:
+    (mesh, T_world_obj)."""
+    height = 0.12
+    if kind == "cylinder":
+        mesh = trimesh.creation.cylinder(radius=0.03, height=height, sections=64)
+    else:
+        mesh = trimesh.creation.box(extents=[0.05, 0.06, height])
+    return mesh, pose([0.0, 0.0, height / 2])
+
+
+def surface_distance_and_normals(mesh, T_world_obj, p_world):
+    """(distance (m) of a world point to the posed mesh's surface, world inward normals (k, 3) of
+    the faces within 1 mm of the point: one on a face, more at an edge)."""
+    p_obj = np.linalg.inv(T_world_obj)[:3] @ np.r_[p_world, 1.0]
+    _, distance, _ = trimesh.proximity.closest_point(mesh, p_obj[None])
+    on = trimesh.triangles.closest_point(mesh.triangles, np.repeat(p_obj[None], len(mesh.faces), axis=0))
+    near = np.linalg.norm(on - p_obj, axis=1) <= 1e-3
+    return float(distance[0]), -(T_world_obj[:3, :3] @ mesh.face_normals[near].T).T
+
+
+# Allegro from the side (palm normal along world +x, its y axis down), the tcp 2 cm above the
+# object's centre; the Salisbury hand from above, palm face 2.5 cm above the top (knuckles 3.5 cm).
+SIDE_GRASPS = {
+    "panda_allegro": ("power", np.column_stack([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]), [0.0, 0.0, 0.02]),
+    "panda_salisbury": ("wide", np.diag([1.0, -1.0, -1.0]), None),
+}
+
+
+@pytest.mark.parametrize("kind", ["cylinder", "box"])
+@pytest.mark.parametrize("name", ["panda_allegro", "panda_salisbury"])
+def test_multi_finger_hands_close_on_objects_standing_on_a_table(name, kind):
+    """Closing from a pre-shape gives contacts of at least three fingers on the object's surface
+    (within 1 mm, touching the finger), in force closure at mu 0.5, and no finger in the table,
+    neither at the end nor anywhere on the closing motion."""
+    from graspplan.robot import load_robot
+
+    robot = load_robot(name)
+    hand = robot.hand
+    mesh, T_world_obj = standing(kind)
+    preshape, R_world_palm, tcp_offset = SIDE_GRASPS[name]
+    T_world_palm = np.eye(4)
+    T_world_palm[:3, :3] = R_world_palm
+    if tcp_offset is None:  # from above: the palm frame 0.145 m above the table (knuckles 3.5 cm over the top)
+        T_world_palm[:3, 3] = [0.0, 0.0, 0.145]
+    else:
+        T_world_palm[:3, 3] = T_world_obj[:3, 3] + tcp_offset - (T_world_palm @ hand.T_palm_tcp)[:3, 3]
+    assert table_gap(robot, hand.preshapes[preshape], T_world_palm) > 0.0
+    result = hand.close_until_contact(T_world_palm, hand.preshapes[preshape], mesh, T_world_obj, obstacles=[TABLE])
+    assert len({c.finger for c in result.contacts}) >= 3
+    for c in result.contacts:
+        distance, inward = surface_distance_and_normals(mesh, T_world_obj, c.position)
+        assert distance < 1e-3
+        assert link_distance(robot, c.link, result.u, T_world_palm, c.position) < 1e-3
+        assert np.max(inward @ c.normal) > 0.99  # the inward normal of a face it lies on
+    grasp = analyze([c.to_grasp_contact(friction=0.5) for c in result.contacts], center_of_mass=T_world_obj[:3, 3])
+    assert grasp.force_closure
+    for a, b in zip(result.path[:-1], result.path[1:]):
+        for f in np.linspace(0.0, 1.0, 6):
+            assert table_gap(robot, a + f * (b - a), T_world_palm) >= 0.0
+
+
+def test_a_finger_stops_at_an_obstacle_it_would_pass_through(panda_allegro):
+    """A plate across the index finger's curl stops it there (no contact), where without the plate
+    it curls through the plate's place; the other fingers close as before."""
+    hand = panda_allegro.hand
+    ball = trimesh.creation.icosphere(radius=0.01)
+    far = pose([1.0, 1.0, 1.0])
+    plate = fcl.Box(0.06, 0.03, 0.01)  # across the index finger's curl (palm y = 0.05), in front of it
+    T_plate = pose([0.08, 0.05, 0.09])
+    free = hand.close_until_contact(np.eye(4), hand.preshapes["power"], ball, far)
+    blocked = hand.close_until_contact(np.eye(4), hand.preshapes["power"], ball, far,
+                                       obstacles=[fcl.CollisionObject(plate, fcl_transform(T_plate))])
+
+    def plate_gap(u, links):
+        poses = hand.link_transforms(u, np.eye(4))
+        obstacle = fcl.CollisionObject(plate, fcl_transform(T_plate))
+        return min(fcl.distance(fcl.CollisionObject(fcl_geometry(s), fcl_transform(poses[hand.link_names.index(s.link)]
+                                                                                   @ s.T_link_shape)),
+                                obstacle, fcl.DistanceRequest(), fcl.DistanceResult())
+                   for s in panda_allegro.collision_shapes if s.link in links)
+
+    index = hand.fingers[0].link_names
+    assert blocked.contacts == () and free.contacts == ()
+    # unobstructed, the index finger curls through the plate's place
+    assert min(plate_gap(a + f * (b - a), index) for a, b in zip(free.path[:-1], free.path[1:])
+               for f in np.linspace(0.0, 1.0, 11)) < 0.0
+    assert 0.0 <= plate_gap(blocked.u, index) <= 1e-3  # obstructed, it stops at it
+    for a, b in zip(blocked.path[:-1], blocked.path[1:]):
+        for f in np.linspace(0.0, 1.0, 11):
+            assert plate_gap(a + f * (b - a), index) >= 0.0
+    ring = [hand.actuated_names.index(f"ring_flex{k}") for k in (1, 2, 3)]
+    np.testing.assert_allclose(blocked.u[ring], free.u[ring])

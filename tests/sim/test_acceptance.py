@@ -66,7 +66,8 @@ def test_load_check_agrees_with_physics_on_a_side_grasp_of_a_box(box_scene, fact
 
     from .conftest import side_grasp_trajectory
 
-    evaluator = problem_from_scene(box_scene, preshape="open", lift=False, load_factor=1.0, squeeze=0.0).evaluator
+    evaluator = problem_from_scene(box_scene, preshape="open", lift=False, load_factor=1.0, squeeze=0.0,
+                                   load_directions="gravity").evaluator
     target = box_scene.target
     centre = np.asarray(target.T_world_obj)[:3, 3]
     contacts = [HandContact(position=centre + [0.0, side * 0.025, 0.0], normal=np.array([0.0, -side, 0.0]),
