@@ -85,3 +85,15 @@ hand:
     # power grasp: fingers straight, the thumb opposed and half raised toward them, so nothing
     # sticks out along the approach beyond the palm (the open thumb reaches 12 cm forward)
     power: [0, 0, 0, 0,  0, 0, 0, 0,  0, 0, 0, 0,  1.2, 0.4, 0.5, 0.3]
+    # precision (tripod): thumb, index and middle fingertips around a point in front of the palm,
+    # the ring finger folded out of the way
+    precision: [0, 0.3, 0.2, 0.2,  0, 0.3, 0.2, 0.2,  0, 1.2, 1.2, 1.2,  1.3, 0.6, 0.3, 0.2]
+  # Closing synergies (GraspIt!'s eigengrasps): a precision grasp closes the fingertips of thumb,
+  # index and middle together, mostly at the knuckles so the tips meet (the ring finger stays);
+  # a pinch closes thumb and index only. Power grasps close each finger's joints alike (its own
+  # closing direction), wrapping the fingers around the object.
+  synergies:
+    tripod: {index_flex1: 1.0, index_flex2: 0.4, index_flex3: 0.2, middle_flex1: 1.0, middle_flex2: 0.4,
+             middle_flex3: 0.2, thumb_flex1: 0.6, thumb_flex2: 0.3}
+    pinch: {index_flex1: 1.0, index_flex2: 0.4, index_flex3: 0.2, thumb_flex1: 0.6, thumb_flex2: 0.3}
+  preshape_synergies: {precision: tripod, pinch: pinch}

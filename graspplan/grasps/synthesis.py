@@ -50,7 +50,7 @@ DEFAULT_TORSIONAL_FRICTION = 0.005  # [m], a soft pad's contact patch radius tim
 MAX_WORKERS = 2
 # Part of the cache key: bump it whenever a change here changes the grasps a set would hold,
 # so stale cached sets are rebuilt rather than served.
-SYNTHESIS_VERSION = 1
+SYNTHESIS_VERSION = 2  # 2: fingers stop at one another and the palm; pre-shape synergies
 # Conservative advancement stops after this many steps (grazing approaches converge slowly).
 _MAX_ADVANCE_STEPS = 60
 _GJK_TOL = 1e-6  # [m] accuracy of fcl distances (GJK)
@@ -201,8 +201,9 @@ class HypothesisEvaluator:
             return _Outcome("approach_missed")
         T_obj_tcp[:3, 3] += (travel - hyps.standoff[i]) * approach
         T_obj_palm = T_obj_tcp @ self.T_tcp_palm
+        synergy = self.hand.preshape_synergies.get(hyps.preshape_names[hyps.preshape[i]])
         try:
-            closing = self._close(T_obj_palm, u0)
+            closing = self._close(T_obj_palm, u0, synergy)
         except ValueError:
             # Hand.close_until_contact can fail to find a contact point on a link fcl reported as
             # touching (an empty max()); count it rather than lose the whole set.
@@ -237,8 +238,9 @@ class HypothesisEvaluator:
                 u[moving] = u0[moving]
         return u
 
-    def _close(self, T_obj_palm: np.ndarray, u0: np.ndarray):
-        """Close from ``u0``; a coupled (parallel-jaw) hand is first centred on the object.
+    def _close(self, T_obj_palm: np.ndarray, u0: np.ndarray, synergy: str | None = None):
+        """Close from ``u0`` (along ``synergy``, the pre-shape's, if any); a coupled (parallel-jaw)
+        hand is first centred on the object.
 
         Coupled fingers stop together when the first one touches, so an off-centre jaw would
         never get two contacts. Like a compliant wrist, the palm is shifted (in place, in
@@ -246,7 +248,7 @@ class HypothesisEvaluator:
         hand closes again, up to ``centring_steps`` times.
         """
         closing = self.hand.close_until_contact(
-            T_obj_palm, u0, self.obj.mesh, np.eye(4), max_steps=self.params.closing_steps
+            T_obj_palm, u0, self.obj.mesh, np.eye(4), max_steps=self.params.closing_steps, synergy=synergy
         )
         if not self.coupled:
             return closing
@@ -259,7 +261,7 @@ class HypothesisEvaluator:
             gap = self.checker.distance(self.checker.finger_shapes[finger.name])
             T_obj_palm[:3, 3] += 0.5 * gap * self._finger_motion(finger, closing.u, T_obj_palm)
             closing = self.hand.close_until_contact(
-                T_obj_palm, u0, self.obj.mesh, np.eye(4), max_steps=self.params.closing_steps
+                T_obj_palm, u0, self.obj.mesh, np.eye(4), max_steps=self.params.closing_steps, synergy=synergy
             )
         return closing
 

@@ -141,6 +141,8 @@ class HandGraspEvaluator:
         squeeze: least normal force of every contact [N] (the internal force that holds the
             object against what the load factor does not cover).
         effort_weight: weight of the effort margin in the combined score (>= 0).
+        synergy: the hand synergy the fingers close along (``hand.synergies``; None: each
+            finger's own closing direction).
 
     Grasps whose contacts lie on fewer distinct fingers than ``required_contacts`` (two links of
     one finger do not oppose each other) or that need more than the actuators can give are
@@ -151,7 +153,8 @@ class HandGraspEvaluator:
     def __init__(self, scene, model: RobotPlanningModel, *, contact_model: str | None = None,
                  epsilon_ref: float = 0.1, clearance_scale: float = 0.05, weights=None,
                  centring_range: float = 0.02, centring_tolerance: float = 1e-4, load_factor: float = 2.0,
-                 squeeze: float = 1.0, effort_weight: float = 1.0, load_directions: str = "six"):
+                 squeeze: float = 1.0, effort_weight: float = 1.0, load_directions: str = "gravity",
+                 synergy: str | None = None):
         from graspplan.grasps.params import RankingWeights
         from graspplan.grasps.ranking import obstacle_world, reach_model
         from graspplan.sim.world import actuator_effort_limits
@@ -185,12 +188,17 @@ class HandGraspEvaluator:
         # load cases [N, N m about the com], the weight straight down first
         self._loads = np.column_stack([9.81 * target.mass * directions, np.zeros((len(directions), 3))])
         self.effort_limits = actuator_effort_limits(scene.robot)
+        if synergy is not None and synergy not in self.hand.synergies:
+            raise InputError(f"unknown synergy {synergy!r}; synergies: {', '.join(self.hand.synergies) or 'none'}",
+                             source="HandGraspEvaluator", field="synergy")
+        self.synergy = synergy
 
     def close(self, T_world_palm: np.ndarray, u0: np.ndarray):
         """Close the hand at T_world_palm (4, 4) from u0 on the target, the obstacles near the hand
         stopping fingers too (a :class:`graspplan.robot.hand.ClosingResult`)."""
+        obstacles, bounds = self._closing_obstacles.near(T_world_palm)
         return self.hand.close_until_contact(T_world_palm, u0, self.scene.target.mesh, self._T_world_obj,
-                                             obstacles=self._closing_obstacles.near(T_world_palm))
+                                             obstacles=obstacles, obstacle_bounds=bounds, synergy=self.synergy)
 
     def finger_forces(self, contacts, grasp_contacts, u: np.ndarray, T_world_palm: np.ndarray):
         """The :class:`~graspplan.grasps.finger_forces.FingerForces` of holding ``load_factor``
@@ -349,11 +357,13 @@ class ClosingObstacles:
         self._lower, self._upper = bounds[:, 0], bounds[:, 1]
         self.reach = hand.reach_radius
 
-    def near(self, T_world_palm: np.ndarray) -> list:
-        """The fcl objects of the obstacles whose bounding box is within reach of the palm."""
+    def near(self, T_world_palm: np.ndarray) -> tuple[list, np.ndarray]:
+        """The fcl objects of the obstacles whose bounding box is within reach of the palm, and
+        those boxes (k, 2, 3) [m] (lower, upper corners, world)."""
         p = np.asarray(T_world_palm, dtype=float)[:3, 3]
         gap = np.linalg.norm(np.maximum(np.maximum(self._lower - p, p - self._upper), 0.0), axis=1)
-        return [self._objects[i] for i in np.flatnonzero(gap <= self.reach)]
+        near = np.flatnonzero(gap <= self.reach)
+        return [self._objects[i] for i in near], np.stack([self._lower[near], self._upper[near]], axis=1)
 
 
 class HeldObjectValidity:
@@ -380,7 +390,8 @@ def problem_from_scene(scene, *, preshape: str | None = None, lift: bool = True,
     Args:
         scene: a loaded :class:`graspplan.scene.Scene`.
         preshape: name of a hand pre-shape (``hand.preshapes``) the hand holds while the arm moves;
-            None keeps the hand as in ``q_start``.
+            None keeps the hand as in ``q_start``. The fingers close along the pre-shape's synergy
+            (``hand.preshape_synergies``) unless ``evaluator_options`` name one.
         lift: plan the lift with the object held.
         evaluator_options: passed to :class:`HandGraspEvaluator`.
     """
@@ -401,6 +412,8 @@ def problem_from_scene(scene, *, preshape: str | None = None, lift: bool = True,
         return bool(pairs) and all(target_name in pair and (set(pair) - {target_name}) <= hand_links
                                    for pair in pairs)
 
+    if preshape is not None:
+        evaluator_options.setdefault("synergy", model.hand.preshape_synergies.get(preshape))
     return GraspProblem(
         model=model,
         is_valid=lambda x: not world.in_collision(full_q(x)),

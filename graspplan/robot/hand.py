@@ -118,6 +118,8 @@ class Hand:
         coupling: (len(joint_names), n_actuated) with q_hand = coupling @ u.
         fingers: the fingers, each with its links and closing direction in u.
         preshapes: name -> u (n_actuated,), at least "open", "wide" and "pinch".
+        synergies: name -> a closing direction (n_actuated,) (eigengrasp); preshape_synergies:
+            pre-shape name -> the synergy that hand closes along (see :meth:`closing_directions`).
         T_palm_tcp: (4, 4) the grasp centre frame in the palm frame (z = approach direction).
         reach_radius: bound [m] on the distance of any point of the hand's collision geometry from
             the palm origin, in any configuration.
@@ -176,6 +178,27 @@ class Hand:
         missing = [n for n in REQUIRED_PRESHAPES if n not in self.preshapes]
         if missing:
             raise RobotError(f"missing pre-shapes {missing}", source=spec_path, field="hand.preshapes")
+        self.synergies = {}
+        for name, weights in spec.synergies.items():
+            direction = np.zeros(self.n_actuated)
+            for actuator, value in weights.items():
+                if actuator not in self.actuated_names:
+                    raise RobotError(f"unknown actuator {actuator!r}; actuators: {', '.join(self.actuated_names)}",
+                                     source=spec_path, field=f"hand.synergies.{name}")
+                direction[self.actuated_names.index(actuator)] = value
+            if not any(np.any((direction != 0) & (f.closing_direction != 0)) for f in self.fingers):
+                raise RobotError("closes no finger (no weight on any finger's closing actuators)", source=spec_path,
+                                 field=f"hand.synergies.{name}")
+            direction.setflags(write=False)
+            self.synergies[name] = direction
+        for preshape, synergy in spec.preshape_synergies.items():
+            if preshape not in self.preshapes:
+                raise RobotError(f"unknown pre-shape {preshape!r}; pre-shapes: {', '.join(self.preshapes)}",
+                                 source=spec_path, field="hand.preshape_synergies")
+            if synergy not in self.synergies:
+                raise RobotError(f"unknown synergy {synergy!r}; synergies: {', '.join(self.synergies) or 'none'}",
+                                 source=spec_path, field=f"hand.preshape_synergies.{preshape}")
+        self.preshape_synergies = dict(spec.preshape_synergies)
         for array in (self.u_lower, self.u_upper, self.coupling, self.T_palm_tcp):
             array.setflags(write=False)
         self._link_index = {n: i for i, n in enumerate(self.link_names)}
@@ -305,6 +328,22 @@ class Hand:
         return J
 
     # ---- closing ----------------------------------------------------------------------------------
+    def closing_directions(self, synergy: str | None = None) -> tuple[np.ndarray, ...]:
+        """Each finger's closing direction (n_actuated,): its own (``synergy`` None), or the named
+        synergy's components on the finger's own closing actuators, normalised (zeros: the synergy
+        leaves the finger out and it does not move)."""
+        if synergy is None:
+            return tuple(f.closing_direction for f in self.fingers)
+        if synergy not in self.synergies:
+            raise RobotError(f"unknown synergy {synergy!r}; synergies: {', '.join(self.synergies) or 'none'}",
+                             field="synergy")
+        out = []
+        for finger in self.fingers:
+            d = np.where(finger.closing_direction != 0, self.synergies[synergy], 0.0)
+            norm = np.linalg.norm(d)
+            out.append(d / norm if norm > 0 else d)
+        return tuple(out)
+
     def _finger_groups(self) -> list[list[int]]:
         """Fingers that share an actuator in their closing direction close together."""
         groups: list[list[int]] = []
@@ -320,14 +359,19 @@ class Hand:
 
     def close_until_contact(self, T_world_palm: np.ndarray, u_preshape: np.ndarray, obj_mesh: trimesh.Trimesh,
                             T_world_obj: np.ndarray, *, obstacles: Sequence[fcl.CollisionObject] = (),
+                            obstacle_bounds: np.ndarray | None = None, synergy: str | None = None,
                             max_steps: int = 200, resolution: float = 1e-4, clearance: float = 1e-3) -> ClosingResult:
         """Close every finger from ``u_preshape`` until it touches ``obj_mesh`` (posed at T_world_obj,
         4x4) or reaches its limit. A link touches when its gap to the object is below ``resolution``
         (m). ``obstacles``: fcl collision objects placed in the world frame (the table, a wall); a
         link that comes within ``clearance`` (m) of one, or of another finger or the palm, stops
-        like a touching link, without a contact. All fingers close at once; they advance by
+        like a touching link, without a contact; ``obstacle_bounds`` (len(obstacles), 2, 3), their
+        world bounding boxes (lower, upper corners), if given, spare distance queries to obstacles
+        far from a link. All fingers close at once; they advance by
         conservative steps (gap / bound on the links' speed), so they never pass through a thin
-        object; ``max_steps`` caps the steps between two stops. Palm contacts are not reported."""
+        object; ``max_steps`` times the number of fingers caps the steps. ``synergy``: close along that
+        synergy (:meth:`closing_directions`) instead of the fingers' own directions. Palm contacts
+        are not reported."""
         from graspplan.robot.model import check_transform
 
         T_world_palm = check_transform(T_world_palm, "T_world_palm")
@@ -337,13 +381,16 @@ class Hand:
             raise RobotError("pre-shape outside the actuator limits", field="u_preshape")
         if max_steps < 1 or resolution <= 0 or clearance < resolution:
             raise RobotError("max_steps must be >= 1, resolution > 0 and clearance >= resolution", field="max_steps")
-        scene = _ClosingScene(self, T_world_palm, u0, obj_mesh, T_world_obj, tuple(obstacles), resolution, clearance)
+        scene = _ClosingScene(self, T_world_palm, u0, obj_mesh, T_world_obj, tuple(obstacles), obstacle_bounds,
+                              resolution, clearance)
         # groups move disjoint actuators: one direction closes them all at one rate
-        direction = np.sum([self.fingers[group[0]].closing_direction for group in self._finger_groups()], axis=0)
+        directions = self.closing_directions(synergy)
+        direction = np.sum([directions[group[0]] for group in self._finger_groups()], axis=0)
         u_final, touching, stages = u0, [], []
-        t_total = 0.0
-        while True:
-            t, touched, blocked = self._advance(scene, u_final, direction, max_steps)
+        t_total, budget = 0.0, max_steps * len(self.fingers)
+        while budget > 0:
+            t, touched, blocked, steps = self._advance(scene, u_final, direction, budget)
+            budget -= steps
             if t > 0.0:
                 stages.append((t_total, t_total + t, direction))
                 t_total += t
@@ -351,6 +398,8 @@ class Hand:
             touching += touched
             stopping = [i for i, *_ in touched] + blocked
             if not stopping:
+                if budget <= 0:
+                    log.debug("closing stopped after %d steps without contact", max_steps * len(self.fingers))
                 break
             # the actuators moving a stopped link stop; the finger's others go on (GraspIt!'s auto-grasp)
             direction = np.where(self._moved_by[stopping].any(axis=0), 0.0, direction)
@@ -370,9 +419,10 @@ class Hand:
 
     def _advance(self, scene: _ClosingScene, u0: np.ndarray, direction: np.ndarray, max_steps: int):
         """Move u = u0 + t * direction from t = 0 until a finger shape comes within the resolution
-        of the object, an obstacle, another finger or the palm, or t reaches the actuator limits.
-        Returns t there, the shapes touching the object as (shape index, gap, object point (3,)
-        world, approach (3,) world) and the shapes stopped by anything else (indices)."""
+        of the object, an obstacle, another finger or the palm, t reaches the actuator limits, or
+        ``max_steps`` steps are taken. Returns t there, the shapes touching the object as (shape
+        index, gap, object point (3,) world, approach (3,) world), the shapes stopped by anything
+        else (indices) and the steps taken."""
         moving = direction != 0
         room = np.where(direction[moving] > 0, self.u_upper[moving] - u0[moving], self.u_lower[moving] - u0[moving])
         t_max = max(float(np.min(room / direction[moving])), 0.0)
@@ -381,7 +431,7 @@ class Hand:
         speed = self._reach @ np.abs(self.coupling @ direction)
         shapes = np.flatnonzero(speed > 0)
         if len(shapes) == 0:
-            return 0.0, [], []
+            return 0.0, [], [], 0
         pairs = scene.pairs[(speed[scene.pairs[:, 0]] > 0) | (speed[scene.pairs[:, 1]] > 0)]
         pair_speed = speed[pairs[:, 0]] + speed[pairs[:, 1]]
         # Lower bounds on the gaps (shape-object, shape-obstacle, shape-shape): exact where fcl was
@@ -394,9 +444,10 @@ class Hand:
         bound = np.zeros((len(shapes), 1 + len(scene.obstacles)))
         pair_bound = np.zeros(len(pairs))
         t = 0.0
-        for _ in range(max_steps):
+        for steps in range(1, max_steps + 1):
             scene.place(u0 + t * direction)
             pair_bound = np.maximum(pair_bound, scene.sphere_gaps(pairs))  # both are lower bounds
+            bound[:, 1:] = np.maximum(bound[:, 1:], scene.box_gaps(shapes))
             horizon = bound / speed[shapes, None]
             pair_horizon = pair_bound / pair_speed
             nearest = min(float(np.min(horizon)), float(np.min(pair_horizon, initial=np.inf)))
@@ -419,15 +470,14 @@ class Hand:
                 if pair_bound[m] <= scene.clearance:
                     blocked.update(int(i) for i in (a, b) if speed[i] > 0)
             if touching or blocked:
-                return t, touching, sorted(blocked)
+                return t, touching, sorted(blocked), steps
             if t >= t_max:
-                return t_max, [], []
+                return t_max, [], [], steps
             step = min(nearest, t_max - t)  # no gap can close in it
             bound -= speed[shapes, None] * step
             pair_bound -= pair_speed * step
             t += step
-        log.debug("closing stopped after %d steps without contact (room >= %.2g m)", max_steps, float(np.min(room)))
-        return t, [], []
+        return t, [], [], max_steps
 
     def _contact(self, touch, obj_mesh, T_world_obj, link: str, finger: str) -> HandContact:
         """Contact of one link from (shape, gap, object point, approach): the point projected onto
@@ -449,9 +499,13 @@ class _ClosingScene:
     bodies not joined by a joint, apart at the pre-shape)."""
 
     def __init__(self, hand: Hand, T_world_palm: np.ndarray, u0: np.ndarray, obj_mesh: trimesh.Trimesh,
-                 T_world_obj: np.ndarray, obstacles: tuple, resolution: float, clearance: float):
+                 T_world_obj: np.ndarray, obstacles: tuple, obstacle_bounds: np.ndarray | None, resolution: float,
+                 clearance: float):
         self.hand, self.T_world_palm = hand, T_world_palm
         self.resolution, self.clearance = resolution, clearance
+        if obstacle_bounds is None:
+            obstacle_bounds = np.tile([[-np.inf], [np.inf]], (len(obstacles), 1, 3))
+        self.obstacle_bounds = np.asarray(obstacle_bounds, dtype=float).reshape(len(obstacles), 2, 3)
         self.obj_mesh, self.T_world_obj = obj_mesh, T_world_obj
         self.obj = _fcl_mesh_object(obj_mesh, T_world_obj)
         self.obstacles = obstacles
@@ -480,6 +534,14 @@ class _ClosingScene:
             self.objects[i].setTransform(fcl_transform(self._poses[self.hand._shape_link_row[i]] @ shape.T_link_shape))
             self._placed[i] = True
         return self.objects[i]
+
+    def box_gaps(self, shapes: np.ndarray) -> np.ndarray:
+        """Lower bounds (k, n_obstacles) [m] on the gaps of shapes (k,) to the obstacles, from their
+        bounding spheres and the obstacles' bounding boxes."""
+        c = self.centres[shapes][:, None, :]
+        lo, hi = self.obstacle_bounds[None, :, 0], self.obstacle_bounds[None, :, 1]
+        outside = np.linalg.norm(c - np.clip(c, lo, hi), axis=2)
+        return np.maximum(outside - self.hand._sphere_radius[shapes][:, None], 0.0)
 
     def sphere_gaps(self, pairs: np.ndarray) -> np.ndarray:
         """Lower bounds (m,) [m] on the gaps of shape pairs (m, 2) from their bounding spheres."""

@@ -101,6 +101,13 @@ class HandSpec(StrictModel):
     actuators: list[Actuator] = Field(min_length=1)
     fingers: list[FingerSpec] = Field(min_length=1)
     preshapes: dict[str, list[float]]
+    synergies: dict[str, dict[str, float]] = Field(default_factory=dict)
+    """Closing synergies (GraspIt!'s eigengrasps): name -> a direction in actuator space, by
+    actuator name; each finger closes along the synergy's components on its own closing actuators
+    (a finger the synergy leaves out stays where it is)."""
+    preshape_synergies: dict[str, str] = Field(default_factory=dict)
+    """Pre-shape name -> the synergy a hand in that pre-shape closes along (others: each finger's
+    own closing direction)."""
 
 
 class RobotSpec(StrictModel):
