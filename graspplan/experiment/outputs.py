@@ -111,15 +111,19 @@ def grasp_contacts(scene, result: PlanResult):
 
 def write_replay(scene, result: PlanResult, path: str | os.PathLike) -> Path:
     """replay.html of a solved plan: robot, objects, the object carried from the grasp on, contacts
-    with friction cones (half-angle atan(mu))."""
+    with friction cones (half-angle atan(mu)) and the contact forces as arrows (when the plan has
+    them; plans without them get their contacts recomputed)."""
     from graspplan.viz import GraspReplay, grasp_time, robot_replay_scene, write_replay_html
 
     if result.trajectory is None:
         raise InputError(f"plan status {result.status.value}: there is no timed trajectory to replay",
                          field="trajectory")
     trajectory = result.trajectory
-    grasp = None
-    if result.grasp is not None:
+    grasp, choice = None, result.grasp
+    if choice is not None and choice.contact_points is not None:  # the plan's own contacts and forces
+        grasp = GraspReplay(scene.target.name, grasp_time(trajectory), choice.contact_points, choice.contact_normals,
+                            scene.target.friction, f_world=choice.contact_forces)
+    elif choice is not None:
         grasp = GraspReplay.from_hand_contacts(scene.target.name, grasp_time(trajectory),
                                                grasp_contacts(scene, result), scene.target.friction)
     replay = robot_replay_scene(scene.robot, trajectory, (scene.target, *scene.obstacles), grasp)

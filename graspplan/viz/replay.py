@@ -36,6 +36,8 @@ ROOT = "replay"
 DEFAULT_RGBA = (0.7, 0.7, 0.75, 1.0)
 CONTACT_RGBA = (0.9, 0.1, 0.1, 1.0)
 CONE_RGBA = (1.0, 0.55, 0.0, 0.45)
+FORCE_RGBA = (0.1, 0.35, 0.9, 1.0)
+FORCE_SCALE_M_PER_N = 0.01  # contact force arrows: 1 cm per newton
 # Characters a body name may have: it becomes one element of a meshcat path.
 BODY_NAME_CHARS = frozenset("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-.")
 # Vertical field of view of meshcat's default camera [deg].
@@ -311,9 +313,29 @@ def friction_cone_mesh(p, n, mu: float, *, height: float = 0.03, sections: int =
     return cone
 
 
-def contact_visuals(p_body, n_body, mu: float, *, point_radius: float = 0.004, cone_height: float = 0.03,
-                    point_rgba=CONTACT_RGBA, cone_rgba=CONE_RGBA) -> tuple[ReplayVisual, ...]:
-    """Visuals for contacts given in a body frame: a sphere at each point and its friction cone.
+def force_arrow_mesh(p, f, *, metres_per_newton: float = FORCE_SCALE_M_PER_N, radius: float = 0.0015) -> trimesh.Trimesh:
+    """An arrow for the force f (3,) [N] a finger applies at p (3,) [m]: its head at p, its tail
+    ``metres_per_newton * |f|`` back along f (outside the object it pushes on)."""
+    p, f = np.asarray(p, dtype=float), np.asarray(f, dtype=float)
+    length = metres_per_newton * float(np.linalg.norm(f))
+    head = min(4.0 * radius, 0.5 * length)
+    shaft = trimesh.creation.cylinder(radius=radius, height=max(length - head, 1e-6), sections=12)
+    shaft.apply_translation([0.0, 0.0, -head - 0.5 * (length - head)])
+    tip = trimesh.creation.cone(radius=2.0 * radius, height=max(head, 1e-6), sections=12)  # base z=0, apex z=h
+    tip.apply_translation([0.0, 0.0, -head])
+    arrow = trimesh.util.concatenate([shaft, tip])
+    if length > TOL.zero:
+        T = trimesh.geometry.align_vectors([0.0, 0.0, 1.0], f / np.linalg.norm(f))
+        arrow.apply_transform(T)
+    arrow.apply_translation(p)
+    return arrow
+
+
+def contact_visuals(p_body, n_body, mu: float, *, f_body=None, point_radius: float = 0.004, cone_height: float = 0.03,
+                    point_rgba=CONTACT_RGBA, cone_rgba=CONE_RGBA, force_rgba=FORCE_RGBA) -> tuple[ReplayVisual, ...]:
+    """Visuals for contacts given in a body frame: a sphere at each point and its friction cone,
+    and with ``f_body`` (m, 3) [N] the force each finger applies there as an arrow
+    (:func:`force_arrow_mesh`).
 
     Args:
         p_body: (m, 3) contact points [m].
@@ -322,15 +344,18 @@ def contact_visuals(p_body, n_body, mu: float, *, point_radius: float = 0.004, c
     """
     p_body = np.asarray(p_body, dtype=float).reshape(-1, 3)
     n_body = np.asarray(n_body, dtype=float).reshape(-1, 3)
-    if len(p_body) != len(n_body):
-        raise InputError(f"{len(p_body)} contact points but {len(n_body)} normals", source="replay",
-                         field="contacts")
+    forces = None if f_body is None else np.asarray(f_body, dtype=float).reshape(-1, 3)
+    if len(p_body) != len(n_body) or (forces is not None and len(forces) != len(p_body)):
+        raise InputError(f"{len(p_body)} contact points but {len(n_body)} normals"
+                         + ("" if forces is None else f" and {len(forces)} forces"), source="replay", field="contacts")
     visuals = []
-    for p, n in zip(p_body, n_body):
+    for k, (p, n) in enumerate(zip(p_body, n_body)):
         dot = trimesh.creation.icosphere(subdivisions=2, radius=point_radius)
         dot.apply_translation(p)
         visuals.append(ReplayVisual(dot, point_rgba))
         visuals.append(ReplayVisual(friction_cone_mesh(p, n, mu, height=cone_height), cone_rgba))
+        if forces is not None and np.linalg.norm(forces[k]) > TOL.zero:
+            visuals.append(ReplayVisual(force_arrow_mesh(p, forces[k]), force_rgba))
     return tuple(visuals)
 
 

@@ -39,6 +39,8 @@ class GraspReplay:
         p_world: (m, 3) contact points at the grasp, world frame [m].
         n_world: (m, 3) contact normals at the grasp, world frame, unit, pointing into the object.
         mu: Coulomb friction coefficient; the cones have half-angle ``atan(mu)``.
+        f_world: (m, 3) the force each finger applies at its contact, world frame [N], drawn as
+            arrows; None draws none.
     """
 
     object_name: str
@@ -46,6 +48,7 @@ class GraspReplay:
     p_world: np.ndarray
     n_world: np.ndarray
     mu: float
+    f_world: np.ndarray | None = None
 
     def __post_init__(self):
         p = np.asarray(self.p_world, dtype=float).reshape(-1, 3)
@@ -57,6 +60,12 @@ class GraspReplay:
             raise InputError(f"t_grasp must be >= 0 s, got {self.t_grasp}", source="replay", field="grasp.t_grasp")
         object.__setattr__(self, "p_world", p)
         object.__setattr__(self, "n_world", n)
+        if self.f_world is not None:
+            f = np.asarray(self.f_world, dtype=float).reshape(-1, 3)
+            if f.shape != p.shape or not np.all(np.isfinite(f)):
+                raise InputError(f"need finite forces, one per contact, got {f.shape} for {p.shape[0]} contacts",
+                                 source="replay", field="grasp.forces")
+            object.__setattr__(self, "f_world", f)
 
     @classmethod
     def from_hand_contacts(cls, object_name: str, t_grasp: float, contacts: Sequence, mu: float) -> GraspReplay:
@@ -117,7 +126,8 @@ def robot_replay_scene(robot, trajectory, objects: Sequence = (), grasp: GraspRe
             T_obj_world = np.linalg.inv(T_world_obj)
             p_obj = grasp.p_world @ T_obj_world[:3, :3].T + T_obj_world[:3, 3]
             n_obj = grasp.n_world @ T_obj_world[:3, :3].T
-            bodies.append(ReplayBody(CONTACTS_BODY, contact_visuals(p_obj, n_obj, grasp.mu), track,
+            f_obj = None if grasp.f_world is None else grasp.f_world @ T_obj_world[:3, :3].T
+            bodies.append(ReplayBody(CONTACTS_BODY, contact_visuals(p_obj, n_obj, grasp.mu, f_body=f_obj), track,
                                      visible_from=grasp.t_grasp))
     if camera is None:
         # Frame what moves (the robot and the grasped object), not the whole table and its walls.

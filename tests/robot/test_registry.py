@@ -136,3 +136,64 @@ def test_urdf_source_from_a_missing_package_or_distribution(tmp_path):
     spec = {**GRIPPER_SPEC, "urdf": {"file": "a.urdf", "package": "pybullet_data", "path": "a.urdf"}}
     with pytest.raises(RobotError, match=r"urdf: give exactly one of"):
         load_robot(write_spec(tmp_path, spec))
+
+
+SALISBURY_SPEC = yaml.safe_load((ROBOTS_DIR / "panda_salisbury.yaml").read_text())
+
+
+def bad_salisbury(tmp_path: Path, case: str) -> tuple[Path, str]:
+    """A copy of the Salisbury spec (and its URDF) broken in one way, and the field at fault."""
+    import copy
+
+    spec = copy.deepcopy(SALISBURY_SPEC)
+    urdf = (ROBOTS_DIR / "salisbury_hand.urdf").read_text()
+    hand = spec["hand"]
+    if case == "unknown finger link":
+        hand["fingers"][0]["links"] = ["sal_f1_prox", "sal_f1_nail"]
+        field = "hand.fingers[0].links: 'sal_f1_nail' is not a hand link"
+    elif case == "coupling to an unknown joint":
+        hand["actuators"][1]["joints"] = {"sal_f1_knee_joint": 1.0}
+        field = "hand.actuators[1].joints: 'sal_f1_knee_joint' is not a hand joint"
+    elif case == "pre-shape of the wrong length":
+        hand["preshapes"]["pinch"] = [0.0, 0.3, 0.4]
+        field = "hand.preshapes.pinch: expected 9 values"
+    elif case == "pre-shape outside the limits":
+        hand["preshapes"]["wide"] = [0.0, -1.0, 0.0] * 3
+        field = "hand.preshapes.wide: expected 9 values"
+    elif case == "finger link without collision geometry":
+        start = urdf.index('<link name="sal_f2_dist">')
+        block = urdf[start:urdf.index("</link>", start)]
+        collision = block[block.index("<collision>"):block.index("</collision>") + len("</collision>")]
+        urdf = urdf.replace(block, block.replace(collision, ""))
+        field = "hand.fingers[1].links: link 'sal_f2_dist' has no <collision> geometry"
+    else:
+        raise ValueError(case)
+    (tmp_path / "salisbury_hand.urdf").write_text(urdf)
+    return write_spec(tmp_path, spec, "my_hand.yaml"), field
+
+
+BAD_HAND_SPECS = ["unknown finger link", "coupling to an unknown joint", "pre-shape of the wrong length",
+                  "pre-shape outside the limits", "finger link without collision geometry"]
+
+
+@pytest.mark.parametrize("case", BAD_HAND_SPECS)
+def test_bad_hand_specs_name_the_file_and_the_field(tmp_path, case):
+    path, field = bad_salisbury(tmp_path, case)
+    with pytest.raises(RobotError) as error:
+        load_robot(path)
+    assert str(error.value).startswith(f"{path.resolve()}: {field}")
+
+
+@pytest.mark.parametrize("case", BAD_HAND_SPECS)
+def test_a_bad_hand_spec_exits_2_with_one_line_naming_the_file_and_the_field(tmp_path, capsys, case):
+    from graspplan.cli import main
+
+    path, field = bad_salisbury(tmp_path, case)
+    box = Path(__file__).resolve().parents[1] / "experiment" / "box_barrett.yaml"
+    config = tmp_path / "exp.yaml"
+    config.write_text(f"extends: {box}\nrobot: {path}\nplanner: {{preshape: wide}}\n")
+    out = tmp_path / "out"
+    assert main(["run", str(config), "--out", str(out)]) == 2
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 1 and str(path.resolve()) in lines[0] and field in lines[0], lines
+    assert not (out.exists() and any(out.iterdir()))

@@ -114,6 +114,22 @@ def test_friction_cone_has_apex_at_the_contact_and_half_angle_atan_mu():
     assert cone.volume == pytest.approx(expected, rel=1e-9)
 
 
+def test_force_arrow_ends_at_the_contact_and_is_as_long_as_the_force():
+    from graspplan.viz.replay import FORCE_SCALE_M_PER_N, contact_visuals, force_arrow_mesh
+
+    p, f = np.array([0.1, -0.2, 0.3]), np.array([0.0, 3.0, -4.0])  # 5 N
+    arrow = force_arrow_mesh(p, f)
+    along = (arrow.vertices - p) @ (f / 5.0)
+    assert along.max() == pytest.approx(0.0, abs=1e-9)  # the head at the contact
+    assert along.min() == pytest.approx(-5.0 * FORCE_SCALE_M_PER_N, abs=1e-9)  # the tail 1 cm per newton back
+    radial = np.linalg.norm((arrow.vertices - p) - np.outer(along, f / 5.0), axis=1)
+    assert radial.max() < 0.005
+    visuals = contact_visuals([p, -p], [[0, 0, 1.0], [0, 0, -1.0]], 0.5, f_body=[f, [0.0, 0.0, 0.0]])
+    assert len(visuals) == 2 + 2 + 1  # a dot and a cone per contact, an arrow for the non-zero force
+    with pytest.raises(InputError, match="replay: contacts: 2 contact points but 2 normals and 1 forces"):
+        contact_visuals([p, -p], [[0, 0, 1.0], [0, 0, -1.0]], 0.5, f_body=[f])
+
+
 def test_friction_cone_rejects_negative_friction():
     with pytest.raises(InputError, match="mu"):
         friction_cone_mesh([0, 0, 0], [0, 0, 1], -0.1)
