@@ -7,6 +7,8 @@
 """
 
 from graspplan.grasps.cache import CachedGraspSet, resolve_cache_dir
+from graspplan.grasps.finger_forces import FingerForces, finger_forces
+from graspplan.grasps.fingertip import FingertipParams, fingertip_grasp_set
 from graspplan.grasps.grasp_set import Grasp, GraspContact, GraspSet
 from graspplan.grasps.params import RankingParams, RankingWeights, SynthesisParams
 from graspplan.grasps.ranking import GraspCheck, LazyRanking, RankedGrasp, Ranking, check_grasp, rank_grasps
@@ -14,6 +16,8 @@ from graspplan.grasps.synthesis import ObjectModel, build_grasp_set, get_grasp_s
 
 __all__ = [
     "CachedGraspSet",
+    "FingerForces",
+    "FingertipParams",
     "Grasp",
     "GraspCheck",
     "GraspContact",
@@ -27,6 +31,8 @@ __all__ = [
     "SynthesisParams",
     "build_grasp_set",
     "check_grasp",
+    "finger_forces",
+    "fingertip_grasp_set",
     "get_grasp_set",
     "rank_grasps",
     "resolve_cache_dir",

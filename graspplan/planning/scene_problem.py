@@ -230,7 +230,7 @@ class HandGraspEvaluator:
         Which jaw touches first changes sign across the centred shift, so it is bracketed within
         +-``centring_range`` and bisected to ``centring_tolerance``.
         """
-        model, target = self.model, self.scene.target
+        model = self.model
         axis = self._jaw_axis(u0)
         if axis is None:
             return None
