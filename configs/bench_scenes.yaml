@@ -1,6 +1,7 @@
-# The full sweep: both planners on every shipped scene with every hand (the Panda gripper, the
-# Barrett-style, Allegro and Salisbury-style hands), 20 seeds each, physics on.
-# graspplan bench configs/bench_scenes.yaml --out out/bench_scenes   (about 2 minutes on 2 cores once the grasp sets are cached)
+# The full sweep: both planners on every shipped scene with every Panda hand (the Panda gripper, the
+# Barrett-style, Allegro and Salisbury-style hands) and with the UR5 carrying the three-finger hand
+# (envs/robots/ur5_barrett.yaml, same base pose as the Panda), 20 seeds each, physics on.
+# graspplan bench configs/bench_scenes.yaml --out out/bench_scenes
 extends: base.yaml
 bench:
   planners: [grasp_rrt, ranked_rrtconnect]
@@ -17,6 +18,11 @@ bench:
     - {scene: tabletop_clutter, robot: panda_salisbury, preshape: wide}
     - {scene: shelf, robot: panda_salisbury, preshape: wide}
     - {scene: narrow_bin, robot: panda_salisbury, preshape: wide}
+    - {scene: tabletop_clutter, robot: ur5_barrett, preshape: spherical}
+    - {scene: shelf, robot: ur5_barrett, preshape: spherical}
+    - {scene: narrow_bin, robot: ur5_barrett, preshape: spherical}
   seeds: 20
   workers: 2
   validate: true
+physics:
+  trials: 3        # per plan: the nominal verdict and two perturbed reruns (the robust hold rate)

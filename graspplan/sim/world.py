@@ -20,6 +20,31 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from graspplan.errors import InputError
+
+
+@dataclass(frozen=True)
+class WorldParams:
+    """Physics settings of a world, the same for every engine.
+
+    Attributes:
+        time_step_s: simulation step [s] (240 Hz is pybullet's tuned default).
+        gravity_mps2: magnitude of gravity along -z [m/s^2].
+        solver_iterations: constraint solver iterations per step.
+    """
+
+    time_step_s: float = 1.0 / 240.0
+    gravity_mps2: float = 9.81
+    solver_iterations: int = 50
+
+    def __post_init__(self):
+        if not self.time_step_s > 0.0:
+            raise InputError(f"expected a step > 0 s, got {self.time_step_s!r}", source="WorldParams",
+                             field="time_step_s")
+        if not self.solver_iterations >= 1:
+            raise InputError(f"expected at least 1 iteration, got {self.solver_iterations!r}", source="WorldParams",
+                             field="solver_iterations")
+
 
 @dataclass(frozen=True)
 class Penetration:
@@ -110,7 +135,9 @@ class PhysicsWorld(abc.ABC):
 
     @abc.abstractmethod
     def save_state(self) -> object:
-        """An opaque snapshot of the whole simulation state (for repeated tests from one state)."""
+        """An opaque snapshot of the whole simulation state (for repeated tests from one state),
+        the last :meth:`command` and the gravity included: a restored world steps on exactly as
+        the saved one would have."""
 
     @abc.abstractmethod
     def restore_state(self, state: object) -> None:
@@ -132,7 +159,8 @@ class PhysicsWorld(abc.ABC):
     @abc.abstractmethod
     def hand_object_contacts(self) -> tuple[int, frozenset[str]]:
         """(number of contact points between hand links and the target, names of the touching
-        hand links)."""
+        hand links). The verdict's squeeze starts when a finger link shows up here, so a link
+        counts as touching when the engine has a contact for it (within its contact margin)."""
 
     @abc.abstractmethod
     def penetrations(self, tolerance_m: float) -> tuple[Penetration, ...]:

@@ -192,6 +192,6 @@ def test_a_planned_tabletop_grasp_with_the_gripper_holds_in_physics():
     # and the approach did not push it before the jaws closed
     assert verdict.palm_lift_m == pytest.approx(lift, abs=2e-3)
     assert verdict.lift_height_m == pytest.approx(verdict.palm_lift_m, abs=2e-3)
-    assert verdict.slip_m < 2e-3
+    assert verdict.test("lift_hold").worst_slip_m < 2e-3
     assert verdict.n_touching_links == 2
-    assert verdict.disturbance_m < 1e-3
+    assert verdict.push_m < 1e-3

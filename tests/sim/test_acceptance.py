@@ -62,7 +62,7 @@ def test_load_check_agrees_with_physics_on_a_side_grasp_of_a_box(box_scene, fact
     """The jaws can squeeze the box with ``factor`` times the effort that holding its weight takes
     (the finger forces' actuator effort): the evaluator accepts the grasp exactly when pybullet
     holds it."""
-    from graspplan.sim import ValidationParams, validate_grasp
+    from graspplan.sim import validate_grasp
 
     from .conftest import side_grasp_trajectory
 
@@ -79,10 +79,9 @@ def test_load_check_agrees_with_physics_on_a_side_grasp_of_a_box(box_scene, fact
     # two jaws on one actuator: the effort is a jaw's force, here m g / (2 mu) (the soft-finger LP
     # may trade some of it for torsion)
     assert needed.actuator_efforts[0] == pytest.approx(target.mass * 9.81 / (2 * target.friction), rel=0.1)
-    jaw_limit = box_scene.robot.effort_limits[box_scene.robot.hand_indices[0]]
     evaluator.effort_limits = np.array([factor * needed.actuator_efforts[0]])
     accepted = evaluator.finger_forces(contacts, grasp_contacts, np.zeros(1), np.eye(4)).within_limits
     verdict = validate_grasp(box_scene, side_grasp_trajectory(box_scene),
-                             params=ValidationParams(grip_effort_fraction=factor * needed.actuator_efforts[0] / jaw_limit))
+                             squeeze_effort=np.array([factor * needed.actuator_efforts[0]]))
     assert accepted is (factor > 1.0)
     assert verdict.success is accepted, verdict.reason
