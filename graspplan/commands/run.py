@@ -57,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
         try:  # plan.json last: it exists only when everything else was written
             result.trajectory.to_csv(out / TRAJECTORY_FILE)
             physics = validate_plan(scene, result, engine=config.physics.engine, trials=config.physics.trials,
-                                    timing=config.timing) if validate else None
+                                    timing=config.timing, squeeze=config.physics.squeeze) if validate else None
             if replay:
                 write_replay(scene, result, out / REPLAY_FILE, physics)
             write_plan(PlanFile(result, scene.path.resolve(), scene.robot.name, config.source.resolve(), physics),

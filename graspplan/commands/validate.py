@@ -10,8 +10,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "validate",
         help="run a plan.json in physics (pybullet or MuJoCo) and judge strictly whether the grasp holds",
         description="Run the plan's timed trajectory in physics at 240 Hz: the arm with torque-limited position "
-        "control, the hand following the plan's own finger motion and squeezing with its actuators' effort "
-        "limits once its fingers meet the object. The plan fails on a penetration (deeper than 1 mm) before "
+        "control, the hand following the plan's own finger motion and squeezing once its fingers meet the "
+        "object with the efforts the plan's finger forces take (its grasp's actuator_efforts; --squeeze limits: "
+        "with its actuators' effort limits). The plan fails on a penetration (deeper than 1 mm) before "
         "anything moves or at the grasp, on a push of the object (over 5 mm or 5 deg) before the hand closes, "
         "or when the object leaves its pose in the palm by more than 1 cm / 10 deg while lifted and held for 2 "
         "s (lift_hold) or by more than 2 cm / 15 deg under gravity along each of the six world directions "
@@ -24,6 +25,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--engine", default="pybullet", help="physics engine: pybullet (default) or mujoco")
     parser.add_argument("--trials", type=int, default=1, metavar="N",
                         help="runs: the nominal one and N - 1 perturbed, drawn from --seed (default 1)")
+    parser.add_argument("--squeeze", choices=("plan", "limits"), default="plan",
+                        help="hand squeeze effort: the plan's finger-force efforts (default; the limits for a plan "
+                        "without them) or the actuators' effort limits")
     parser.add_argument("--seed", type=int, metavar="S", help="seed of the perturbations (default: the plan's seed)")
     parser.add_argument("--write", action=argparse.BooleanOptionalAction, default=True,
                         help="store the verdict in plan.json (default: yes)")
@@ -70,7 +74,8 @@ def run(args: argparse.Namespace) -> int:
     result = plan.result if args.seed is None else dataclasses.replace(plan.result, seed=args.seed)
     with fd_silenced(1):
         scene = load_plan_scene(plan)
-        verdict = validate_plan(scene, result, engine=args.engine, trials=args.trials, timing=timing, source=plan.path)
+        verdict = validate_plan(scene, result, engine=args.engine, trials=args.trials, timing=timing,
+                                squeeze=args.squeeze, source=plan.path)
     if args.write:
         write_plan(dataclasses.replace(plan, physics=verdict), plan.path)
     print("\n".join(verdict_lines(verdict)))

@@ -236,9 +236,10 @@ def run_case(case: BenchCase) -> BenchRun:
     if result.solved and config.bench.validate_physics:
         physics = config.physics
         verdict = validate_plan(prepared.scene, result, engine=physics.engine, trials=physics.trials,
-                                timing=config.timing)
+                                timing=config.timing, squeeze=physics.squeeze)
         if physics.compare_engine is not None:
-            compared = validate_plan(prepared.scene, result, engine=physics.compare_engine, timing=config.timing)
+            compared = validate_plan(prepared.scene, result, engine=physics.compare_engine, timing=config.timing,
+                                     squeeze=physics.squeeze)
     grasp, stats = result.grasp, result.stats
     path = result.path
     return BenchRun(

@@ -175,11 +175,14 @@ class PhysicsConfig(StrictModel):
             second judge.
         trials: runs per plan: the nominal one and trials - 1 with the object perturbed (the
             robust hold rate).
+        squeeze: how the simulated hand squeezes: "plan", with the efforts its finger forces take
+            (the plan's ``grasp.actuator_efforts``), or "limits", with the actuators' effort limits.
     """
 
     engine: EngineName = DEFAULT_ENGINE  # type: ignore[valid-type]
     compare_engine: EngineName | None = None  # type: ignore[valid-type]
     trials: int = Field(default=1, ge=1)
+    squeeze: Literal["plan", "limits"] = "plan"
 
     @model_validator(mode="after")
     def _two_engines(self):

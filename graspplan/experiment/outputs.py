@@ -136,8 +136,14 @@ def write_replay(scene, result: PlanResult, path: str | os.PathLike, physics=Non
     return write_replay_html(replay, path)
 
 
+SQUEEZE_MODES = ("plan", "limits")
+"""How the simulated hand squeezes: "plan", with the efforts of the plan's finger forces
+(``GraspChoice.actuator_efforts`` through :func:`graspplan.grasps.finger_forces.squeeze_effort`;
+the actuators' limits for a plan without them); "limits", with the actuators' effort limits."""
+
+
 def validate_plan(scene, result: PlanResult, *, engine: str = "pybullet", trials: int = 1, timing=None,
-                  source=None):
+                  squeeze: str = "plan", source=None):
     """The physics verdict (graspplan.sim.PhysicsVerdict) of a solved plan's timed trajectory.
 
     Args:
@@ -147,17 +153,25 @@ def validate_plan(scene, result: PlanResult, *, engine: str = "pybullet", trials
         trials: runs, the nominal one and trials - 1 perturbed, drawn from the plan's seed.
         timing: the plan's :class:`~graspplan.experiment.config.TimingConfig`: the transport test
             moves at its velocity and acceleration scales (None: the robot's full limits).
+        squeeze: one of :data:`SQUEEZE_MODES`.
         source: the plan's file, named by errors in the plan.
     """
-    from graspplan.sim import ValidationParams, validate_grasp
+    from graspplan.grasps.finger_forces import squeeze_effort
+    from graspplan.sim import ValidationParams, actuator_effort_limits, validate_grasp
 
     if result.trajectory is None:
         raise InputError(f"plan status {result.status.value}: there is no timed trajectory to validate",
                          field="trajectory")
     scales = {} if timing is None else {"velocity_scale": timing.velocity_scale,
                                         "acceleration_scale": timing.acceleration_scale}
+    if squeeze not in SQUEEZE_MODES:
+        raise InputError(f"expected one of {', '.join(SQUEEZE_MODES)}, got {squeeze!r}", field="squeeze")
+    efforts = None if result.grasp is None else result.grasp.actuator_efforts
+    effort = None
+    if squeeze == "plan" and efforts is not None:
+        effort = squeeze_effort(efforts, actuator_effort_limits(scene.robot))
     params = ValidationParams(engine=engine, **scales)
-    return validate_grasp(scene, result.trajectory, params=params, trials=trials,
+    return validate_grasp(scene, result.trajectory, params=params, squeeze_effort=effort, trials=trials,
                           seed=0 if result.seed is None else result.seed, source=source)
 
 

@@ -7,7 +7,7 @@
 """
 
 from graspplan.grasps.cache import CachedGraspSet, resolve_cache_dir
-from graspplan.grasps.finger_forces import FingerForces, finger_forces
+from graspplan.grasps.finger_forces import FingerForces, finger_forces, squeeze_effort
 from graspplan.grasps.fingertip import FingertipParams, fingertip_grasp_set
 from graspplan.grasps.grasp_set import Grasp, GraspContact, GraspSet
 from graspplan.grasps.params import RankingParams, RankingWeights, SynthesisParams
@@ -36,4 +36,5 @@ __all__ = [
     "get_grasp_set",
     "rank_grasps",
     "resolve_cache_dir",
+    "squeeze_effort",
 ]

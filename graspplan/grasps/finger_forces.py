@@ -18,7 +18,8 @@ holds the grasp is therefore e_k = |tau_u_k| / sum_j r_jk^2 (|tau_u_k| itself fo
 driving one joint with ratio 1, as on a fully actuated hand), and a grasp that needs more than
 the hand can give (some e_k above :func:`graspplan.sim.world.actuator_effort_limits`) does not
 hold; the margin 1 - max_k e_k / limit_k says by how much it does. The fingers' own weight is not
-counted.
+counted. :func:`squeeze_effort` turns a plan's efforts into the physics verdict's per-actuator
+squeeze (:func:`graspplan.sim.validate_grasp`'s ``squeeze_effort``).
 """
 
 from __future__ import annotations
@@ -140,3 +141,24 @@ def _one_load(grasp_contacts, normals, jacobians, coupling, load, center_of_mass
     for J, f, m in zip(jacobians, forces, moments):
         tau_q += J[:3].T @ f + J[3:].T @ m
     return solution.feasible, forces, moments, tau_q, coupling.T @ tau_q
+
+
+def squeeze_effort(actuator_efforts: np.ndarray, effort_limits: np.ndarray) -> np.ndarray:
+    """(n_actuated,) the effort each hand actuator squeezes with in the physics verdict when the
+    hand applies a plan's finger forces [N m or N]: the plan's effort e_k (a grasp's
+    ``actuator_efforts``) where its forces load the actuator, the actuator's limit where they do
+    not (e_k = 0: the grasp asks nothing of that motor, which then only holds its finger's pose,
+    and the verdict takes no bound of 0); at most the limit.
+
+    Raises:
+        InputError: arrays of different shapes, a negative or non-finite effort, a limit <= 0.
+    """
+    efforts = np.asarray(actuator_efforts, dtype=float)
+    limits = np.asarray(effort_limits, dtype=float)
+    if efforts.shape != limits.shape or efforts.ndim != 1:
+        raise InputError(f"expected {limits.size} efforts, got shape {efforts.shape}", field="actuator_efforts")
+    if not np.all(np.isfinite(efforts)) or np.any(efforts < 0.0):
+        raise InputError(f"expected finite efforts >= 0, got {efforts.tolist()}", field="actuator_efforts")
+    if not np.all(limits > 0.0):
+        raise InputError(f"expected limits > 0, got {limits.tolist()}", field="effort_limits")
+    return np.where(efforts > 0.0, np.minimum(efforts, limits), limits)

@@ -115,6 +115,7 @@ def test_an_error_names_the_file_that_set_the_bad_key(tmp_path):
     ("robot: panda_barrett\n", "scene", "required key is missing"),
     ("scene: shelf\nphysics: {trials: 0}\n", "physics.trials", "greater than or equal to 1"),
     ("scene: shelf\nphysics: {engine: bullet}\n", "physics.engine", "'pybullet' or 'mujoco'"),
+    ("scene: shelf\nphysics: {squeeze: full}\n", "physics.squeeze", "'plan' or 'limits'"),
     ("scene: shelf\nphysics: {engine: mujoco, compare_engine: mujoco}\n", "physics",
      "compare_engine must differ from engine"),
     ("scene: shelf\nphysics: {trails: 3}\n", "physics.trails", "unknown key"),
@@ -137,7 +138,7 @@ def test_files_that_are_not_configs(tmp_path, text, expected):
 
 def test_physics_section_defaults_and_values():
     assert ExperimentConfig(scene="shelf").physics.model_dump() == {"engine": "pybullet", "compare_engine": None,
-                                                                   "trials": 1}
+                                                                   "trials": 1, "squeeze": "plan"}
     physics = ExperimentConfig(scene="shelf", physics={"compare_engine": "mujoco", "trials": 5}).physics
     assert (physics.engine, physics.compare_engine, physics.trials) == ("pybullet", "mujoco", 5)
 

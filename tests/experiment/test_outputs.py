@@ -62,3 +62,29 @@ def test_replay_contacts_are_the_planned_grasp(box_prepared, box_result):
     mesh = box_prepared.scene.target.mesh_world
     distance = np.abs(mesh.nearest.signed_distance(np.array([c.position for c in contacts])))
     assert np.all(distance < 1e-3)  # on the object's surface
+
+
+def test_the_verdict_squeezes_with_the_plans_finger_force_efforts(monkeypatch, box_prepared, box_result):
+    """validate_plan hands the simulated hand the efforts of the plan's finger forces (unloaded
+    actuators at their limits); "limits", or a plan without efforts, squeezes at the limits."""
+    import dataclasses
+
+    import graspplan.sim
+    from graspplan.experiment.outputs import validate_plan
+    from graspplan.sim import actuator_effort_limits
+
+    given = []
+    monkeypatch.setattr(graspplan.sim, "validate_grasp", lambda scene, trajectory, **kw: given.append(kw))
+    scene, limits = box_prepared.scene, actuator_effort_limits(box_prepared.scene.robot)
+    planned = np.zeros(limits.size)
+    planned[1:] = 0.1 * limits[1:] * np.arange(1, limits.size)
+    result = dataclasses.replace(box_result, grasp=dataclasses.replace(box_result.grasp, actuator_efforts=planned))
+    validate_plan(scene, result)
+    np.testing.assert_allclose(given[-1]["squeeze_effort"], np.r_[limits[0], planned[1:]])
+    validate_plan(scene, result, squeeze="limits")
+    assert given[-1]["squeeze_effort"] is None
+    validate_plan(scene, dataclasses.replace(result, grasp=dataclasses.replace(result.grasp, actuator_efforts=None)))
+    assert given[-1]["squeeze_effort"] is None
+    with pytest.raises(InputError) as info:
+        validate_plan(scene, result, squeeze="full")
+    assert info.value.field == "squeeze"

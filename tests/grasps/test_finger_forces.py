@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 import trimesh
 
-from graspplan.grasps.finger_forces import finger_forces
+from graspplan.errors import InputError
+from graspplan.grasps.finger_forces import finger_forces, squeeze_effort
 from graspplan.robot import load_robot
 
 HANDS = ["panda_gripper", "panda_barrett", "panda_allegro", "panda_salisbury"]
@@ -160,3 +161,19 @@ def test_several_load_cases_take_the_largest_effort_and_must_all_be_held():
     np.testing.assert_allclose(both.contact_forces, each[0].contact_forces)
     np.testing.assert_allclose(both.actuator_efforts, np.maximum(each[0].actuator_efforts, each[1].actuator_efforts))
     assert both.feasible and both.effort_margin == pytest.approx(min(e.effort_margin for e in each))
+
+
+def test_squeeze_effort_is_the_plans_effort_where_the_forces_load_an_actuator():
+    """Loaded actuators squeeze with the plan's effort (capped at the limit), unloaded ones hold
+    their finger at the limit (the verdict takes no zero bound)."""
+    limits = np.array([0.7, 0.7, 2.0, 1.5])
+    planned = np.array([0.35, 0.0, 2.5, 1e-3])
+    np.testing.assert_array_equal(squeeze_effort(planned, limits), [0.35, 0.7, 2.0, 1e-3])
+    for bad, field in (([0.1, 0.1, 0.1], "actuator_efforts"), ([0.1, -0.1, 0.1, 0.1], "actuator_efforts"),
+                       ([0.1, np.nan, 0.1, 0.1], "actuator_efforts")):
+        with pytest.raises(InputError) as info:
+            squeeze_effort(np.array(bad), limits)
+        assert info.value.field == field
+    with pytest.raises(InputError) as info:
+        squeeze_effort(planned, np.array([0.7, 0.0, 2.0, 1.5]))
+    assert info.value.field == "effort_limits"
