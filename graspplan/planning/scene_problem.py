@@ -254,7 +254,7 @@ class HandGraspEvaluator:
         s0 = side(close(0.0))
         if s0 is None:
             return None
-        best = None
+        best = best_closing = None
         for end in (self.centring_range, -self.centring_range):
             s_end = side(close(end))
             if s_end is None or s_end == s0:
@@ -264,9 +264,10 @@ class HandGraspEvaluator:
                 if abs(hi - lo) <= self.centring_tolerance:
                     break
                 mid = 0.5 * (lo + hi)
-                s_mid = side(close(mid))
+                closing = close(mid)
+                s_mid = side(closing)
                 if s_mid == 0:
-                    best = mid
+                    best, best_closing = mid, closing
                     break
                 if s_mid == s0:
                     lo = mid
@@ -278,10 +279,15 @@ class HandGraspEvaluator:
             return None
         T_tcp = model.tcp_pose(x)
         path = cartesian_path(model, self._space, x, T_tcp[:3, 3] + best * axis_world, T_tcp[:3, :3],
-                              StepLimits(max_translation=0.005), tolerance=self.centring_tolerance, max_steps=20)
+                              StepLimits(max_translation=0.005), tolerance=0.1 * self.centring_tolerance, max_steps=20)
         if path is None:
             return None  # the shifted hand would collide
-        return path[1:], self.close(model.palm_pose(path[-1]), u0)
+        closing = self.close(model.palm_pose(path[-1]), u0)
+        if len(closing.contacts) < self.required_contacts:
+            # both jaws touch only within the contact resolution (1e-4 m) of each other, and the arm
+            # ends up to 0.1 x the tolerance off the centred pose: keep the closing found there
+            closing = best_closing
+        return path[1:], closing
 
     def close_and_score(self, x: np.ndarray) -> GraspOutcome:
         from graspplan.grasp import analyze

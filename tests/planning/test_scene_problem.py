@@ -212,13 +212,16 @@ def test_baseline_plans_to_an_ik_goal_with_a_straight_approach(scene, problem):
             assert not world.in_collision_batch(a + np.linspace(0.0, 1.0, k)[:, None] * (b - a)).any()
 
 
-def test_parallel_jaw_grasp_is_centred_until_both_jaws_touch():
+@pytest.mark.parametrize("offset", [0.006, 0.0035, 0.0085])
+def test_parallel_jaw_grasp_is_centred_until_both_jaws_touch(offset):
+    """From any offset, the centred closing keeps both jaws (both touch only within the contact
+    resolution of each other, and the arm reaches the centred pose to a tolerance)."""
     gripper_scene = graspplan.load_scene(SCENE, robot="panda_gripper")
     problem = problem_from_scene(gripper_scene, preshape="open", lift=False)
     model, hand = problem.model, gripper_scene.hand
     T = np.eye(4)
     T[:3, :3] = np.diag([1.0, -1.0, -1.0])  # from above
-    T[:3, 3] = problem.target.center + np.array([0.0, 0.0, 0.04]) + 0.006 * T[:3, 1]  # 6 mm off centre
+    T[:3, 3] = problem.target.center + np.array([0.0, 0.0, 0.04]) + offset * T[:3, 1]  # off centre
     q = gripper_scene.robot.ik(T, rng=np.random.default_rng(0), q_seed=gripper_scene.q_start,
                                q_hand=hand.expand(hand.preshapes["open"]))
     x = model.x_of(q)
@@ -230,10 +233,23 @@ def test_parallel_jaw_grasp_is_centred_until_both_jaws_touch():
     assert outcome.n_contacts == 2 and outcome.force_closure
     assert len(outcome.adjustment) >= 1
     assert all(problem.is_valid(x_adj) for x_adj in outcome.adjustment)
-    # The palm moved along the jaw axis only, by about the 6 mm it was off.
+    # The palm moved along the jaw axis only, by about the offset.
     shift = model.tcp_pose(outcome.adjustment[-1])[:3, 3] - model.tcp_pose(x)[:3, 3]
-    assert 0.002 < np.linalg.norm(shift) < 0.012
+    assert offset / 3 < np.linalg.norm(shift) < 2 * offset
     assert abs(np.dot(shift, T[:3, 2])) < 1e-3
+
+
+def test_the_centred_closing_keeps_both_jaws_where_they_touch_within_the_resolution():
+    """Grasp-RRT's first hypothesis on the tabletop (gripper, seed 3): centred, both jaws touch only
+    within the contact resolution of each other, and closing again where the arm ended (1e-5 m
+    off) found one jaw only, and the grasp was lost."""
+    gripper_scene = graspplan.load_scene(SCENE, robot="panda_gripper")
+    problem = problem_from_scene(gripper_scene, preshape="open", lift=False)
+    x = np.array([0.3399544815290623, 0.3462262664628877, -0.38051222320034966, -2.6139916424591285,
+                  -0.3924145040623913, 3.2967613262711435, -1.7915012001164132, 0.04])
+    outcome = problem.evaluator.close_and_score(x)
+    assert len(outcome.adjustment) >= 1
+    assert outcome.n_contacts == 2 and outcome.force_closure
 
 
 BOX_SCENE = Path(__file__).resolve().parents[1] / "sim" / "box_on_table.yaml"
