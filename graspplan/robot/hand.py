@@ -262,9 +262,9 @@ class Hand:
             if link not in self.link_names:
                 raise RobotError(f"{link!r} is not a hand link; hand links: {', '.join(self.link_names)}",
                                  source=spec_path, field=f"{field}.links")
-            if not urdf.link(link).collisions:
-                raise RobotError(f"link {link!r} has no <collision> geometry in {urdf.path}; a finger link needs "
-                                 "one to touch anything", source=spec_path, field=f"{field}.links")
+        if not any(urdf.link(link).collisions for link in spec.links):  # one link without: robot check reports it
+            raise RobotError(f"none of the links {', '.join(spec.links)} has <collision> geometry in {urdf.path}; a "
+                             "finger needs some to touch anything", source=spec_path, field=f"{field}.links")
         direction = np.zeros(self.n_actuated)
         for name, value in spec.closing.items():
             if name not in self.actuated_names:

@@ -1,5 +1,6 @@
 """load_robot and bad input: unknown robots, missing files, bad specs and URDFs name file and field."""
 
+import re
 from pathlib import Path
 
 import pybullet
@@ -160,12 +161,12 @@ def bad_salisbury(tmp_path: Path, case: str) -> tuple[Path, str]:
     elif case == "pre-shape outside the limits":
         hand["preshapes"]["wide"] = [0.0, -1.0, 0.0] * 3
         field = "hand.preshapes.wide: expected 9 values"
-    elif case == "finger link without collision geometry":
-        start = urdf.index('<link name="sal_f2_dist">')
-        block = urdf[start:urdf.index("</link>", start)]
-        collision = block[block.index("<collision>"):block.index("</collision>") + len("</collision>")]
-        urdf = urdf.replace(block, block.replace(collision, ""))
-        field = "hand.fingers[1].links: link 'sal_f2_dist' has no <collision> geometry"
+    elif case == "finger without collision geometry":
+        for link in hand["fingers"][1]["links"]:
+            start = urdf.index(f'<link name="{link}">')
+            block = urdf[start:urdf.index("</link>", start)]
+            urdf = urdf.replace(block, re.sub(r"<collision>.*?</collision>", "", block, flags=re.S))
+        field = "hand.fingers[1].links: none of the links sal_f2_prox, sal_f2_dist, sal_f2_tip has <collision>"
     else:
         raise ValueError(case)
     (tmp_path / "salisbury_hand.urdf").write_text(urdf)
@@ -173,7 +174,7 @@ def bad_salisbury(tmp_path: Path, case: str) -> tuple[Path, str]:
 
 
 BAD_HAND_SPECS = ["unknown finger link", "coupling to an unknown joint", "pre-shape of the wrong length",
-                  "pre-shape outside the limits", "finger link without collision geometry"]
+                  "pre-shape outside the limits", "finger without collision geometry"]
 
 
 @pytest.mark.parametrize("case", BAD_HAND_SPECS)
