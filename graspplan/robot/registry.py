@@ -62,6 +62,7 @@ def robot_from_spec(spec: RobotSpec, spec_path: Path, T_world_base: np.ndarray |
         urdf_path = assemble_urdf(urdf_path, remove_links=tuple(mount.remove_links),
                                   hand_path=mount.hand_urdf.resolve(spec_path, "mount.hand_urdf"),
                                   mount_link=mount.parent_link, mount_xyz=tuple(mount.xyz),
-                                  mount_rpy=tuple(mount.rpy), name=spec.name, cache_dir=default_cache_dir())
+                                  mount_rpy=tuple(mount.rpy), name=spec.name, cache_dir=default_cache_dir(),
+                                  hand_joint_damping=mount.hand_joint_damping)
     urdf = parse_urdf(urdf_path)
     return RobotModel(spec, spec_path, urdf, np.eye(4) if T_world_base is None else T_world_base)
