@@ -22,16 +22,17 @@ import functools
 import os
 import typing
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import Field, PositiveFloat, PrivateAttr, ValidationError, create_model, field_validator, model_validator
+from pydantic import Field, PrivateAttr, ValidationError, create_model, model_validator
 
-from graspplan.errors import ConfigError
+from graspplan.errors import ConfigError, InputError
 from graspplan.grasps.params import RankingParams, SynthesisParams
 from graspplan.planning.baseline import BaselineParams
 from graspplan.planning.cartesian import StepLimits
 from graspplan.planning.grasp_rrt import GraspRRTParams
-from graspplan.schema import StrictModel, read_yaml, validation_error
+from graspplan.ranges import field_range
+from graspplan.schema import StrictModel, check_input_file, first_error_location, read_yaml, validation_error
 
 SCENES_DIR = Path(__file__).resolve().parents[2] / "envs" / "scenes"
 PLANNERS = ("grasp_rrt", "ranked_rrtconnect")
@@ -67,8 +68,9 @@ def _to_params(cls: type, values: dict[str, Any]) -> Any:
 
 @functools.cache
 def section_model(cls: type, exclude: tuple[str, ...] = (), name: str | None = None) -> type[StrictModel]:
-    """A strict pydantic model with the fields, types and defaults of frozen dataclass ``cls``
-    (minus ``exclude``); validating it also runs ``cls``'s own checks (``__post_init__``).
+    """A strict pydantic model with the fields, types, defaults and ranges (:mod:`graspplan.ranges`)
+    of frozen dataclass ``cls`` (minus ``exclude``); validating it also runs ``cls``'s own checks
+    (``__post_init__``).
 
     ``name`` (default ``<cls>Section``) must be the name the model is bound to in this module, so
     that configs pickle (bench workers receive theirs that way)."""
@@ -86,7 +88,11 @@ def section_model(cls: type, exclude: tuple[str, ...] = (), name: str | None = N
             default = section_model(type(default))(**dataclasses.asdict(default))
         elif isinstance(default, tuple):
             default = list(default)
-        fields[f.name] = (_yaml_type(hints[f.name]), default)
+        kind = _yaml_type(hints[f.name])
+        bounds = field_range(f)
+        if bounds is not None:
+            kind = typing.Annotated[kind, Field(**bounds.field_kwargs())]
+        fields[f.name] = (kind, default)
 
     def _check(self):
         _to_params(cls, dict(self))  # raises ValueError with the dataclass's message
@@ -125,6 +131,16 @@ class PlannerConfig(StrictModel):
     ranked_rrtconnect: BaselineSection = Field(default_factory=BaselineSection)  # type: ignore[valid-type]
 
 
+# Timed trajectories are sampled at control_rate_hz over their whole duration (samples = duration x
+# rate, and plan.json holds them all); these bounds keep a trajectory of a few seconds within what a
+# robot controller uses, and graspplan.timing refuses a trajectory of more than MAX_SAMPLES anyway.
+ControlRate = Annotated[float, Field(ge=10.0, le=10_000.0)]
+VelocityLimit = Annotated[float, Field(ge=1e-3, le=100.0)]       # rad/s (m/s)
+AccelerationLimit = Annotated[float, Field(ge=1e-3, le=1e4)]     # rad/s^2
+JerkLimit = Annotated[float, Field(ge=1e-2, le=1e6)]             # rad/s^3
+Scale = Annotated[float, Field(ge=0.01, le=1.0)]
+
+
 class TimingConfig(StrictModel):
     """Time parameterisation limits.
 
@@ -133,22 +149,27 @@ class TimingConfig(StrictModel):
     limits. The ``*_limits`` mappings (joint name -> value, SI units) replace single joints' values.
 
     Attributes:
-        control_rate_hz: sampling rate of the timed trajectory [Hz].
-        velocity_scale, acceleration_scale: fractions of the robot's limits, in (0, 1].
-        jerk_per_acceleration: jerk limit over acceleration limit [1/s].
-        velocity_limits, acceleration_limits, jerk_limits: per-joint values [rad/s^k or m/s^k].
+        control_rate_hz: sampling rate of the timed trajectory [Hz], in [10, 10000]: below 10 Hz
+            the samples are too far apart for the collision re-check of the timed motion, above
+            10 kHz a trajectory of seconds holds more samples than any controller needs.
+        velocity_scale, acceleration_scale: fractions of the robot's limits, in [0.01, 1] (a
+            smaller one stretches a motion of a second into minutes of samples).
+        jerk_per_acceleration: jerk limit over acceleration limit [1/s], in [0.1, 1000].
+        velocity_limits, acceleration_limits, jerk_limits: per-joint values [rad/s^k or m/s^k]:
+            velocities in [1e-3, 100], accelerations in [1e-3, 1e4], jerks in [1e-2, 1e6].
         max_deviation: how far toppra's rounded transit corners may leave the planned path
-            (joint-space distance, rad); the timed samples are re-checked for collisions anyway.
+            (joint-space distance, rad), in [1e-6, 1]; the timed samples are re-checked for
+            collisions anyway.
     """
 
-    control_rate_hz: PositiveFloat = 100.0
-    velocity_scale: float = Field(default=1.0, gt=0, le=1)
-    acceleration_scale: float = Field(default=1.0, gt=0, le=1)
-    jerk_per_acceleration: PositiveFloat = 10.0
-    velocity_limits: dict[str, PositiveFloat] = Field(default_factory=dict)
-    acceleration_limits: dict[str, PositiveFloat] = Field(default_factory=dict)
-    jerk_limits: dict[str, PositiveFloat] = Field(default_factory=dict)
-    max_deviation: PositiveFloat = 0.01
+    control_rate_hz: ControlRate = 100.0
+    velocity_scale: Scale = 1.0
+    acceleration_scale: Scale = 1.0
+    jerk_per_acceleration: Annotated[float, Field(ge=0.1, le=1000.0)] = 10.0
+    velocity_limits: dict[str, VelocityLimit] = Field(default_factory=dict)
+    acceleration_limits: dict[str, AccelerationLimit] = Field(default_factory=dict)
+    jerk_limits: dict[str, JerkLimit] = Field(default_factory=dict)
+    max_deviation: Annotated[float, Field(ge=1e-6, le=1.0)] = 0.01
 
 
 class OutputsConfig(StrictModel):
@@ -172,29 +193,38 @@ class BenchScene(StrictModel):
     preshape: str | None = None
 
 
+# Seeds feed numpy's and OMPL's generators; 32 bits are what OMPL keeps of them.
+Seed = Annotated[int, Field(ge=0, le=2**32 - 1)]
+# A sweep runs scenes x planners x seeds queries of up to time_limit each, and results.csv and the
+# OMPL logs hold one row per query: 10,000 seeds are days of planning already.
+MAX_SEEDS = 10_000
+MAX_BENCH_SCENES = 100
+# Each worker is a process holding its own scenes and planners (a few hundred MB).
+MAX_WORKERS = 64
+# A query that needs more than an hour is not one to wait for; bench multiplies it by its runs.
+MAX_TIME_LIMIT_S = 3600.0
+# The lift is a chain of Cartesian steps of the arm; an arm reaches about a metre.
+MAX_LIFT_M = 1.0
+
+
 class BenchConfig(StrictModel):
     """The sweep of ``graspplan bench``: every planner on every scene for every seed.
 
     Attributes:
         planners: planner names.
-        scenes: scenes (with robots); empty: the config's own scene and robot.
-        seeds: a count n (seeds 0..n-1) or an explicit list.
-        workers: local worker processes.
+        scenes: scenes (with robots), at most MAX_BENCH_SCENES; empty: the config's own scene and
+            robot.
+        seeds: a count n in [1, MAX_SEEDS] (seeds 0..n-1) or an explicit list of at most
+            MAX_SEEDS seeds in [0, 2^32 - 1].
+        workers: local worker processes, in [1, MAX_WORKERS].
         validate: replay each solved plan in physics.
     """
 
-    planners: list[PlannerName] = Field(default_factory=lambda: list(PLANNERS), min_length=1)
-    scenes: list[BenchScene] = Field(default_factory=list)
-    seeds: int | list[int] = 10
-    workers: int = Field(default=2, ge=1)
+    planners: list[PlannerName] = Field(default_factory=lambda: list(PLANNERS), min_length=1, max_length=len(PLANNERS))
+    scenes: list[BenchScene] = Field(default_factory=list, max_length=MAX_BENCH_SCENES)
+    seeds: Annotated[int, Field(ge=1, le=MAX_SEEDS)] | Annotated[list[Seed], Field(min_length=1, max_length=MAX_SEEDS)] = 10
+    workers: int = Field(default=2, ge=1, le=MAX_WORKERS)
     validate_physics: bool = Field(default=False, alias="validate")
-
-    @field_validator("seeds")
-    @classmethod
-    def _some_seeds(cls, seeds):
-        if isinstance(seeds, int) and seeds < 1 or isinstance(seeds, list) and (not seeds or min(seeds) < 0):
-            raise ValueError("expected a count >= 1 or a non-empty list of seeds >= 0")
-        return seeds
 
     @property
     def seed_list(self) -> tuple[int, ...]:
@@ -211,22 +241,22 @@ class ExperimentConfig(StrictModel):
         synthesis: grasp-set parameters (the baseline plans to the ranked grasp set).
         ranking: ranking parameters; its weights and clearance scale also score Grasp-RRT's grasps.
         timing: time-parameterisation limits.
-        lift_height: height the object is lifted after closing [m] (0: no lift).
-        seed: seed of ``graspplan run``.
-        time_limit: planning time budget [s].
+        lift_height: height the object is lifted after closing [m], in [0, MAX_LIFT_M] (0: no lift).
+        seed: seed of ``graspplan run``, in [0, 2^32 - 1].
+        time_limit: planning time budget [s], in (0, MAX_TIME_LIMIT_S].
         outputs: what ``graspplan run`` writes.
         bench: the sweep of ``graspplan bench``.
     """
 
     scene: str = Field(min_length=1)
-    robot: str | None = None
+    robot: str | None = Field(default=None, min_length=1)
     planner: PlannerConfig = Field(default_factory=PlannerConfig)
     synthesis: SynthesisParams = Field(default_factory=SynthesisParams)
     ranking: RankingParams = Field(default_factory=RankingParams)
     timing: TimingConfig = Field(default_factory=TimingConfig)
-    lift_height: float = Field(default=0.1, ge=0)
-    seed: int = Field(default=0, ge=0)
-    time_limit: PositiveFloat = 5.0
+    lift_height: float = Field(default=0.1, ge=0, le=MAX_LIFT_M)
+    seed: Seed = 0
+    time_limit: float = Field(default=5.0, gt=0, le=MAX_TIME_LIMIT_S)
     outputs: OutputsConfig = Field(default_factory=OutputsConfig)
     bench: BenchConfig = Field(default_factory=BenchConfig)
 
@@ -261,12 +291,12 @@ def scene_path(scene: str, source: str | os.PathLike | None = None, field: str =
     """The file of ``scene``: a path (relative ones against the working directory) or a shipped
     scene name; ConfigError (naming ``source`` and ``field``) for an unknown name or missing file."""
     if _is_path(scene):
-        path = Path(scene)
-        if not path.is_file():
-            raise ConfigError(f"scene file {scene} not found", source=source, field=field)
-        return path
+        try:
+            return check_input_file(scene, what="scene file")
+        except InputError as exc:
+            raise ConfigError(f"{exc.message}: {exc.source}", source=source, field=field) from None
     path = SCENES_DIR / f"{scene}.yaml"
-    if not path.is_file():
+    if len(scene) > 200 or not path.is_file():
         raise ConfigError(f"unknown scene {scene!r}; shipped scenes: {', '.join(available_scenes())} "
                           "(or give a path to a .yaml file)", source=source, field=field)
     return path
@@ -323,9 +353,11 @@ def _read_merged(path: Path, stack: tuple[Path, ...], provenance: Provenance) ->
     merged: dict = {}
     for i, parent in enumerate(parents):
         parent_path = path.parent / parent
-        if not parent_path.is_file():
+        try:
+            check_input_file(parent_path)
+        except InputError as exc:
             where = "extends" if isinstance(extends, str) else f"extends[{i}]"
-            raise ConfigError(f"file {parent_path} not found", source=path, field=where)
+            raise ConfigError(f"{exc.message}: {parent_path}", source=path, field=where) from None
         merged = deep_merge(merged, _read_merged(parent_path, (*stack, path), provenance), path, {}, ())
     _resolve_scene_paths(data, path.parent)
     return deep_merge(merged, data, path, provenance)
@@ -346,23 +378,37 @@ def load_config(path: str | os.PathLike) -> ExperimentConfig:
         ConfigError: missing file, broken YAML, an ``extends`` cycle, an unknown key, a wrong type
             or value, an unknown scene; naming the file, the key path and what was expected.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise ConfigError("file not found" if not path.exists() else "not a file", source=path)
+    path = check_input_file(path, error=ConfigError)
     provenance: Provenance = {}
     data = _read_merged(path, (), provenance)
     try:
         config = ExperimentConfig.model_validate(data)
     except ValidationError as exc:
-        loc = tuple(exc.errors()[0]["loc"])
-        raise validation_error(exc, _origin(loc, provenance, path)) from None
+        loc = first_error_location(exc, data)
+        raise validation_error(exc, _origin(loc, provenance, path), data) from None
     config._source = path
-    origin = _origin(("scene",), provenance, path)
-    scene_path(config.scene, origin, "scene")
+    scene_path(config.scene, _origin(("scene",), provenance, path), "scene")
+    check_robot(config.robot, _origin(("robot",), provenance, path), "robot")
     for i, entry in enumerate(config.bench.scenes):
-        scene_path(entry.scene, _origin(("bench", "scenes"), provenance, path), f"bench.scenes[{i}].scene")
+        origin = _origin(("bench", "scenes"), provenance, path)
+        scene_path(entry.scene, origin, f"bench.scenes[{i}].scene")
+        check_robot(entry.robot, origin, f"bench.scenes[{i}].robot")
     return config
 
 
+def check_robot(robot: str | None, source: str | os.PathLike | None, field: str) -> None:
+    """ConfigError (naming ``source`` and ``field``) unless ``robot`` is None, a registered robot or
+    an existing robot spec file."""
+    from graspplan.robot.registry import spec_path_of
+
+    if robot is None:
+        return
+    try:
+        check_input_file(spec_path_of(robot), what="robot spec file")
+    except InputError as exc:
+        raise ConfigError(exc.message if exc.source is None else f"{exc.message}: {exc.source}", source=source,
+                          field=field) from None
+
+
 __all__ = ["PLANNERS", "BenchConfig", "ExperimentConfig", "OutputsConfig", "PlannerConfig", "TimingConfig",
-           "available_scenes", "deep_merge", "load_config", "scene_path", "section_model"]
+           "available_scenes", "check_robot", "deep_merge", "load_config", "scene_path", "section_model"]

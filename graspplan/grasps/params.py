@@ -1,16 +1,28 @@
 """Parameters of grasp synthesis and of ranking, validated (also as YAML sections).
 
-Both are frozen strict models: unknown keys and wrong types are errors naming the key, and a
-parameter set serialises to canonical JSON for the cache key.
+Both are frozen strict models: unknown keys, wrong types and values outside their ranges are
+errors naming the key, and a parameter set serialises to canonical JSON for the cache key.
 """
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
+from graspplan.ranges import MAX_FRICTION, MAX_TORSIONAL_FRICTION_M
 from graspplan.schema import StrictModel
+
+MAX_SEED = 2**32 - 1
+# Every hypothesis is a hand pose closed on the object (tens of milliseconds each): a million is
+# hours of building already, and the set's arrays grow with it.
+MAX_HYPOTHESES = 1_000_000
+MAX_RAYS = 100_000
+# The bounding-box grid has (size / step)^2 rays per side: 2 mm on a 30 cm object is 135,000 rays.
+MIN_BOX_STEP_M = 2e-3
+# The friction cone is a pyramid of cone_edges sides per contact; the wrench-space hull is over
+# contacts x cone_edges points in 6-D, and qhull's time grows steeply with them.
+MAX_CONE_EDGES = 64
 
 
 class SynthesisParams(StrictModel):
@@ -39,30 +51,29 @@ class SynthesisParams(StrictModel):
         chunk_size: hypotheses per task sent to a worker (results never depend on it).
     """
 
-    seed: int = 0
-    n_normal: int = Field(default=64, ge=0)
-    box_step: float | None = Field(default=0.02, gt=0)
-    n_rolls: int = Field(default=4, ge=1)
-    standoffs: list[float] = Field(default_factory=lambda: [0.0, 0.01], min_length=1)
-    preshapes: list[str] | None = None
-    max_hypotheses: int | None = Field(default=None, ge=1)
+    seed: int = Field(default=0, ge=0, le=MAX_SEED)
+    n_normal: int = Field(default=64, ge=0, le=MAX_RAYS)
+    box_step: float | None = Field(default=0.02, ge=MIN_BOX_STEP_M, le=1.0)
+    n_rolls: int = Field(default=4, ge=1, le=64)
+    standoffs: list[Annotated[float, Field(ge=0.0, le=0.1)]] = Field(default_factory=lambda: [0.0, 0.01],
+                                                                    min_length=1, max_length=16)
+    preshapes: list[str] | None = Field(default=None, max_length=64)
+    max_hypotheses: int | None = Field(default=None, ge=1, le=MAX_HYPOTHESES)
     contact_model: Literal["auto", "point_friction", "soft_finger"] = "auto"
-    friction: float | None = Field(default=None, ge=0)
-    torsional_friction: float | None = Field(default=None, ge=0)
-    cone_edges: int = Field(default=8, ge=3)
-    approach_tol: float = Field(default=5e-4, gt=0)
-    closing_steps: int = Field(default=25, ge=1)
-    centring_steps: int = Field(default=3, ge=0)
+    friction: float | None = Field(default=None, ge=0, le=MAX_FRICTION)
+    torsional_friction: float | None = Field(default=None, ge=0, le=MAX_TORSIONAL_FRICTION_M)
+    cone_edges: int = Field(default=8, ge=3, le=MAX_CONE_EDGES)
+    approach_tol: float = Field(default=5e-4, ge=1e-6, le=0.01)
+    closing_steps: int = Field(default=25, ge=1, le=1000)
+    centring_steps: int = Field(default=3, ge=0, le=100)
     relax: float = Field(default=0.02, gt=0, lt=1)
     require_force_closure: bool = True
-    chunk_size: int = Field(default=32, ge=1, exclude=True)
+    chunk_size: int = Field(default=32, ge=1, le=10_000, exclude=True)
 
     @model_validator(mode="after")
     def _some_rays(self):
         if self.n_normal == 0 and self.box_step is None:
             raise ValueError("no approach rays: set n_normal > 0 or a box_step")
-        if any(s < 0 for s in self.standoffs):
-            raise ValueError("standoffs must be >= 0 m")
         return self
 
     def cache_dict(self) -> dict:
@@ -73,9 +84,9 @@ class SynthesisParams(StrictModel):
 class RankingWeights(StrictModel):
     """Weights of the three ranking scores (each in [0, 1]); the combined score is their weighted mean."""
 
-    quality: float = Field(default=1.0, ge=0)
-    clearance: float = Field(default=1.0, ge=0)
-    reachability: float = Field(default=1.0, ge=0)
+    quality: float = Field(default=1.0, ge=0, le=1000)
+    clearance: float = Field(default=1.0, ge=0, le=1000)
+    reachability: float = Field(default=1.0, ge=0, le=1000)
 
     @model_validator(mode="after")
     def _not_all_zero(self):
@@ -104,15 +115,15 @@ class RankingParams(StrictModel):
     """
 
     weights: RankingWeights = Field(default_factory=RankingWeights)
-    seed: int = 0
-    clearance_scale: float = Field(default=0.05, gt=0)
-    approach_distance: float = Field(default=0.10, ge=0)
-    approach_samples: int = Field(default=3, ge=1)
-    surface_points: int = Field(default=256, ge=1)
+    seed: int = Field(default=0, ge=0, le=MAX_SEED)
+    clearance_scale: float = Field(default=0.05, ge=1e-4, le=1.0)
+    approach_distance: float = Field(default=0.10, ge=0, le=0.5)
+    approach_samples: int = Field(default=3, ge=1, le=100)
+    surface_points: int = Field(default=256, ge=1, le=100_000)
     surface_cone_deg: float = Field(default=60.0, gt=0, le=180)
     reachability: Literal["ik", "reach"] = "ik"
-    ik_restarts: int = Field(default=2, ge=0)
-    reach_margin: float = Field(default=0.02, ge=0)
+    ik_restarts: int = Field(default=2, ge=0, le=100)
+    reach_margin: float = Field(default=0.02, ge=0, le=1.0)
 
 
 class GraspsConfig(StrictModel):
@@ -130,4 +141,4 @@ class GraspsConfig(StrictModel):
     robot: str | None = None
     synthesis: SynthesisParams = Field(default_factory=SynthesisParams)
     ranking: RankingParams = Field(default_factory=RankingParams)
-    workers: int = Field(default=2, ge=1)
+    workers: int = Field(default=2, ge=1, le=64)

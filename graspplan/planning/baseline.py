@@ -18,12 +18,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from graspplan.planning.cartesian import StepLimits, cartesian_path
+from graspplan.planning.cartesian import RESOLUTION_WHY, STEPS_WHY, StepLimits, cartesian_path, check_direction
 from graspplan.planning.grasp_rrt import HeldChecks, lift_path
 from graspplan.planning.motion import DENSE_FACTOR, GoalConfigurations, plan_motion
 from graspplan.planning.problem import GraspOutcome, GraspProblem
 from graspplan.planning.result import GraspChoice, PathSegment, PlanResult, PlanStats, PlanStatus
 from graspplan.planning.space import ConfigSpace, check_configuration
+from graspplan.ranges import check_ranges, ranged
 
 log = logging.getLogger(__name__)
 
@@ -57,25 +58,24 @@ class BaselineParams:
         min_epsilon: smallest epsilon a grasp may have.
         lift_height: lift after closing, m (0: none).
         lift_direction: world frame, shape (3,).
+
+    Every number has the range its field declares (:mod:`graspplan.ranges`), which the experiment
+    config's ``planner.ranked_rrtconnect`` section enforces at load.
     """
 
-    approach_distance: float = 0.08
-    resolution: float = 0.02
-    step_size: float = 0.0
+    approach_distance: float = ranged(0.08, gt=0.0, le=0.5)
+    resolution: float = ranged(0.02, ge=1e-3, le=0.5, why=RESOLUTION_WHY)
+    step_size: float = ranged(0.0, ge=0.0, le=10.0)
     limits: StepLimits = StepLimits()
-    position_tolerance: float = 1e-3
-    approach_steps: int = 150
-    min_epsilon: float = 0.0
-    lift_height: float = 0.1
+    position_tolerance: float = ranged(1e-3, ge=1e-5, le=0.05)
+    approach_steps: int = ranged(150, ge=1, le=10_000, why=STEPS_WHY)
+    min_epsilon: float = ranged(0.0, ge=0.0, le=10.0)
+    lift_height: float = ranged(0.1, ge=0.0, le=1.0)
     lift_direction: tuple[float, float, float] = (0.0, 0.0, 1.0)
 
     def __post_init__(self) -> None:
-        for name in ("approach_distance", "resolution", "position_tolerance"):
-            value = getattr(self, name)
-            if not (value > 0 and math.isfinite(value)):
-                raise ValueError(f"{name}: expected a finite value > 0, got {value}")
-        if not (self.step_size >= 0 and self.min_epsilon >= 0 and self.lift_height >= 0):
-            raise ValueError("step_size, min_epsilon and lift_height: expected values >= 0")
+        check_ranges(self)
+        check_direction(self.lift_direction, "lift_direction")
 
 
 @dataclass(frozen=True)

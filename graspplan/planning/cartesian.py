@@ -10,7 +10,20 @@ from scipy.spatial.transform import Rotation
 
 from graspplan.planning.problem import PlanningModel
 from graspplan.planning.space import ConfigSpace
+from graspplan.ranges import check_ranges, ranged
 from graspplan.tolerances import TOL
+
+
+STEPS_WHY = ("each step is a Jacobian solve and a collision check, and an approach or a lift takes at most "
+             "this many of them")
+RESOLUTION_WHY = "motions are collision-checked every `resolution` rad: at 1 mrad a 1 rad motion takes 1000 checks"
+
+
+def check_direction(direction, name: str) -> None:
+    """ValueError unless ``direction`` is a finite, non-zero 3-vector."""
+    vector = np.asarray(direction, dtype=float)
+    if vector.shape != (3,) or not np.all(np.isfinite(vector)) or np.linalg.norm(vector) == 0:
+        raise ValueError(f"{name}: expected a finite non-zero 3-vector, got {direction!r}")
 
 
 @dataclass(frozen=True)
@@ -21,19 +34,16 @@ class StepLimits:
         max_translation: largest tcp translation per step, m (Vahrenkamp et al.: 10 mm).
         max_rotation: largest tcp rotation per step, rad (10 degrees).
         damping: damping of the least-squares inverse (unit-free; 0 = plain pseudo-inverse).
+
+    The ranges are the fields' declarations (:mod:`graspplan.ranges`).
     """
 
-    max_translation: float = 0.01
-    max_rotation: float = math.radians(10.0)
-    damping: float = 1e-3
+    max_translation: float = ranged(0.01, ge=1e-4, le=0.1)
+    max_rotation: float = ranged(math.radians(10.0), ge=1e-3, le=math.pi / 2)
+    damping: float = ranged(1e-3, ge=0.0, le=1.0)
 
     def __post_init__(self) -> None:
-        for name in ("max_translation", "max_rotation"):
-            value = getattr(self, name)
-            if not (value > 0 and math.isfinite(value)):
-                raise ValueError(f"{name}: expected a finite value > 0, got {value}")
-        if not self.damping >= 0:
-            raise ValueError(f"damping: expected >= 0, got {self.damping}")
+        check_ranges(self)
 
 
 def rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -35,12 +35,14 @@ import numpy as np
 from ompl import base as ob
 from ompl import geometric as og
 
-from graspplan.planning.cartesian import StepLimits, cartesian_path, cartesian_step
+from graspplan.planning.cartesian import (RESOLUTION_WHY, STEPS_WHY, StepLimits, cartesian_path, cartesian_step,
+                                         check_direction)
 from graspplan.planning.motion import DENSE_FACTOR, simplify_path
 from graspplan.planning.ompl_setup import seed_ompl
 from graspplan.planning.problem import GraspOutcome, GraspProblem, PlanningModel
 from graspplan.planning.result import GraspChoice, PathSegment, PlanResult, PlanStats, PlanStatus
 from graspplan.planning.space import ConfigSpace, check_configuration
+from graspplan.ranges import check_ranges, ranged
 
 log = logging.getLogger(__name__)
 
@@ -95,55 +97,38 @@ class GraspRRTParams:
     0.04 rad resolution, half the grasp steps entering from a pre-grasp point 15 cm out on an open
     side at first) are the ones that worked for the Panda in the shipped scenes (tabletop, shelf
     compartment, narrow bin) with both hands; figures in the commit log, measured on a shared
-    2-core machine.
+    2-core machine. Every number has the range its field declares (:mod:`graspplan.ranges`), which
+    the experiment config's ``planner.grasp_rrt`` section enforces at load.
     """
 
-    p_grasp: float = 0.1
-    step_size: float = 0.3
-    resolution: float = 0.04
+    p_grasp: float = ranged(0.1, ge=0.0, le=1.0)
+    step_size: float = ranged(0.3, gt=0.0, le=math.pi)
+    resolution: float = ranged(0.04, ge=1e-3, le=0.5, why=RESOLUTION_WHY)
     limits: StepLimits = StepLimits()
-    approach_steps: int = 150
-    near_radius: float = 0.25
-    grasp_distance: float = 0.06
-    approach_depth: float = 0.0
+    approach_steps: int = ranged(150, ge=1, le=10_000, why=STEPS_WHY)
+    near_radius: float = ranged(0.25, gt=0.0, le=2.0)
+    grasp_distance: float = ranged(0.06, gt=0.0, le=0.5)
+    approach_depth: float = ranged(0.0, ge=0.0, le=0.5)
     aim: str = "center"
     random_roll: bool = True
-    position_tolerance: float = 1e-3
-    direction_bins: int = 32
-    min_epsilon: float = 0.0
+    position_tolerance: float = ranged(1e-3, ge=1e-5, le=0.05)
+    direction_bins: int = ranged(32, ge=1, le=4096, why="one table entry per bin on the sphere of directions; "
+                                 "thousands are already finer than a tree fills")
+    min_epsilon: float = ranged(0.0, ge=0.0, le=10.0)
     anytime: bool = False
-    lift_height: float = 0.1
+    lift_height: float = ranged(0.1, ge=0.0, le=1.0)
     lift_direction: tuple[float, float, float] = (0.0, 0.0, 1.0)
-    p_pregrasp: float = 0.5
-    pregrasp_distance: float = 0.15
-    open_fraction: float = 0.5
-    roll_retries: int = 2
-    blocked_penalty: float = 3.0
+    p_pregrasp: float = ranged(0.5, ge=0.0, le=1.0)
+    pregrasp_distance: float = ranged(0.15, gt=0.0, le=1.0)
+    open_fraction: float = ranged(0.5, gt=0.0, le=1.0)
+    roll_retries: int = ranged(2, ge=0, le=100, why="each retry is another approach of up to approach_steps steps")
+    blocked_penalty: float = ranged(3.0, ge=0.0, le=1000.0)
 
     def __post_init__(self) -> None:
-        for name in ("p_grasp", "p_pregrasp"):
-            if not 0.0 <= getattr(self, name) <= 1.0:
-                raise ValueError(f"{name}: expected a probability in [0, 1], got {getattr(self, name)}")
-        for name in ("step_size", "resolution", "near_radius", "grasp_distance", "position_tolerance",
-                     "pregrasp_distance"):
-            value = getattr(self, name)
-            if not (value > 0 and math.isfinite(value)):
-                raise ValueError(f"{name}: expected a finite value > 0, got {value}")
-        if self.roll_retries < 0:
-            raise ValueError(f"roll_retries: expected an integer >= 0, got {self.roll_retries}")
-        for name in ("approach_steps", "direction_bins"):
-            if getattr(self, name) < 1:
-                raise ValueError(f"{name}: expected an integer >= 1, got {getattr(self, name)}")
-        for name in ("min_epsilon", "lift_height", "approach_depth", "blocked_penalty"):
-            value = getattr(self, name)
-            if not (value >= 0 and math.isfinite(value)):
-                raise ValueError(f"{name}: expected a finite value >= 0, got {value}")
-        if not 0.0 < self.open_fraction <= 1.0:
-            raise ValueError(f"open_fraction: expected a value in (0, 1], got {self.open_fraction}")
+        check_ranges(self)
         if self.aim not in ("surface", "center"):
             raise ValueError(f"aim: expected 'surface' or 'center', got {self.aim!r}")
-        if np.linalg.norm(self.lift_direction) == 0:
-            raise ValueError("lift_direction: expected a non-zero vector")
+        check_direction(self.lift_direction, "lift_direction")
 
 
 def approach_frame(z: np.ndarray, roll_ref: np.ndarray | None):

@@ -4,6 +4,11 @@ Meshes come from files in assorted units (pybullet_data's mug is in metres, its 
 scale of about 0.015), so every mesh has a scale. A mesh that is not watertight has no inside, so
 neither collision depth nor a centre of mass is defined for it: it is replaced by its convex hull
 (with a warning) when the hull hugs the mesh, and rejected otherwise.
+
+A mesh is refused at load (one :class:`~graspplan.errors.SceneError` naming the scene file and the
+mesh's key) when it cannot be a solid: non-finite vertices, more than MAX_MESH_FACES triangles, a
+scaled size outside [MIN_SIZE_M, MAX_SIZE_M], vertices on a line or in a plane (thinner than
+MIN_SIZE_M across), or no volume once made watertight.
 """
 
 from __future__ import annotations
@@ -16,13 +21,21 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from graspplan.errors import SceneError
+from graspplan.errors import InputError, SceneError
+from graspplan.ranges import MAX_SIZE_M, MIN_SIZE_M
 from graspplan.robot.geometry import primitive_mesh
+from graspplan.schema import check_input_file
 from graspplan.scene.schema import BoxSpec, CapsuleSpec, CylinderSpec, MeshSpec, ObjectSpec, PoseSpec, SphereSpec
 
 log = logging.getLogger(__name__)
 
 PYBULLET_DATA_PREFIX = "pybullet_data:"
+# Collision BVHs, convex hulls, surface sampling and the start-overlap check all grow with the
+# triangle count; collision meshes of objects have thousands, a million is a scanned model.
+MAX_MESH_FACES = 1_000_000
+# A solid of MIN_SIZE_M across has a volume of about MIN_SIZE_M^3 / 6; below a thousandth of it, a
+# watertight mesh encloses nothing (its sides cancel).
+MIN_VOLUME_M3 = 1e-3 * MIN_SIZE_M**3
 # The convex hull may stand in for a non-watertight mesh when hull surface samples lie, on average,
 # within this fraction of the object's size of the original surface.
 HULL_SAFE_MEAN_GAP = 0.05
@@ -77,7 +90,11 @@ class SceneObject:
 
 
 def transform_from_xyz_rpy(xyz, rpy) -> np.ndarray:
-    """(4, 4) transform from a translation [m] and fixed-axis roll, pitch, yaw [rad]."""
+    """(4, 4) transform from a translation [m] and fixed-axis roll, pitch, yaw [rad]; SceneError if
+    any value is not finite (fcl and pybullet must never see one)."""
+    values = np.asarray([*xyz, *rpy], dtype=float)
+    if values.shape != (6,) or not np.all(np.isfinite(values)):
+        raise SceneError(f"expected a finite pose (xyz, rpy), got {values.tolist()}", field="pose")
     roll, pitch, yaw = (float(a) for a in rpy)
     T = trimesh.transformations.euler_matrix(roll, pitch, yaw, axes="sxyz")
     T[:3, 3] = np.asarray(xyz, dtype=float)
@@ -118,6 +135,28 @@ def _hull_hugs_mesh(mesh: trimesh.Trimesh, hull: trimesh.Trimesh) -> tuple[bool,
     return ratio <= HULL_SAFE_MEAN_GAP, ratio
 
 
+def _check_solid(mesh: trimesh.Trimesh, path: Path, source, field: str) -> None:
+    """SceneError unless the (scaled) mesh can bound a solid of a valid size."""
+    def refuse(reason: str) -> SceneError:
+        return SceneError(f"mesh {path} {reason}", source=source, field=field)
+
+    vertices = np.asarray(mesh.vertices[np.unique(mesh.faces)], dtype=float)
+    if not np.all(np.isfinite(vertices)):
+        raise refuse("has non-finite vertex coordinates")
+    size = float(np.max(np.ptp(vertices, axis=0)))
+    if size > MAX_SIZE_M:
+        raise refuse(f"is {size:.4g} m across once scaled, more than {MAX_SIZE_M:g} m (is the scale right?)")
+    centred = vertices - vertices.mean(axis=0)
+    axes = np.linalg.svd(centred, full_matrices=False)[2]
+    spans = np.ptp(centred @ axes.T, axis=0)  # extents along the principal axes, largest first
+    thin = int(np.sum(spans < MIN_SIZE_M))
+    if thin:
+        shape = {1: "flat: its vertices lie in a plane", 2: "a line: its vertices lie on a line",
+                 3: "a point: its vertices coincide"}[thin]
+        raise refuse(f"is {shape} (thinner than {MIN_SIZE_M * 1000:g} mm across once scaled); an object "
+                     "needs a volume")
+
+
 def load_mesh(mesh_spec: MeshSpec, *, base_dir=None, source=None, field: str = "mesh") -> tuple[trimesh.Trimesh, str]:
     """Load and scale a mesh file; make it watertight (convex hull where safe).
 
@@ -130,27 +169,34 @@ def load_mesh(mesh_spec: MeshSpec, *, base_dir=None, source=None, field: str = "
         (mesh in the object frame [m], source description).
 
     Raises:
-        SceneError: missing or unreadable file, empty mesh, or a non-watertight mesh whose convex
-            hull would not be a faithful stand-in.
+        SceneError: missing or unreadable file, empty mesh, a mesh that cannot be a solid (see the
+            module docstring), or a non-watertight mesh whose convex hull would not be a faithful
+            stand-in.
     """
     path = resolve_mesh_path(mesh_spec.path, base_dir)
-    if not path.is_file():
-        raise SceneError(f"mesh file not found: {path}", source=source, field=f"{field}.path")
+    try:
+        check_input_file(path, what="mesh file")
+    except InputError as exc:
+        raise SceneError(f"{exc.message}: {exc.source}", source=source, field=f"{field}.path") from None
     try:
         mesh = trimesh.load(path, force="mesh")
     except Exception as exc:  # trimesh raises many kinds for unreadable files
         raise SceneError(f"cannot read mesh {path}: {exc}", source=source, field=f"{field}.path") from None
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
         raise SceneError(f"mesh {path} has no triangles", source=source, field=f"{field}.path")
+    if len(mesh.faces) > MAX_MESH_FACES:
+        raise SceneError(f"mesh {path} has {len(mesh.faces)} triangles, more than {MAX_MESH_FACES} (use a "
+                         "simplified collision mesh)", source=source, field=f"{field}.path")
     scale = np.broadcast_to(np.asarray(mesh_spec.scale, dtype=float), (3,))
     mesh.apply_transform(np.diag([*scale, 1.0]))
+    _check_solid(mesh, path, source, f"{field}.path")
     if not mesh.is_watertight:
         # Texture seams split vertices; merging them makes most real meshes watertight.
         mesh.merge_vertices(merge_tex=True, merge_norm=True)
     description = f"{mesh_spec.path} scale {np.asarray(mesh_spec.scale).tolist()}"
     if mesh_spec.convex_hull:
-        return mesh.convex_hull, description + " (convex hull)"
-    if not mesh.is_watertight:
+        mesh, description = mesh.convex_hull, description + " (convex hull)"
+    elif not mesh.is_watertight:
         hull = mesh.convex_hull
         safe, gap = _hull_hugs_mesh(mesh, hull)
         if not safe:
@@ -165,6 +211,9 @@ def load_mesh(mesh_spec: MeshSpec, *, base_dir=None, source=None, field: str = "
         description += " (convex hull)"
     elif mesh.volume < 0:
         mesh.invert()
+    if not mesh.volume > MIN_VOLUME_M3:
+        raise SceneError(f"mesh {path} encloses no volume ({mesh.volume:.3g} m^3); an object needs one",
+                         source=source, field=f"{field}.path")
     return mesh, description
 
 
@@ -178,10 +227,14 @@ def build_object(spec: ObjectSpec, *, base_dir=None, source=None, field: str = "
         mesh = primitive_mesh(primitive.kind, primitive.params)
         description = f"primitive {primitive.kind} {list(primitive.params)}"
     center_of_mass = np.asarray(mesh.center_mass, dtype=float) if primitive is None else np.zeros(3)
+    try:
+        T_world_obj = transform_from_pose(spec.pose)
+    except SceneError as exc:
+        raise SceneError(exc.message, source=source, field=f"{field}.pose") from None
     return SceneObject(
         name=spec.name,
         mesh=mesh,
-        T_world_obj=transform_from_pose(spec.pose),
+        T_world_obj=T_world_obj,
         mass=float(spec.mass),
         friction=float(spec.friction),
         torsional_friction=float(spec.torsional_friction),

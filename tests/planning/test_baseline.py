@@ -70,5 +70,5 @@ def test_start_invalid_and_bad_time_limit():
 
 
 def test_params_are_validated():
-    with pytest.raises(ValueError, match="approach_distance: expected a finite value > 0"):
+    with pytest.raises(ValueError, match=r"approach_distance: expected a finite number in \(0, 0.5\]"):
         BaselineParams(approach_distance=0.0)

@@ -190,10 +190,16 @@ def test_sphere_directions_are_unit_and_spread_evenly():
 
 
 def test_params_are_validated():
-    with pytest.raises(ValueError, match="p_grasp: expected a probability"):
+    with pytest.raises(ValueError, match=r"p_grasp: expected a finite number in \[0, 1\], got 1.5"):
         GraspRRTParams(p_grasp=1.5)
-    with pytest.raises(ValueError, match="step_size: expected a finite value > 0"):
+    with pytest.raises(ValueError, match=r"step_size: expected a finite number in \(0, 3.14159\]"):
         GraspRRTParams(step_size=0.0)
+    with pytest.raises(ValueError, match=r"resolution: expected a finite number in \[0.001, 0.5\], got nan"):
+        GraspRRTParams(resolution=float("nan"))
+    with pytest.raises(ValueError, match="approach_steps: expected an integer, got 1.5"):
+        GraspRRTParams(approach_steps=1.5)
+    with pytest.raises(ValueError, match="lift_direction: expected a finite non-zero 3-vector"):
+        GraspRRTParams(lift_direction=(0.0, float("inf"), 1.0))
 
 
 FRESH_PROCESS = """
