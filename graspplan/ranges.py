@@ -33,6 +33,10 @@ MAX_FRICTION = 10.0
 """Coulomb coefficients: real materials stay below about 2; 10 is room for soft rubber."""
 MAX_TORSIONAL_FRICTION_M = 0.1
 """Soft-finger torsional coefficients [m]: about the radius of a finger's contact patch."""
+MAX_CONE_EDGES = 16
+"""Sides of the pyramid standing in for a friction cone: 16 are within 2% of the cone (cos(pi/16)),
+and the wrench-space hull, over contacts x cone_edges points in up to 6 dimensions, grows steeply
+with them (8 soft fingers: 3 s at 8 edges, 40 s at 32 on a loaded 2-core machine)."""
 
 
 @dataclass(frozen=True)

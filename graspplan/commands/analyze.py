@@ -97,6 +97,7 @@ def format_report(problem: GraspProblem, result: GraspAnalysis) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    from graspplan.errors import InputError
     from graspplan.grasp.analysis import METRICS
     from graspplan.grasp.contacts_file import load_contacts_file
 
@@ -104,6 +105,10 @@ def run(args: argparse.Namespace) -> int:
     if args.metrics is not None:
         names = [name.strip() for name in args.metrics.split(",") if name.strip()]
         metrics = METRICS if names == ["all"] else names
+        unknown = [name for name in metrics if name not in METRICS]
+        if unknown or not metrics:
+            raise InputError(f"unknown metric {unknown[0]!r}; expected 'all' or some of {', '.join(METRICS)}"
+                             if unknown else f"expected 'all' or some of {', '.join(METRICS)}", field="--metrics")
     problem = load_contacts_file(args.file)
     result = problem.analyze(metrics=metrics)
     if args.json:

@@ -15,7 +15,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "90th-percentile planning time, trajectory duration, grasp quality, physics success), PNG plots "
         "(success_rate, planning_time, grasp_quality) and DIR/ompl/<scene>_<robot>.log in OMPL's benchmark "
         "format (`ompl_benchmark_statistics DIR/ompl/*.log -d bench.db` makes a Planner Arena database). "
-        "Exit status: 0 done (whatever the success rate), 2 bad input.",
+        "The files land in DIR together when the sweep is done. DIR must be new or empty; with --force it may hold "
+        "an earlier bench's files (and nothing else), which are replaced. Exit status: 0 done (whatever the success "
+        "rate), 2 bad input, 130 / 143 interrupted (SIGINT / SIGTERM; the workers are stopped).",
     )
     parser.add_argument("config", metavar="CONFIG.yaml", help="experiment config with a bench section")
     parser.add_argument("--out", required=True, metavar="DIR", help="output directory")
@@ -24,43 +26,43 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--cache-dir", metavar="DIR", help="grasp-set cache (default $GRASPPLAN_CACHE or ~/.cache/graspplan)")
     parser.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                         help="show a progress bar (default: when stderr is a terminal)")
+    parser.add_argument("--force", action="store_true", help="replace an earlier bench's files in DIR")
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from graspplan.experiment.quiet import fd_silenced, quiet_cli
+    from graspplan.atomic import check_cache_dir, output_dir
+    from graspplan.experiment.bench import OUTPUTS, run_bench, summarize, write_bench_outputs
+    from graspplan.experiment.config import BenchConfig, load_config
+    from graspplan.experiment.quiet import fd_silenced
+    from graspplan.grasps.cache import resolve_cache_dir
+    from graspplan.schema import check_value
 
-    quiet_cli()
-    from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+    workers = None if args.workers is None else check_value(BenchConfig, "workers", args.workers, "--workers")
+    seeds = None if args.seeds is None else check_value(BenchConfig, "seeds", args.seeds, "--seeds")
+    cache_dir = check_cache_dir(resolve_cache_dir(args.cache_dir))
+    with output_dir(args.out, own=OUTPUTS, command="graspplan bench", inputs=[args.config],
+                    replace=args.force) as tmp:
+        config = load_config(args.config)
+        if seeds is not None:
+            config = config.model_copy(update={"bench": config.bench.model_copy(update={"seeds": seeds})})
+        from rich.console import Console
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from graspplan.errors import InputError
-    from graspplan.experiment.bench import run_bench, write_bench_outputs
-    from graspplan.experiment.config import load_config
+        show = sys.stderr.isatty() if args.progress is None else args.progress
+        with fd_silenced(1):
+            if show:
+                columns = (TextColumn("bench"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
+                with Progress(*columns, console=Console(stderr=True), transient=True) as bar:
+                    task = bar.add_task("bench", total=None)
 
-    for name in ("workers", "seeds"):
-        value = getattr(args, name)
-        if value is not None and value < 1:
-            raise InputError(f"must be >= 1 (got {value})", field=f"--{name}")
-    config = load_config(args.config)
-    if args.seeds is not None:
-        config = config.model_copy(update={"bench": config.bench.model_copy(update={"seeds": args.seeds})})
-    show = sys.stderr.isatty() if args.progress is None else args.progress
-    with fd_silenced(1):
-        if show:
-            columns = (TextColumn("bench"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
-            with Progress(*columns, console=Console(stderr=True), transient=True) as bar:
-                task = bar.add_task("bench", total=None)
+                    def progress(done: int, total: int) -> None:
+                        bar.update(task, completed=done, total=total)
 
-                def progress(done: int, total: int) -> None:
-                    bar.update(task, completed=done, total=total)
-
-                outcome = run_bench(config, workers=args.workers, progress=progress, cache_dir=args.cache_dir)
-        else:
-            outcome = run_bench(config, workers=args.workers, cache_dir=args.cache_dir)
-        paths = write_bench_outputs(outcome, args.out, setup=f"graspplan bench {args.config}")
-
-    from graspplan.experiment.bench import summarize
+                    outcome = run_bench(config, workers=workers, progress=progress, cache_dir=cache_dir)
+            else:
+                outcome = run_bench(config, workers=workers, cache_dir=cache_dir)
+            paths = write_bench_outputs(outcome, tmp, setup=f"graspplan bench {args.config}")
 
     console = Console(highlight=False, soft_wrap=True)
     for planner, by_scene in summarize(outcome.runs).items():

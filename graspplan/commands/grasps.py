@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 _TABLE_ROWS = 10
 
@@ -15,7 +16,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Synthesise the grasp set of the scene's target (cached on disk under a content hash), "
         "rank it by quality, environment clearance and reachability, write DIR/grasps.json and "
         "DIR/grasps.csv and print the best grasps. FILE is a scene (envs/scenes/*.yaml, default "
-        "parameters) or a grasps config (configs/grasps/*.yaml).",
+        "parameters) or a grasps config (configs/grasps/*.yaml). The two files land in DIR together; DIR may "
+        "hold nothing but an earlier grasps run's files. Exit status: 0 done, 2 bad input, 130 / 143 "
+        "interrupted.",
     )
     parser.add_argument("file", metavar="SCENE_OR_CONFIG.yaml", help="scene file or grasps config")
     parser.add_argument("--out", required=True, metavar="DIR", help="output directory")
@@ -32,21 +35,30 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from graspplan.atomic import check_cache_dir, output_dir
+    from graspplan.experiment.quiet import fd_silenced
+    from graspplan.grasps.cache import resolve_cache_dir
+    from graspplan.grasps.params import GraspsConfig
+    from graspplan.grasps.pipeline import OUTPUTS, load_job, run_grasps_job, write_outputs
+    from graspplan.robot.registry import check_robot_name
+    from graspplan.schema import check_value
+
+    workers = None if args.workers is None else check_value(GraspsConfig, "workers", args.workers, "--workers")
+    check_robot_name(args.robot, source=None, field="--robot")
+    cache_dir = check_cache_dir(resolve_cache_dir(args.cache_dir))
+    with output_dir(args.out, own=OUTPUTS, command="graspplan grasps", inputs=[args.file]) as tmp:
+        job = load_job(args.file, robot=args.robot, workers=workers)
+        show_progress = sys.stderr.isatty() if args.progress is None else args.progress
+        with fd_silenced(1):
+            if show_progress:
+                outcome = _run_with_progress_bar(job, cache_dir, run_grasps_job)
+            else:
+                outcome = run_grasps_job(job, cache_dir=cache_dir)
+            written = write_outputs(outcome, tmp)
+    json_path, csv_path = (Path(args.out) / path.name for path in written)
+
     from rich.console import Console
     from rich.table import Table
-
-    from graspplan.errors import InputError
-    from graspplan.grasps.pipeline import load_job, run_grasps_job, write_outputs
-
-    if args.workers is not None and args.workers < 1:
-        raise InputError(f"must be >= 1 (got {args.workers})", field="--workers")
-    job = load_job(args.file, robot=args.robot, workers=args.workers)
-    show_progress = sys.stderr.isatty() if args.progress is None else args.progress
-    if show_progress:
-        outcome = _run_with_progress_bar(job, args.cache_dir, run_grasps_job)
-    else:
-        outcome = run_grasps_job(job, cache_dir=args.cache_dir)
-    json_path, csv_path = write_outputs(outcome, args.out)
 
     grasp_set, ranking = outcome.cached.grasp_set, outcome.ranking
     console = Console(highlight=False, soft_wrap=True)  # paths must not wrap

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -12,8 +13,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Load the experiment config (configs/*.yaml), plan a collision-free, time-parameterised "
         "motion to a force-closure grasp of the scene's target and the lift, and write DIR/plan.json (the "
         "PlanResult, with the physics verdict when validated), DIR/trajectory.csv and DIR/replay.html (open it "
-        "in a browser; no server needed). Earlier run files in DIR are removed first. Exit status: 0 planned, "
-        "1 no plan found (the reason on stderr), 2 bad input.",
+        "in a browser; no server needed). The files land in DIR together when the run succeeds; DIR may hold "
+        "nothing but an earlier run's files, which this run replaces (or removes, when it fails). Exit status: 0 "
+        "planned, 1 no plan found (the reason on stderr), 2 bad input, 130 / 143 interrupted (SIGINT / SIGTERM).",
     )
     parser.add_argument("config", metavar="CONFIG.yaml", help="experiment config")
     parser.add_argument("--out", required=True, metavar="DIR", help="output directory")
@@ -29,41 +31,43 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
-    from graspplan.experiment.quiet import fd_silenced, quiet_cli
-
-    quiet_cli()
-    from rich.console import Console
-
-    from graspplan.errors import PlanningError
-    from graspplan.experiment.config import load_config
+    from graspplan.atomic import check_cache_dir, output_dir
+    from graspplan.errors import InputError, PlanningError
+    from graspplan.experiment.config import PLANNERS, ExperimentConfig, load_config
     from graspplan.experiment.outputs import (
-        PLAN_FILE, REPLAY_FILE, TRAJECTORY_FILE, PlanFile, remove_outputs, validate_plan, write_plan, write_replay)
-    from graspplan.experiment.pipeline import prepare, run_planner
+        PLAN_FILE, REPLAY_FILE, RUN_OUTPUTS, TRAJECTORY_FILE, PlanFile, validate_plan, write_plan, write_replay)
+    from graspplan.experiment.quiet import fd_silenced
+    from graspplan.grasps.cache import resolve_cache_dir
+    from graspplan.schema import check_value
 
-    config = load_config(args.config)
-    planner = args.planner or config.planner.name
-    replay = config.outputs.replay if args.replay is None else args.replay
-    validate = config.outputs.validate_physics if args.validate is None else args.validate
-    out = Path(args.out)
-    remove_outputs(out)
-    with fd_silenced(1):
-        prepared = prepare(config, planner=planner, cache_dir=args.cache_dir)
-        result = run_planner(prepared, planner, seed=args.seed, time_limit=args.time_limit)
-        if not result.solved:
-            raise PlanningError(f"no plan found ({result.status.value}): {result.message}")
-        scene = prepared.scene
-        try:  # plan.json last: it exists only when everything else was written
-            result.trajectory.to_csv(out / TRAJECTORY_FILE)
+    if args.planner is not None and args.planner not in PLANNERS:
+        raise InputError(f"unknown planner {args.planner!r}; available planners: {', '.join(PLANNERS)}",
+                         field="--planner")
+    seed = None if args.seed is None else check_value(ExperimentConfig, "seed", args.seed, "--seed")
+    time_limit = None if args.time_limit is None else check_value(ExperimentConfig, "time_limit", args.time_limit,
+                                                                  "--time-limit")
+    cache_dir = check_cache_dir(resolve_cache_dir(args.cache_dir))
+    with output_dir(args.out, own=RUN_OUTPUTS, command="graspplan run", inputs=[args.config]) as tmp:
+        config = load_config(args.config)
+        planner = args.planner or config.planner.name
+        replay = config.outputs.replay if args.replay is None else args.replay
+        validate = config.outputs.validate_physics if args.validate is None else args.validate
+        from graspplan.experiment.pipeline import prepare, run_planner
+
+        with fd_silenced(1):
+            prepared = prepare(config, planner=planner, cache_dir=cache_dir)
+            result = run_planner(prepared, planner, seed=seed, time_limit=time_limit)
+            if not result.solved:
+                raise PlanningError(f"no plan found ({result.status.value}): {result.message}")
+            scene = prepared.scene
+            result.trajectory.to_csv(tmp / TRAJECTORY_FILE)
             if replay:
-                write_replay(scene, result, out / REPLAY_FILE)
+                write_replay(scene, result, tmp / REPLAY_FILE)
             physics = validate_plan(scene, result) if validate else None
-            write_plan(PlanFile(result, scene.path.resolve(), scene.robot.name, config.source.resolve(), physics),
-                       out / PLAN_FILE)
-        except BaseException:
-            remove_outputs(out)
-            raise
+            write_plan(PlanFile.of(result, scene, config.source, physics), tmp / PLAN_FILE)
+    out = Path(args.out)
+
+    from rich.console import Console
 
     console = Console(highlight=False, soft_wrap=True)
     grasp, stats = result.grasp, result.stats

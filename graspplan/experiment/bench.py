@@ -8,12 +8,13 @@ distribution, grasp quality) and one benchmark log per scene in OMPL's format
 (``ompl/<scene>_<robot>.log``), which OMPL's ``ompl_benchmark_statistics.py`` turns into an SQLite
 database for Planner Arena.
 
-Each worker process loads a scene and builds its problem once and reuses it for every seed.
+Each worker process loads a scene and builds its problem once and reuses it for every seed. The
+workers keep out of the command's signal handling and are stopped when it is interrupted
+(:func:`graspplan.signals.worker_pool`).
 """
 
 from __future__ import annotations
 
-import concurrent.futures
 import csv
 import dataclasses
 import io
@@ -34,11 +35,16 @@ import numpy as np
 from graspplan.atomic import atomic_path, write_text_atomic
 from graspplan.experiment.config import ExperimentConfig, scene_path
 from graspplan.planning.result import PlanStatus
+from graspplan.signals import worker_pool
 
 log = logging.getLogger(__name__)
 
 ProgressCallback = Callable[[int, int], None]
 """Called as progress(done, total) after each finished run."""
+
+PLOTS = ("success_rate.png", "planning_time.png", "grasp_quality.png")
+OUTPUTS = ("results.csv", "summary.json", *PLOTS, "ompl")
+"""What a bench writes into its output directory (the OMPL logs go in the ``ompl`` folder)."""
 
 OMPL_PLANNER_NAMES = {"grasp_rrt": "geometric_GraspRRT", "ranked_rrtconnect": "geometric_RankedGraspsRRTConnect"}
 STATUS_ENUM = tuple(status.value for status in PlanStatus)
@@ -166,6 +172,10 @@ def run_case(case: BenchCase) -> BenchRun:
         physics_reason=reason, message=result.message)
 
 
+def _run_indexed(item: tuple[int, BenchCase]) -> tuple[int, BenchRun]:
+    return item[0], run_case(item[1])
+
+
 @dataclass(frozen=True)
 class BenchOutcome:
     """The runs of a sweep (in case order) and its wall-clock time [s]."""
@@ -194,19 +204,13 @@ def run_bench(config: ExperimentConfig, *, workers: int | None = None, progress:
     else:
         # spawn: workers start clean (no forked OMPL or pybullet state, no inherited threads)
         context = multiprocessing.get_context("spawn")
-        with concurrent.futures.ProcessPoolExecutor(workers, mp_context=context, initializer=_init_worker,
-                                                    initargs=(config, cache_dir, logging.getLogger().getEffectiveLevel())) as pool:
-            futures = {pool.submit(run_case, case): i for i, case in enumerate(cases)}
-            try:
-                for future in concurrent.futures.as_completed(futures):
-                    runs[futures[future]] = future.result()
-                    done += 1
-                    if progress:
-                        progress(done, len(cases))
-            except BaseException:
-                for future in futures:
-                    future.cancel()
-                raise
+        initargs = (config, cache_dir, logging.getLogger().getEffectiveLevel())
+        with worker_pool(workers, _init_worker, initargs, context) as pool:
+            for i, run in pool.imap_unordered(_run_indexed, list(enumerate(cases))):
+                runs[i] = run
+                done += 1
+                if progress:
+                    progress(done, len(cases))
     return BenchOutcome(tuple(runs), time.perf_counter() - t0, float(config.time_limit))
 
 

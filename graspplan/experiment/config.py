@@ -378,6 +378,8 @@ def load_config(path: str | os.PathLike) -> ExperimentConfig:
         ConfigError: missing file, broken YAML, an ``extends`` cycle, an unknown key, a wrong type
             or value, an unknown scene; naming the file, the key path and what was expected.
     """
+    from graspplan.robot.registry import check_robot_name
+
     path = check_input_file(path, error=ConfigError)
     provenance: Provenance = {}
     data = _read_merged(path, (), provenance)
@@ -388,27 +390,14 @@ def load_config(path: str | os.PathLike) -> ExperimentConfig:
         raise validation_error(exc, _origin(loc, provenance, path), data) from None
     config._source = path
     scene_path(config.scene, _origin(("scene",), provenance, path), "scene")
-    check_robot(config.robot, _origin(("robot",), provenance, path), "robot")
+    check_robot_name(config.robot, source=_origin(("robot",), provenance, path), field="robot")
     for i, entry in enumerate(config.bench.scenes):
         origin = _origin(("bench", "scenes"), provenance, path)
         scene_path(entry.scene, origin, f"bench.scenes[{i}].scene")
-        check_robot(entry.robot, origin, f"bench.scenes[{i}].robot")
+        check_robot_name(entry.robot, source=origin, field=f"bench.scenes[{i}].robot")
     return config
 
 
-def check_robot(robot: str | None, source: str | os.PathLike | None, field: str) -> None:
-    """ConfigError (naming ``source`` and ``field``) unless ``robot`` is None, a registered robot or
-    an existing robot spec file."""
-    from graspplan.robot.registry import spec_path_of
-
-    if robot is None:
-        return
-    try:
-        check_input_file(spec_path_of(robot), what="robot spec file")
-    except InputError as exc:
-        raise ConfigError(exc.message if exc.source is None else f"{exc.message}: {exc.source}", source=source,
-                          field=field) from None
-
 
 __all__ = ["PLANNERS", "BenchConfig", "ExperimentConfig", "OutputsConfig", "PlannerConfig", "TimingConfig",
-           "available_scenes", "check_robot", "deep_merge", "load_config", "scene_path", "section_model"]
+           "available_scenes", "deep_merge", "load_config", "scene_path", "section_model"]

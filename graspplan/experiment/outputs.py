@@ -2,39 +2,55 @@
 
 plan.json is the PlanResult's ``to_dict`` (so ``PlanResult.from_dict`` reads it directly) plus the
 keys that say where it belongs: ``format``, ``scene`` (absolute path of the scene file), ``robot``
-(the registered robot), ``config`` (the experiment config, or null) and ``physics`` (the
-:class:`~graspplan.sim.PhysicsVerdict` when validated, else null). Every file is written under a
-temporary name and renamed, so a failed run never leaves a file that looks complete.
+(the registered robot), ``config`` (the experiment config, or null), ``scene_sha256`` and
+``robot_sha256`` (content hashes of the scene and the robot it was planned with, see
+:mod:`graspplan.scene.digest`) and ``physics`` (the :class:`~graspplan.sim.PhysicsVerdict` when
+validated, else null). The files are written by ``graspplan run`` into one output directory
+(:func:`graspplan.atomic.output_dir`), so they land together or not at all.
+
+A plan file is checked in full when it is read, before anything is done with it: its structure
+and types against :class:`PlanSchema` (every number finite and in range, a string is never a
+number), by :func:`read_plan`; then against the scene and robot it names, by
+:func:`load_plan_scene`: both content hashes must match (a plan of another or a changed scene or
+robot is refused), the joints must be the robot's and every joint value within its limits.
 """
 
 from __future__ import annotations
 
 import json
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Literal
 
 import numpy as np
+from pydantic import Field, create_model
 
 from graspplan.atomic import write_text_atomic
 from graspplan.errors import InputError
-from graspplan.planning.result import PlanResult
+from graspplan.planning.result import SEGMENT_NAMES, PlanResult, PlanStats, PlanStatus
+from graspplan.robot.spec import MAX_JOINT
+from graspplan.schema import StrictModel, check_input_file, describe_os_error, key_path, parse_model
+from graspplan.timing.sampling import MAX_SAMPLES
 
-PLAN_FORMAT = "graspplan-plan/1"
+PLAN_FORMAT = "graspplan-plan/2"
 PLAN_FILE, TRAJECTORY_FILE, REPLAY_FILE = "plan.json", "trajectory.csv", "replay.html"
-_EXTRA_KEYS = ("format", "scene", "robot", "config", "physics")
+RUN_OUTPUTS = (PLAN_FILE, TRAJECTORY_FILE, REPLAY_FILE)
+_EXTRA_KEYS = ("format", "scene", "robot", "config", "scene_sha256", "robot_sha256", "physics")
+# Joint values may leave their limits by rounding only.
+JOINT_LIMIT_TOL = 1e-6
 
 
 @dataclass(frozen=True, eq=False)
 class PlanFile:
-    """A plan.json read back.
+    """A plan.json read back (or about to be written).
 
     Attributes:
         result: the PlanResult (with its trajectory when solved).
         scene: the scene file.
         robot: the registered robot name it was planned for.
         config: the experiment config file, or None.
+        scene_sha256, robot_sha256: content hashes of the scene and robot it was planned with.
         physics: the physics verdict, or None when not validated.
         path: the plan.json file.
     """
@@ -43,8 +59,19 @@ class PlanFile:
     scene: Path
     robot: str
     config: Path | None
+    scene_sha256: str
+    robot_sha256: str
     physics: Any
     path: Path | None = None
+
+    @classmethod
+    def of(cls, result: PlanResult, scene, config: str | os.PathLike | None = None, physics=None) -> PlanFile:
+        """The plan file of ``result``, planned in loaded ``scene`` (its file, robot and hashes)."""
+        from graspplan.scene.digest import robot_digest, scene_digest
+
+        return cls(result, Path(scene.path).resolve(), scene.robot.name,
+                   None if config is None else Path(config).resolve(), scene_digest(scene),
+                   robot_digest(scene.robot), physics)
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -52,6 +79,8 @@ class PlanFile:
             "scene": str(self.scene),
             "robot": self.robot,
             "config": None if self.config is None else str(self.config),
+            "scene_sha256": self.scene_sha256,
+            "robot_sha256": self.robot_sha256,
             "physics": None if self.physics is None else self.physics.to_dict(),
             **self.result.to_dict(),
         }
@@ -67,34 +96,176 @@ def write_plan(plan: PlanFile, path: str | os.PathLike) -> Path:
     return Path(path)
 
 
+# -- the plan file's schema -------------------------------------------------------------------------
+
+# Bounds of a plan's numbers: joint values within MAX_JOINT (the robot's limits are checked later),
+# velocities and accelerations within the largest limits a config may set, times within a day.
+# Sizes: a plan never has more than 64 joints, and a trajectory no more than graspplan.timing's
+# MAX_SAMPLES samples per segment.
+MAX_JOINTS = 64
+MAX_ROWS = len(SEGMENT_NAMES) * MAX_SAMPLES
+JointRow = Annotated[list[Annotated[float, Field(ge=-MAX_JOINT, le=MAX_JOINT)]], Field(min_length=1,
+                                                                                       max_length=MAX_JOINTS)]
+Rows = Annotated[list[JointRow], Field(min_length=1, max_length=MAX_ROWS)]
+Digest = Annotated[str, Field(pattern=r"^[0-9a-f]{64}$")]
+
+
+def _bounded_rows(limit: float) -> Any:
+    row = Annotated[list[Annotated[float, Field(ge=-limit, le=limit)]], Field(min_length=1, max_length=MAX_JOINTS)]
+    return Annotated[list[row], Field(min_length=1, max_length=MAX_ROWS)]
+
+
+class _Segment(StrictModel):
+    name: Literal[SEGMENT_NAMES]  # type: ignore[valid-type]
+    waypoints: Rows
+    attached: bool
+
+
+class _Grasp(StrictModel):
+    q_grasp: JointRow
+    q_closed: JointRow
+    T_world_tcp: Annotated[list[Annotated[list[Annotated[float, Field(ge=-1e3, le=1e3)]],
+                                          Field(min_length=4, max_length=4)]], Field(min_length=4, max_length=4)]
+    n_contacts: Annotated[int, Field(ge=0, le=1000)]
+    force_closure: bool
+    epsilon: Annotated[float, Field(ge=0.0, le=1e3)]
+    score: Annotated[float, Field(ge=-1e6, le=1e6)]
+    scores: dict[str, Annotated[float, Field(ge=-1e6, le=1e6)]]
+
+
+# PlanStats: its fields, each a count or a time >= 0, of the type its default has.
+_Stats = create_model("_Stats", __base__=StrictModel, **{
+    f.name: (Annotated[type(f.default), Field(ge=0)], ...) for f in fields(PlanStats)})
+
+
+class _TimedSegment(StrictModel):
+    label: str
+    start: Annotated[int, Field(ge=0)]
+    end: Annotated[int, Field(ge=0)]
+
+
+class _Trajectory(StrictModel):
+    t: Annotated[list[Annotated[float, Field(ge=0.0, le=86_400.0)]], Field(min_length=1, max_length=MAX_ROWS)]
+    q: Rows
+    qd: _bounded_rows(100.0)
+    qdd: _bounded_rows(1e4)
+    segments: Annotated[list[_TimedSegment], Field(min_length=1, max_length=16)]
+    max_deviation: Annotated[float, Field(ge=0.0, le=10.0)]
+
+
+class PlanSchema(StrictModel):
+    """The structure of plan.json (PlanFile.to_dict), every number finite and in a range."""
+
+    format: Literal[PLAN_FORMAT]  # type: ignore[valid-type]
+    scene: str = Field(min_length=1)
+    robot: str = Field(min_length=1)
+    config: str | None
+    scene_sha256: Digest
+    robot_sha256: Digest
+    physics: dict[str, Any] | None
+    status: Literal[tuple(s.value for s in PlanStatus)]  # type: ignore[valid-type]
+    planner: str
+    joint_names: Annotated[list[str], Field(min_length=1, max_length=MAX_JOINTS)]
+    segments: Annotated[list[_Segment], Field(max_length=len(SEGMENT_NAMES))]
+    grasp: _Grasp | None
+    stats: _Stats  # type: ignore[valid-type]
+    seed: Annotated[int, Field(ge=0)] | None
+    message: str
+    trajectory: _Trajectory | None
+
+
+def _non_finite(value: Any, path: tuple = ()) -> tuple | None:
+    """The key path of the first non-finite number in JSON data, or None."""
+    if isinstance(value, float) and not np.isfinite(value):
+        return path
+    items = value.items() if isinstance(value, dict) else enumerate(value) if isinstance(value, list) else ()
+    for key, item in items:
+        found = _non_finite(item, (*path, key))
+        if found is not None:
+            return found
+    return None
+
+
 def read_plan(path: str | os.PathLike) -> PlanFile:
-    """Read a plan.json; InputError naming the file for a missing file or malformed content."""
+    """Read a plan.json and check its structure, types and numbers (not yet against its scene:
+    :func:`load_plan_scene`); InputError naming the file and the key otherwise."""
     from graspplan.sim import PhysicsVerdict
 
-    path = Path(path)
-    if not path.is_file():
-        raise InputError("file not found" if not path.exists() else "not a file", source=path)
+    path = check_input_file(path)
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise InputError(f"invalid JSON: {exc}", source=path) from None
-    if not isinstance(data, dict) or data.get("format") != PLAN_FORMAT:
+    except OSError as exc:
+        raise InputError(f"cannot read the file: {describe_os_error(exc)}", source=path) from None
+    if not isinstance(data, dict) or not str(data.get("format", "")).startswith("graspplan-plan/"):
         raise InputError(f"not a graspplan plan file (expected \"format\": \"{PLAN_FORMAT}\")", source=path)
+    if data["format"] != PLAN_FORMAT:
+        raise InputError(f"plan format {data['format']!r} is not {PLAN_FORMAT!r}: written by another version of "
+                         "graspplan; plan again", source=path, field="format")
+    schema = parse_model(PlanSchema, data, source=path)
+    if schema.physics is not None and (bad := _non_finite(schema.physics, ("physics",))) is not None:
+        raise InputError("Input should be a finite number", source=path, field=key_path(bad))
     try:
         result = PlanResult.from_dict({k: v for k, v in data.items() if k not in _EXTRA_KEYS})
-        physics = None if data["physics"] is None else PhysicsVerdict.from_dict(data["physics"], source=path)
-        return PlanFile(result=result, scene=Path(data["scene"]), robot=str(data["robot"]),
-                        config=None if data["config"] is None else Path(data["config"]), physics=physics, path=path)
+        physics = None if schema.physics is None else PhysicsVerdict.from_dict(schema.physics, source=path)
     except InputError as exc:
         raise InputError(exc.message, source=path, field=exc.field) from None
     except (KeyError, TypeError, ValueError) as exc:
-        raise InputError(f"malformed plan: {type(exc).__name__}: {exc}", source=path) from None
+        raise InputError(f"malformed plan: {exc}", source=path) from None
+    return PlanFile(result=result, scene=Path(schema.scene), robot=schema.robot,
+                    config=None if schema.config is None else Path(schema.config), scene_sha256=schema.scene_sha256,
+                    robot_sha256=schema.robot_sha256, physics=physics, path=path)
 
 
-def remove_outputs(out_dir: str | os.PathLike) -> None:
-    """Delete the run files of an earlier run in ``out_dir`` so none can be mistaken for this run's."""
-    for name in (PLAN_FILE, TRAJECTORY_FILE, REPLAY_FILE):
-        Path(out_dir, name).unlink(missing_ok=True)
+def _joint_values(result: PlanResult) -> list[tuple[str, np.ndarray]]:
+    """(key path, joint rows (m, n)) of every joint vector a plan holds."""
+    rows = [(f"segments[{i}].waypoints", s.waypoints) for i, s in enumerate(result.segments)]
+    if result.grasp is not None:
+        rows += [("grasp.q_grasp", result.grasp.q_grasp[None, :]), ("grasp.q_closed", result.grasp.q_closed[None, :])]
+    if result.trajectory is not None:
+        rows.append(("trajectory.q", result.trajectory.q))
+    return rows
+
+
+def _check_joint_limits(plan: PlanFile, robot) -> None:
+    lower, upper = np.asarray(robot.lower, dtype=float), np.asarray(robot.upper, dtype=float)
+    for where, values in _joint_values(plan.result):
+        outside = (values < lower - JOINT_LIMIT_TOL) | (values > upper + JOINT_LIMIT_TOL)
+        if outside.any():
+            row, column = (int(i) for i in np.argwhere(outside)[0])
+            index = f"[{row}][{column}]" if values.shape[0] > 1 or not where.startswith("grasp") else f"[{column}]"
+            raise InputError(f"{float(values[row, column])!r} is outside the limits [{lower[column]:.6g}, {upper[column]:.6g}] "
+                             f"of joint {robot.joint_names[column]}", source=plan.path, field=where + index)
+
+
+def load_plan_scene(plan: PlanFile):
+    """The scene a plan file was planned in (its scene file, its robot), after checking that the
+    plan belongs to it: the same content hashes, the robot's joints, every joint value within
+    its limits. InputError naming the plan file and the key otherwise."""
+    from graspplan.errors import GraspPlanError
+    from graspplan.scene import load_scene
+    from graspplan.scene.digest import robot_digest, scene_digest
+
+    try:
+        check_input_file(plan.scene, what="scene file")
+    except InputError as exc:
+        raise InputError(f"the plan's scene file {plan.scene}: {exc.message}", source=plan.path, field="scene") from None
+    try:
+        scene = load_scene(plan.scene, robot=plan.robot)
+    except GraspPlanError as exc:
+        raise InputError(f"the plan's scene cannot be loaded: {exc}", source=plan.path, field="scene") from None
+    if robot_digest(scene.robot) != plan.robot_sha256:
+        raise InputError(f"robot '{plan.robot}' is not the one this plan was made with (its spec or URDF changed, "
+                         "or the plan was edited); plan again", source=plan.path, field="robot_sha256")
+    if scene_digest(scene) != plan.scene_sha256:
+        raise InputError(f"the scene in {plan.scene} is not the one this plan was made in (the file changed, or "
+                         "the plan was edited); plan again", source=plan.path, field="scene_sha256")
+    if tuple(scene.robot.joint_names) != plan.result.joint_names:
+        raise InputError(f"the plan's joints do not match robot '{plan.robot}'", source=plan.path,
+                         field="joint_names")
+    _check_joint_limits(plan, scene.robot)
+    return scene
 
 
 def grasp_contacts(scene, result: PlanResult):
@@ -134,16 +305,3 @@ def validate_plan(scene, result: PlanResult):
         raise InputError(f"plan status {result.status.value}: there is no timed trajectory to validate",
                          field="trajectory")
     return validate_grasp(scene, result.trajectory)
-
-
-def load_plan_scene(plan: PlanFile):
-    """The scene a plan file was planned in (its scene file, its robot)."""
-    from graspplan.scene import load_scene
-
-    if not plan.scene.is_file():
-        raise InputError(f"the plan's scene file {plan.scene} does not exist", source=plan.path, field="scene")
-    scene = load_scene(plan.scene, robot=plan.robot)
-    if tuple(scene.robot.joint_names) != plan.result.joint_names:
-        raise InputError(f"the plan's joints do not match robot '{plan.robot}'", source=plan.path,
-                         field="joint_names")
-    return scene

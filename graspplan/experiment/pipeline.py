@@ -212,7 +212,12 @@ def _timed(prepared: PreparedExperiment, result: PlanResult) -> PlanResult:
     validity = segment_validity(prepared, result)
     limits = prepared.limits
     for _ in range(2):
-        trajectory = time_plan(result, validity, limits)
+        try:
+            trajectory = time_plan(result, validity, limits)
+        except InputError as exc:  # limits that make the motion too long to sample (see graspplan.timing)
+            if exc.source != "timing":
+                raise
+            raise ConfigError(exc.message, source=prepared.config.source, field="timing") from None
         hit = first_collision(trajectory, validity)
         if hit is None:
             return dataclasses.replace(result, trajectory=trajectory)

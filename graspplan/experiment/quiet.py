@@ -4,6 +4,8 @@ pybullet prints its build date to the process's stderr (file descriptor 2, bypas
 ``sys.stderr``) when first imported, and its loaders can print to stdout (descriptor 1); the CLI's
 stdout is for its summary and its stderr for one error line. OMPL logs through its own handler to
 stderr: the CLI turns it off (graspplan reports the planners' outcomes itself, as statuses).
+:func:`graspplan.cli.main` calls :func:`quiet_cli` before every command; commands wrap library
+code that may print to stdout in :func:`fd_silenced`.
 """
 
 from __future__ import annotations

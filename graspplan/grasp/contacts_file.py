@@ -13,39 +13,79 @@ contacts:                        # 2D or 3D follows from the length of position
 Every problem comes back as a :class:`~graspplan.errors.ConfigError` or
 :class:`~graspplan.errors.ContactError` naming the file and the key, e.g.
 ``grasp.yaml: contacts[2].normal: must be a non-zero finite 3-vector``.
+
+Ranges: coordinates within +-100 m, friction in [0, 10], torsional friction in [0, 0.1] m,
+torque_scale in [1e-4, 100] m, forces and torques within +-1e6 (N, N m), at most MAX_CONTACTS
+contacts and cone_edges in [3, 16] (:data:`graspplan.ranges.MAX_CONE_EDGES`); the exact L-inf
+epsilon (``epsilon_linf``) takes at most MAX_LINF_CONTACTS contacts.
 """
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Iterable
 from dataclasses import dataclass
 
+from typing import Annotated
+
+from pydantic import AfterValidator, ConfigDict, Field
+
 from graspplan.errors import ConfigError, ContactError, InputError
 from graspplan.grasp.analysis import GraspAnalysis, analyze
 from graspplan.grasp.contact import Contact
+from graspplan.ranges import MAX_CONE_EDGES, MAX_COORDINATE_M, MAX_FRICTION, MAX_TORSIONAL_FRICTION_M
 from graspplan.schema import StrictModel, load_yaml_model
 
+# Force [N] and torque [N m] components of loads: a hand holds newtons, not meganewtons.
+MAX_LOAD = 1e6
+# The wrench-space hull is over contacts x cone_edges points: 64 soft fingers at 16 edges take
+# about 20 s on a loaded 2-core machine.
+MAX_CONTACTS = 64
+# epsilon_linf enumerates choices of faces of up to six contacts' polytopes: 4 soft fingers at 8
+# cone edges already take two minutes, 6 point contacts two and a half.
+MAX_LINF_CONTACTS = 4
 
-class ContactEntry(StrictModel):
+
+def _at_most(limit: float):
+    """A check that a finite number's magnitude is at most ``limit``. Non-finite values, lengths and
+    signs are left to :class:`Contact` and :func:`analyze`, whose messages say what a grasp needs."""
+    def check(value: float) -> float:
+        if math.isfinite(value) and abs(value) > limit:
+            raise ValueError(f"expected a magnitude of at most {limit:g}, got {value!r}")
+        return value
+
+    return AfterValidator(check)
+
+
+Coordinate = Annotated[float, _at_most(MAX_COORDINATE_M)]
+Load = Annotated[float, _at_most(MAX_LOAD)]
+
+
+class _ContactsModel(StrictModel):
+    # finiteness is checked by Contact and analyze (see _at_most)
+    model_config = ConfigDict(allow_inf_nan=True)  # merged into StrictModel's config
+
+
+class ContactEntry(_ContactsModel):
     """One contact as written in the file (checked further by :class:`Contact`)."""
 
-    position: list[float]
-    normal: list[float]
+    position: list[Coordinate]
+    normal: list[Coordinate]
     model: str
-    friction: float = 0.0
-    torsional_friction: float = 0.0
+    friction: Annotated[float, _at_most(MAX_FRICTION)] = 0.0
+    torsional_friction: Annotated[float, _at_most(MAX_TORSIONAL_FRICTION_M)] = 0.0
 
 
-class ContactsFile(StrictModel):
+class ContactsFile(_ContactsModel):
     """Schema of a contacts file."""
 
-    center_of_mass: list[float] | None = None
-    torque_scale: float | None = None
-    cone_edges: int = 8
-    external_wrench: list[float] | None = None
-    min_normal_force: float = 0.0
-    contacts: list[ContactEntry]
+    center_of_mass: list[Coordinate] | None = None
+    torque_scale: Annotated[float, _at_most(MAX_COORDINATE_M)] | None = None
+    cone_edges: Annotated[int, Field(le=MAX_CONE_EDGES)] = 8
+    external_wrench: list[Load] | None = None
+    min_normal_force: Annotated[float, _at_most(MAX_LOAD)] = 0.0
+    contacts: Annotated[list[ContactEntry], Field(max_length=MAX_CONTACTS)]
 
 
 @dataclass(frozen=True, eq=False)
@@ -62,6 +102,11 @@ class GraspProblem:
 
     def analyze(self, metrics: Iterable[str] | None = None) -> GraspAnalysis:
         """Analyse the grasp; input errors name this file."""
+        metrics = None if metrics is None else tuple(metrics)
+        if metrics is not None and "epsilon_linf" in metrics and len(self.contacts) > MAX_LINF_CONTACTS:
+            raise ConfigError(f"epsilon_linf takes at most {MAX_LINF_CONTACTS} contacts (its exact computation grows "
+                              f"combinatorially), this grasp has {len(self.contacts)}", source=self.source,
+                              field="contacts")
         try:
             return analyze(
                 self.contacts,

@@ -22,6 +22,7 @@ import trimesh
 
 from graspplan.errors import InputError
 from graspplan.grasps.grasp_set import FORMAT_VERSION, GraspSet
+from graspplan.scene.digest import mesh_digest
 
 log = logging.getLogger(__name__)
 
@@ -50,14 +51,6 @@ def resolve_cache_dir(cache_dir: str | os.PathLike | None = None) -> Path:
         return Path(cache_dir).expanduser()
     from_env = os.environ.get(CACHE_ENV)
     return Path(from_env).expanduser() if from_env else DEFAULT_CACHE_DIR.expanduser()
-
-
-def mesh_digest(mesh: trimesh.Trimesh) -> str:
-    """SHA-256 of a mesh's vertices (float64) and faces (int64), in the object frame [m]."""
-    h = hashlib.sha256()
-    h.update(np.ascontiguousarray(mesh.vertices, dtype="<f8").tobytes())
-    h.update(np.ascontiguousarray(mesh.faces, dtype="<i8").tobytes())
-    return h.hexdigest()
 
 
 def hand_fingerprint(robot) -> dict:

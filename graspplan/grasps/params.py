@@ -10,7 +10,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
-from graspplan.ranges import MAX_FRICTION, MAX_TORSIONAL_FRICTION_M
+from graspplan.ranges import MAX_CONE_EDGES, MAX_FRICTION, MAX_TORSIONAL_FRICTION_M
 from graspplan.schema import StrictModel
 
 MAX_SEED = 2**32 - 1
@@ -20,9 +20,6 @@ MAX_HYPOTHESES = 1_000_000
 MAX_RAYS = 100_000
 # The bounding-box grid has (size / step)^2 rays per side: 2 mm on a 30 cm object is 135,000 rays.
 MIN_BOX_STEP_M = 2e-3
-# The friction cone is a pyramid of cone_edges sides per contact; the wrench-space hull is over
-# contacts x cone_edges points in 6-D, and qhull's time grows steeply with them.
-MAX_CONE_EDGES = 64
 
 
 class SynthesisParams(StrictModel):

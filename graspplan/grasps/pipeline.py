@@ -21,6 +21,8 @@ from graspplan.grasps.ranking import Ranking, rank_grasps
 from graspplan.grasps.synthesis import ObjectModel, ProgressCallback, get_grasp_set
 from graspplan.schema import parse_model, read_yaml
 
+JSON_FILE, CSV_FILE = "grasps.json", "grasps.csv"
+OUTPUTS = (JSON_FILE, CSV_FILE)
 CSV_COLUMNS = (
     "rank", "index", "status", "combined", "quality", "clearance", "reachability", "force_closure",
     "epsilon_l1", "preshape", "n_contacts", "hand_clearance_m", "manipulability",
@@ -54,8 +56,11 @@ def load_job(path: str | os.PathLike, *, robot: str | None = None, workers: int 
     path = Path(path)
     data = read_yaml(path)
     if isinstance(data, dict) and "scene" in data and isinstance(data["scene"], str):
+        from graspplan.robot.registry import check_robot_name
+
         config = parse_model(GraspsConfig, data, source=path)
         scene_path = (path.parent / config.scene).resolve()
+        check_robot_name(config.robot, source=path, field="robot")
         job = GraspsJob(scene_path, config.robot, config.synthesis, config.ranking, config.workers)
     else:
         job = GraspsJob(path, None, SynthesisParams(), RankingParams(), 2)
@@ -133,7 +138,7 @@ def csv_text(outcome: GraspsOutcome) -> str:
 def write_outputs(outcome: GraspsOutcome, out_dir: str | os.PathLike) -> tuple[Path, Path]:
     """Write ``grasps.json`` and ``grasps.csv`` into ``out_dir`` (atomically); return their paths."""
     out_dir = Path(out_dir)
-    json_path, csv_path = out_dir / "grasps.json", out_dir / "grasps.csv"
+    json_path, csv_path = out_dir / JSON_FILE, out_dir / CSV_FILE
     write_text_atomic(json_path, json.dumps(outcome_dict(outcome), indent=1) + "\n")
     write_text_atomic(csv_path, csv_text(outcome))
     return json_path, csv_path

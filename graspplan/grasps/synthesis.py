@@ -19,7 +19,9 @@ For each hypothesis (see :mod:`graspplan.grasps.hypotheses`), in the object fram
 
 Everything is geometric (python-fcl), no physics. Hypotheses are generated once in the calling
 process from the seed; workers only evaluate them, in chunks whose results are reassembled in
-hypothesis order, so the set is the same for any number of workers.
+hypothesis order, so the set is the same for any number of workers. The workers keep out of the
+command's signal handling and are stopped when it is interrupted
+(:func:`graspplan.signals.worker_pool`).
 """
 
 from __future__ import annotations
@@ -28,7 +30,6 @@ import logging
 import os
 from collections import Counter
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -41,6 +42,7 @@ from graspplan.grasps.hand_object import HandObjectChecker
 from graspplan.grasps.hypotheses import Hypotheses, expand, frames_from_approach, sample_rays
 from graspplan.grasps.pads import PadPatches
 from graspplan.grasps.params import SynthesisParams
+from graspplan.signals import worker_pool
 from graspplan.tolerances import TOL
 
 log = logging.getLogger(__name__)
@@ -375,12 +377,9 @@ def evaluate_hypotheses(
             if progress:
                 progress(done, len(hyps))
         return outcomes
-    with ProcessPoolExecutor(
-        max_workers=min(workers, MAX_WORKERS), initializer=_init_worker, initargs=(robot.name, obj, params)
-    ) as pool:
-        futures = [pool.submit(_evaluate_in_worker, chunk) for chunk in chunks]
-        for chunk, future in zip(chunks, futures):  # in submission order: deterministic assembly
-            outcomes.extend(future.result())
+    with worker_pool(min(workers, MAX_WORKERS), _init_worker, (robot.name, obj, params)) as pool:
+        for chunk, result in zip(chunks, pool.imap(_evaluate_in_worker, chunks)):  # in order: deterministic
+            outcomes.extend(result)
             done += len(chunk)
             if progress:
                 progress(done, len(hyps))

@@ -1,6 +1,13 @@
 """The robot spec file (envs/robots/<name>.yaml): where the URDF comes from, which joints form the
 arm and the hand, tool frames, limits URDFs lack (acceleration), hand actuators, couplings, fingers
-and pre-shapes."""
+and pre-shapes.
+
+Every number is finite and within a range: offsets within +-MAX_COORDINATE_M [m], angles within
+one turn either way [rad], joint values (actuator limits, home and pre-shapes) within +-MAX_JOINT
+[rad or m], coupling ratios and closing directions within +-MAX_RATIO, acceleration limits in
+[1e-3, 1e4] rad/s^2 (slower ones stretch a motion of a second into hours of trajectory samples).
+The model (:class:`graspplan.robot.RobotModel`) checks what needs the URDF (joint names, limits).
+"""
 
 from __future__ import annotations
 
@@ -8,10 +15,25 @@ import importlib
 import importlib.metadata
 from pathlib import Path
 
+from typing import Annotated
+
 from pydantic import Field
 
 from graspplan.errors import RobotError
+from graspplan.ranges import MAX_ANGLE_RAD, MAX_COORDINATE_M
 from graspplan.schema import StrictModel
+
+# Joint values [rad or m]: a revolute joint turns a few times at most (continuous ones are given one
+# turn either way by the model), a prismatic one moves metres.
+MAX_JOINT = 4 * 3.141592653589793
+# A coupling ratio (distal joint per actuated coordinate) or a closing direction component.
+MAX_RATIO = 100.0
+Offset = Annotated[list[Annotated[float, Field(ge=-MAX_COORDINATE_M, le=MAX_COORDINATE_M)]],
+                   Field(min_length=3, max_length=3)]
+Angles = Annotated[list[Annotated[float, Field(ge=-MAX_ANGLE_RAD, le=MAX_ANGLE_RAD)]], Field(min_length=3, max_length=3)]
+JointValue = Annotated[float, Field(ge=-MAX_JOINT, le=MAX_JOINT)]
+Ratio = Annotated[float, Field(ge=-MAX_RATIO, le=MAX_RATIO)]
+AccelerationLimit = Annotated[float, Field(ge=1e-3, le=1e4)]
 
 
 class UrdfSource(StrictModel):
@@ -55,8 +77,8 @@ class Frame(StrictModel):
     """A frame rigidly attached to ``link``, offset by ``xyz`` (m) and URDF-style ``rpy`` (rad)."""
 
     link: str
-    xyz: list[float] = Field(default_factory=lambda: [0.0, 0.0, 0.0], min_length=3, max_length=3)
-    rpy: list[float] = Field(default_factory=lambda: [0.0, 0.0, 0.0], min_length=3, max_length=3)
+    xyz: Offset = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    rpy: Angles = Field(default_factory=lambda: [0.0, 0.0, 0.0])
 
 
 class Mount(StrictModel):
@@ -64,8 +86,8 @@ class Mount(StrictModel):
 
     hand_urdf: UrdfSource
     parent_link: str
-    xyz: list[float] = Field(default_factory=lambda: [0.0, 0.0, 0.0], min_length=3, max_length=3)
-    rpy: list[float] = Field(default_factory=lambda: [0.0, 0.0, 0.0], min_length=3, max_length=3)
+    xyz: Offset = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    rpy: Angles = Field(default_factory=lambda: [0.0, 0.0, 0.0])
     remove_links: list[str] = Field(default_factory=list)
 
 
@@ -73,9 +95,9 @@ class Actuator(StrictModel):
     """One hand coordinate u_i: each listed joint moves by ratio * u_i (coupling)."""
 
     name: str
-    lower: float
-    upper: float
-    joints: dict[str, float] = Field(min_length=1)
+    lower: JointValue
+    upper: JointValue
+    joints: dict[str, Ratio] = Field(min_length=1)
 
 
 class FingerSpec(StrictModel):
@@ -83,7 +105,7 @@ class FingerSpec(StrictModel):
 
     name: str
     links: list[str] = Field(min_length=1)
-    closing: dict[str, float] = Field(min_length=1)
+    closing: dict[str, Ratio] = Field(min_length=1)
 
 
 class HandSpec(StrictModel):
@@ -91,7 +113,7 @@ class HandSpec(StrictModel):
     palm_link: str
     actuators: list[Actuator] = Field(min_length=1)
     fingers: list[FingerSpec] = Field(min_length=1)
-    preshapes: dict[str, list[float]]
+    preshapes: dict[str, list[JointValue]]
 
 
 class RobotSpec(StrictModel):
@@ -99,8 +121,8 @@ class RobotSpec(StrictModel):
     urdf: UrdfSource
     mount: Mount | None = None
     arm_joints: list[str] = Field(min_length=1)
-    acceleration_limits: dict[str, float]
-    arm_home: list[float]
+    acceleration_limits: dict[str, AccelerationLimit]
+    arm_home: list[JointValue]
     home_preshape: str = "open"
     tool_frames: dict[str, Frame]
     hand: HandSpec

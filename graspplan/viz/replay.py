@@ -26,6 +26,7 @@ import numpy as np
 import trimesh
 from scipy.spatial.transform import Rotation, Slerp
 
+from graspplan import signals
 from graspplan.atomic import write_text_atomic
 from graspplan.errors import InputError, ReplayError
 from graspplan.tolerances import TOL
@@ -426,21 +427,29 @@ def _meshcat_visualizer() -> Iterator:
 
     # meshcat prints the viewer URL (and server errors) to stdout; the library must not.
     captured = io.StringIO()
-    try:
-        with contextlib.redirect_stdout(captured):
-            vis = meshcat.Visualizer()
-    except Exception as exc:  # the server failed to start (RuntimeError, or a zmq error)
-        raise ReplayError(f"could not start the meshcat server: {exc} {captured.getvalue().strip()}") from exc
-    window = vis.window
-    socket = window.zmq_socket
-    socket.setsockopt(zmq.RCVTIMEO, int(SERVER_TIMEOUT_S * 1000))
-    socket.setsockopt(zmq.SNDTIMEO, int(SERVER_TIMEOUT_S * 1000))
-    try:
-        yield vis
-    except zmq.ZMQError as exc:
-        raise ReplayError(f"the meshcat server did not answer: {exc}") from exc
-    finally:
-        socket.close(linger=0)
-        window.server_proc.kill()
-        window.server_proc.communicate()  # reap it and close its pipes
+    with contextlib.ExitStack() as stop:
+        # SIGINT and SIGTERM wait until the server is started and its shutdown registered: a server
+        # started but not yet known here would outlive the process (it runs in a session of its own)
+        with signals.deferred():
+            try:
+                with contextlib.redirect_stdout(captured):
+                    vis = meshcat.Visualizer()
+            except Exception as exc:  # the server failed to start (RuntimeError, or a zmq error)
+                raise ReplayError(f"could not start the meshcat server: {exc} {captured.getvalue().strip()}") from exc
+            window = vis.window
+            stop.callback(_stop_server, window)
+        socket = window.zmq_socket
+        socket.setsockopt(zmq.RCVTIMEO, int(SERVER_TIMEOUT_S * 1000))
+        socket.setsockopt(zmq.SNDTIMEO, int(SERVER_TIMEOUT_S * 1000))
+        try:
+            yield vis
+        except zmq.ZMQError as exc:
+            raise ReplayError(f"the meshcat server did not answer: {exc}") from exc
+
+
+def _stop_server(window) -> None:
+    """Close the connection to a meshcat server and kill and reap its process."""
+    window.zmq_socket.close(linger=0)
+    window.server_proc.kill()
+    window.server_proc.communicate()  # reap it and close its pipes
 
