@@ -117,7 +117,7 @@ def _describe(error: dict[str, Any]) -> str:
         return "unknown key"
     if kind == "missing":
         return "required key is missing"
-    message = error["msg"]
+    message = error["msg"].removeprefix("Value error, ")  # a check's own words say what was expected
     if "input" in error and kind not in ("model_type", "dict_type"):
         shown = repr(error["input"])
         if len(shown) > 60:

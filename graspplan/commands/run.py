@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import logging
 from pathlib import Path
+
+log = logging.getLogger(__name__)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -62,7 +65,10 @@ def run(args: argparse.Namespace) -> int:
             scene = prepared.scene
             result.trajectory.to_csv(tmp / TRAJECTORY_FILE)
             if replay:
+                log.info("writing the replay")
                 write_replay(scene, result, tmp / REPLAY_FILE)
+            if validate:
+                log.info("validating the grasp in physics")
             physics = validate_plan(scene, result) if validate else None
             write_plan(PlanFile.of(result, scene, config.source, physics), tmp / PLAN_FILE)
     out = Path(args.out)

@@ -191,6 +191,7 @@ def run_bench(config: ExperimentConfig, *, workers: int | None = None, progress:
     process when workers is 1. Results do not depend on the worker count."""
     cases = bench_cases(config)
     workers = config.bench.workers if workers is None else workers
+    log.info("bench: %d runs on %s", len(cases), f"{workers} worker processes" if workers > 1 else "this process")
     t0 = time.perf_counter()
     runs: list[BenchRun | None] = [None] * len(cases)
     done = 0

@@ -118,6 +118,7 @@ def prepare(config: ExperimentConfig, scene=None, *, robot: str | None = None, s
     source = config.source
     if scene is None:
         path = scene_path(scene_file or config.scene, source)
+        log.info("loading scene %s", path)
         scene = load_scene(path, robot=robot if robot is not None else config.robot)
     try:
         problem = problem_from_scene(
@@ -190,6 +191,7 @@ def run_planner(prepared: PreparedExperiment, planner: str | None = None, *, see
     time_limit = config.time_limit if time_limit is None else time_limit
     _check_query(planner, seed, time_limit)
     seed = int(seed)
+    log.info("planning with %s, seed %d, time limit %g s", planner, seed, time_limit)
     if planner == "grasp_rrt":
         result = plan_grasp_rrt(prepared.problem, time_limit=time_limit, seed=seed, params=config.grasp_rrt_params())
     else:
@@ -209,6 +211,7 @@ def run_planner(prepared: PreparedExperiment, planner: str | None = None, *, see
 
 
 def _timed(prepared: PreparedExperiment, result: PlanResult) -> PlanResult:
+    log.info("solved in %.3f s; timing the plan", result.stats.planning_time_s)
     validity = segment_validity(prepared, result)
     limits = prepared.limits
     for _ in range(2):

@@ -55,13 +55,15 @@ def test_a_scene_file_alone_uses_default_parameters(tmp_path):
 
 
 def test_bad_input_is_one_line_on_stderr(tmp_path, capsys):
-    assert main(["grasps", str(tmp_path / "missing.yaml"), "--out", str(tmp_path)]) == 2
+    out = tmp_path / "out"  # not tmp_path itself: an --out holding the input file is refused
+    assert main(["grasps", str(tmp_path / "missing.yaml"), "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "missing.yaml" in err[0] and "file not found" in err[0]
     bad = tmp_path / "bad.yaml"
     bad.write_text(f"scene: {SCENE}\nsynthesis: {{n_rolls: 0}}\n")
-    assert main(["grasps", str(bad), "--out", str(tmp_path)]) == 2
+    assert main(["grasps", str(bad), "--out", str(out)]) == 2
     assert "synthesis.n_rolls" in capsys.readouterr().err
+    assert not out.exists()
 
 
 def test_a_scene_without_a_target_is_an_error(tmp_path, capsys):

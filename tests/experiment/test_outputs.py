@@ -10,9 +10,9 @@ from graspplan.experiment.outputs import (
     PLAN_FORMAT,
     PlanFile,
     grasp_contacts,
+    load_plan_scene,
     plan_json,
     read_plan,
-    remove_outputs,
     write_plan,
 )
 from graspplan.planning.result import PlanResult
@@ -20,9 +20,10 @@ from graspplan.planning.result import PlanResult
 
 def test_plan_json_reads_back_exactly(tmp_path, box_prepared, box_result):
     scene = box_prepared.scene
-    plan = PlanFile(box_result, scene.path, scene.robot.name, None, None)
+    plan = PlanFile.of(box_result, scene)
     path = write_plan(plan, tmp_path / "plan.json")
     back = read_plan(path)
+    assert load_plan_scene(back).name == scene.name  # the same scene: hashes, joints and limits agree
     assert plan_json(back) == plan_json(plan)
     for name in ("t", "q", "qd", "qdd"):
         np.testing.assert_array_equal(getattr(back.result.trajectory, name), getattr(box_result.trajectory, name))
@@ -35,25 +36,20 @@ def test_plan_json_reads_back_exactly(tmp_path, box_prepared, box_result):
 
 def test_malformed_plan_files_name_the_file(tmp_path, box_prepared, box_result):
     scene = box_prepared.scene
-    data = PlanFile(box_result, scene.path, scene.robot.name, None, None).to_dict()
+    data = PlanFile.of(box_result, scene).to_dict()
     data["trajectory"]["t"] = data["trajectory"]["t"][:-1]
     path = tmp_path / "plan.json"
     path.write_text(json.dumps(data))
     with pytest.raises(InputError) as info:
         read_plan(path)
     assert info.value.source == str(path) and "q" in info.value.field
-    data = PlanFile(box_result, scene.path, scene.robot.name, None, None).to_dict()
+    data = PlanFile.of(box_result, scene).to_dict()
     del data["robot"]
     path.write_text(json.dumps(data))
-    with pytest.raises(InputError, match="malformed plan"):
+    with pytest.raises(InputError) as info:
         read_plan(path)
-
-
-def test_remove_outputs_deletes_only_run_files(tmp_path):
-    for name in ("plan.json", "trajectory.csv", "replay.html", "notes.txt"):
-        (tmp_path / name).write_text("x")
-    remove_outputs(tmp_path)
-    assert [p.name for p in tmp_path.iterdir()] == ["notes.txt"]
+    assert info.value.source == str(path) and info.value.field == "robot"
+    assert info.value.message == "required key is missing"
 
 
 def test_replay_contacts_are_the_planned_grasp(box_prepared, box_result):
@@ -62,3 +58,81 @@ def test_replay_contacts_are_the_planned_grasp(box_prepared, box_result):
     mesh = box_prepared.scene.target.mesh_world
     distance = np.abs(mesh.nearest.signed_distance(np.array([c.position for c in contacts])))
     assert np.all(distance < 1e-3)  # on the object's surface
+
+
+def edited_plan(tmp_path, box_prepared, box_result, edit):
+    data = PlanFile.of(box_result, box_prepared.scene).to_dict()
+    edit(data)
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps(data))
+    return path
+
+
+def set_at(keys, value):
+    def edit(data):
+        node = data
+        for key in keys[:-1]:
+            node = node[key]
+        node[keys[-1]] = value
+    return edit
+
+
+@pytest.mark.parametrize("keys, value, field, message", [
+    (("segments", 0, "waypoints", 1, 2), float("nan"), "segments[0].waypoints[1][2]", "finite number"),
+    (("grasp", "q_grasp", 0), float("inf"), "grasp.q_grasp[0]", "finite number"),
+    (("grasp", "q_grasp", 1), "0.1", "grasp.q_grasp[1]", "valid number (got '0.1')"),
+    (("trajectory", "q", 5, 1), 1e308, "trajectory.q[5][1]", "less than or equal to"),
+    (("trajectory", "qd", 2, 0), True, "trajectory.qd[2][0]", "valid number"),
+    (("stats", "tree_size"), -1, "stats.tree_size", "greater than or equal to 0"),
+    (("scene_sha256",), "abc", "scene_sha256", "should match pattern"),
+    (("format",), "graspplan-plan/1", "format", "written by another version of graspplan"),
+])
+def test_hand_edited_plans_are_refused_when_read(tmp_path, box_prepared, box_result, keys, value, field, message):
+    path = edited_plan(tmp_path, box_prepared, box_result, set_at(keys, value))
+    with pytest.raises(InputError) as info:
+        read_plan(path)
+    assert info.value.source == str(path) and info.value.field == field and message in info.value.message
+
+
+def test_a_non_finite_physics_number_is_refused(tmp_path, box_prepared, box_result):
+    verdict = {"success": True, "reason": "held", "slip_m": float("nan")}
+    path = edited_plan(tmp_path, box_prepared, box_result, set_at(("physics",), verdict))
+    with pytest.raises(InputError) as info:
+        read_plan(path)
+    assert info.value.field == "physics.slip_m"
+
+
+def test_joint_values_outside_the_limits_are_refused_against_the_robot(tmp_path, box_prepared, box_result):
+    robot = box_prepared.scene.robot
+    path = edited_plan(tmp_path, box_prepared, box_result,
+                       set_at(("segments", 0, "waypoints", 1, 1), float(robot.upper[1]) + 0.1))
+    plan = read_plan(path)  # a finite number of the right type: the file itself is well formed
+    with pytest.raises(InputError) as info:
+        load_plan_scene(plan)
+    assert info.value.field == "segments[0].waypoints[1][1]" and robot.joint_names[1] in info.value.message
+
+
+def test_a_plan_of_another_or_a_changed_scene_is_refused(tmp_path, box_prepared, box_result):
+    scene = box_prepared.scene
+    moved = tmp_path / "moved.yaml"
+    moved.write_text(scene.path.read_text().replace("pose: {xyz: [0.55, 0.0, -0.02]}", "pose: {xyz: [0.56, 0.0, -0.02]}"))
+    assert moved.read_text() != scene.path.read_text()
+    for other in (moved, scene.path.parents[2] / "envs" / "scenes" / "tabletop_clutter.yaml"):
+        plan = read_plan(edited_plan(tmp_path, box_prepared, box_result, set_at(("scene",), str(other))))
+        with pytest.raises(InputError) as info:
+            load_plan_scene(plan)
+        assert info.value.field == "scene_sha256" and "is not the one this plan was made in" in info.value.message
+    plan = read_plan(edited_plan(tmp_path, box_prepared, box_result, set_at(("robot_sha256",), "0" * 64)))
+    with pytest.raises(InputError, match="is not the one this plan was made with") as info:
+        load_plan_scene(plan)
+    assert info.value.field == "robot_sha256"
+
+
+def test_a_reformatted_scene_file_keeps_its_hash(tmp_path, box_prepared, box_result):
+    from graspplan.scene import load_scene
+    from graspplan.scene.digest import scene_digest
+
+    scene = box_prepared.scene
+    copy = tmp_path / "copy.yaml"
+    copy.write_text("# the same scene, another comment\n" + scene.path.read_text().replace("0.50", "0.5"))
+    assert scene_digest(load_scene(copy, robot=scene.robot.name)) == scene_digest(scene)
