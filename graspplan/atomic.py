@@ -267,26 +267,35 @@ def output_dir(path: str | os.PathLike, *, own: Sequence[str], command: str,
         if not replace and any(target.iterdir()):
             raise InputError(f"holds the outputs of an earlier {command}; --force replaces them", source=target,
                              field=field)
-    with output_lock(target, field):
-        for stale in target.parent.glob(f"{_TMP_PREFIX}{_name_key(target)}-*"):
-            _remove(stale)  # left by a killed command (the lock is ours)
-        try:
-            tmp = Path(tempfile.mkdtemp(prefix=f"{_TMP_PREFIX}{_name_key(target)}-", dir=target.parent))
-            os.chmod(tmp, 0o777 & ~_umask())
-        except OSError as exc:
-            raise _os_error(exc, target, field, "write the output directory") from None
-        try:
-            yield tmp
-            with signals.deferred():
-                signals.check()
-                _land_dir(tmp, target)
-        except BaseException:
-            with signals.deferred():
-                _remove(tmp)
-                if target.is_dir():
-                    for name in own:
-                        _remove(target / name)
-            raise
+    with contextlib.ExitStack() as stack:
+        with signals.deferred():  # the lock, the temporary directory and their clean-up come together
+            stack.enter_context(output_lock(target, field))
+            for stale in target.parent.glob(f"{_TMP_PREFIX}{_name_key(target)}-*"):
+                _remove(stale)  # left by a killed command (the lock is ours)
+            state = {"tmp": None, "landed": False}
+            stack.callback(_clean_up, state, target, own)
+            try:
+                state["tmp"] = Path(tempfile.mkdtemp(prefix=f"{_TMP_PREFIX}{_name_key(target)}-", dir=target.parent))
+                os.chmod(state["tmp"], 0o777 & ~_umask())
+            except OSError as exc:
+                raise _os_error(exc, target, field, "write the output directory") from None
+        yield state["tmp"]
+        with signals.deferred():  # a signal now is acted on once the outputs have landed
+            signals.check()
+            _land_dir(state["tmp"], target)
+            state["landed"] = True
+
+
+def _clean_up(state: dict, target: Path, own: Sequence[str]) -> None:
+    """After a command that did not land its outputs: remove its temporary directory and its
+    earlier outputs in ``target``."""
+    if state["landed"] or state["tmp"] is None:  # landed, or refused before starting
+        return
+    with signals.deferred():
+        _remove(state["tmp"])
+        if target.is_dir():
+            for name in own:
+                _remove(target / name)
 
 
 @contextlib.contextmanager
@@ -297,19 +306,18 @@ def output_file(path: str | os.PathLike, *, inputs: Iterable[str | os.PathLike] 
     ``inputs`` must not be ``path`` (for a file rewritten in place, leave it out)."""
     target = _check_target(path, field, "file")
     _check_not_inputs(target, inputs, field, inside=False)
-    with output_lock(target, field):
-        try:
-            fd, name = tempfile.mkstemp(prefix=f"{_TMP_PREFIX}{_name_key(target)}-", dir=target.parent)
-            os.close(fd)
-        except OSError as exc:
-            raise _os_error(exc, target, field, "write the file") from None
-        tmp = Path(name)
-        try:
-            yield tmp
-            os.chmod(tmp, 0o666 & ~_umask())
-            with signals.deferred():
-                signals.check()
-                os.replace(tmp, target)
-        finally:
-            with signals.deferred():
-                tmp.unlink(missing_ok=True)
+    with contextlib.ExitStack() as stack:
+        with signals.deferred():  # the lock, the temporary file and its clean-up come together
+            stack.enter_context(output_lock(target, field))
+            try:
+                fd, name = tempfile.mkstemp(prefix=f"{_TMP_PREFIX}{_name_key(target)}-", dir=target.parent)
+                os.close(fd)
+            except OSError as exc:
+                raise _os_error(exc, target, field, "write the file") from None
+            tmp = Path(name)
+            stack.callback(tmp.unlink, missing_ok=True)  # gone already once landed
+        yield tmp
+        os.chmod(tmp, 0o666 & ~_umask())
+        with signals.deferred():
+            signals.check()
+            os.replace(tmp, target)

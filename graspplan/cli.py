@@ -29,6 +29,7 @@ from graspplan import signals
 from graspplan.errors import GraspPlanError
 
 COMMANDS = ("analyze", "grasps", "run", "bench", "replay", "validate")
+signals.ignore_interrupts_if_spawned()  # in a pool worker of a command: Ctrl-C is the command's
 _QUIET = logging.CRITICAL + 1  # no log record reaches the terminal without -v
 
 

@@ -7,18 +7,19 @@ pools with :func:`worker_pool`):
 
 - :func:`handled` installs handlers that record the signal and raise :class:`Interrupted`, a
   ``KeyboardInterrupt``: ``except Exception`` in a library does not catch it, and ``finally``
-  blocks and context managers clean up on the way out. After the first signal further ones are
-  ignored, so that clean-up runs to its end.
+  blocks and context managers clean up on the way out. After the first signal further ones do
+  nothing, so that clean-up runs to its end (the handler stays installed: a signal set to be
+  ignored would stay ignored in every process started later).
 - A library may still swallow the exception (some catch ``BaseException`` around their optional
   imports). The signal stays recorded: :func:`check` raises :class:`Interrupted` again, the output
   helpers call it before they land anything, and the CLI reports the interruption whatever
   exception the command ended with.
 - :func:`deferred` holds both signals back during a short section that must not be cut in two
-  (the renames that land outputs, the clean-up after a failure); a signal that arrives meanwhile
-  is acted on at its end.
-- :func:`worker_pool` starts its workers with both signals blocked; they ignore SIGINT (a Ctrl-C
-  at the terminal reaches the whole process group, and only the command itself reacts), die
-  quietly on SIGTERM, and are terminated (not waited for) when the command is interrupted.
+  (the renames that land outputs, the clean-up after a failure, starting a server process and
+  registering its shutdown); a signal that arrives meanwhile is acted on at its end.
+- :func:`worker_pool` starts workers that ignore SIGINT (a Ctrl-C at the terminal reaches the whole
+  process group, and only the command itself reacts), die quietly on SIGTERM, and are terminated
+  (not waited for) when the command is interrupted.
 - Once the command is over (:func:`finish`), a signal ends the CLI process at once with the same
   exit status, never with a traceback from interpreter shutdown.
 
@@ -31,6 +32,7 @@ import contextlib
 import multiprocessing
 import multiprocessing.pool
 import os
+import pickle
 import signal
 import threading
 from collections.abc import Callable, Iterator
@@ -39,7 +41,7 @@ from typing import Any
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 _received: list[int] = []  # the signal that interrupted the running command (at most one)
-_session = {"finished": False, "exit_when_finished": False}
+_session = {"finished": False, "exit_when_finished": False, "deferring": 0}
 
 
 class Interrupted(KeyboardInterrupt):
@@ -63,11 +65,11 @@ def _interrupt(signum: int, frame: Any) -> None:
         if _session["exit_when_finished"]:
             os._exit(128 + signum)
         return
-    if not _received:
-        _received.append(signum)
-    for other in SIGNALS:  # the clean-up must not be cut short by a second Ctrl-C
-        signal.signal(other, signal.SIG_IGN)
-    raise Interrupted(signum)
+    if _received:  # a second Ctrl-C while cleaning up: the clean-up must not be cut short
+        return
+    _received.append(signum)
+    if not _session["deferring"]:  # else raised as the deferred section ends
+        raise Interrupted(signum)
 
 
 def received() -> Interrupted | None:
@@ -95,7 +97,7 @@ def handled(*, exit_when_finished: bool = False) -> Iterator[None]:
         yield
         return
     _received.clear()
-    _session.update(finished=False, exit_when_finished=exit_when_finished)
+    _session.update(finished=False, exit_when_finished=exit_when_finished, deferring=0)
     previous = {signum: signal.getsignal(signum) for signum in SIGNALS}
     for signum in SIGNALS:
         signal.signal(signum, _interrupt)
@@ -118,24 +120,39 @@ def finish() -> None:
 
 @contextlib.contextmanager
 def deferred() -> Iterator[None]:
-    """Block SIGINT and SIGTERM inside the block; one that arrives meanwhile is delivered (and
-    raises :class:`Interrupted`, when handled) as the block ends."""
-    previous = signal.pthread_sigmask(signal.SIG_BLOCK, SIGNALS)
+    """Inside the block SIGINT and SIGTERM are only recorded; if one arrived, :class:`Interrupted`
+    is raised as the block ends (unless the block raised already).
+
+    This is done by the handler, not by blocking the signals: a signal can be delivered to any
+    thread of the process, and processes started meanwhile would inherit a blocked signal."""
+    _session["deferring"] += 1
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+        _session["deferring"] -= 1
+    if not _session["deferring"]:
+        check()
 
 
-def _start_worker(initializer: Callable[..., None] | None, initargs: tuple) -> None:
-    """Worker start-up: ignore SIGINT, die quietly on SIGTERM, then unblock both (they were blocked
-    when the worker was started, so none could arrive before this ran)."""
+def _start_worker(payload: bytes) -> None:
+    """Worker start-up: ignore SIGINT and die quietly on SIGTERM, unblock both (a forked worker
+    starts with them blocked), then unpickle and run the pool's own initializer (unpickling it may
+    import much, so it comes after)."""
     _received.clear()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, SIGNALS)
+    initializer, initargs = pickle.loads(payload)
     if initializer is not None:
         initializer(*initargs)
+
+
+def ignore_interrupts_if_spawned() -> None:
+    """In a process that multiprocessing's spawn is starting (it imports the parent's main module
+    first, so the CLI calls this as it is imported), ignore SIGINT from then on: a Ctrl-C at the
+    terminal reaches every process of the group, and only the command reacts to it."""
+    if getattr(multiprocessing.current_process(), "_inheriting", False):
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 @contextlib.contextmanager
@@ -145,20 +162,32 @@ def worker_pool(processes: int, initializer: Callable[..., None] | None = None, 
     module docstring). Leaving the block normally closes the pool and waits for its workers;
     leaving it by an exception (an interruption included) terminates them.
 
+    A forked worker starts with both signals blocked (it inherits the signal mask of the thread
+    that forks it) until its set-up has run. A spawned one starts afresh: it ignores SIGINT from the
+    moment the CLI module is imported in it (:func:`ignore_interrupts_if_spawned`), a moment after
+    the interpreter starts; a Ctrl-C within that moment stops it before it does anything.
+
     Args:
         processes: number of worker processes.
         initializer, initargs: run in each worker after its signal set-up.
         context: a multiprocessing context (default: the platform's).
     """
     context = multiprocessing.get_context() if context is None else context
-    with deferred():  # the workers (and the pool's threads) start with both signals blocked
-        pool = context.Pool(processes, _start_worker, (initializer, initargs))
+    payload = pickle.dumps((initializer, initargs))
+    pool = None
     try:
+        with deferred():
+            previous = signal.pthread_sigmask(signal.SIG_BLOCK, SIGNALS)
+            try:
+                pool = context.Pool(processes, _start_worker, (payload,))
+            finally:
+                signal.pthread_sigmask(signal.SIG_SETMASK, previous)
         yield pool
         pool.close()
         pool.join()
     except BaseException:
-        with deferred():
-            pool.terminate()
-            pool.join()
+        if pool is not None:
+            with deferred():
+                pool.terminate()
+                pool.join()
         raise

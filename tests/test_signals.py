@@ -56,8 +56,10 @@ def test_after_finish_a_signal_interrupts_nothing():
 
 
 POOL = textwrap.dedent("""
-    import sys, time
+    import multiprocessing, sys, time
     from graspplan import signals
+
+    signals.ignore_interrupts_if_spawned()  # as graspplan.cli does when a spawned worker imports it
 
     def nap(seconds):
         time.sleep(seconds)
@@ -66,7 +68,7 @@ POOL = textwrap.dedent("""
     if __name__ == "__main__":
         with signals.handled():
             try:
-                with signals.worker_pool(2) as pool:
+                with signals.worker_pool(2, context=multiprocessing.get_context(sys.argv[1])) as pool:
                     print(*(p.pid for p in pool._pool), flush=True)
                     pool.map(nap, [60, 60])
             except signals.Interrupted as exc:
@@ -75,13 +77,14 @@ POOL = textwrap.dedent("""
 """)
 
 
-def test_ctrl_c_to_the_process_group_stops_the_pool_without_a_traceback(tmp_path):
+@pytest.mark.parametrize("method", ["fork", "spawn"])
+def test_ctrl_c_to_the_process_group_stops_the_pool_without_a_traceback(tmp_path, method):
     script = tmp_path / "pool.py"
     script.write_text(POOL)
-    proc = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+    proc = subprocess.Popen([sys.executable, str(script), method], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True)
     workers = [int(pid) for pid in proc.stdout.readline().split()]
-    time.sleep(1.0)  # the workers are inside their task
+    time.sleep(3.0)  # the workers are inside their task
     os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C at a terminal does: every process of the group gets it
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 130 and out.strip() == "stopped SIGINT"
