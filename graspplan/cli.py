@@ -106,7 +106,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     Called without ``argv`` (the ``graspplan`` program), a signal that arrives after the command
     is over ends the process at once with status 128 + signal."""
     with signals.handled(exit_when_finished=argv is None):
-        return _run(argv)
+        try:
+            return _run(argv)
+        finally:
+            signals.finish()  # also after --help (argparse's SystemExit)
 
 
 if __name__ == "__main__":

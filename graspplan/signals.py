@@ -134,15 +134,16 @@ def deferred() -> Iterator[None]:
         check()
 
 
-def _start_worker(payload: bytes) -> None:
+def _start_worker(initializer: Callable[..., None] | bytes | None, initargs: tuple) -> None:
     """Worker start-up: ignore SIGINT and die quietly on SIGTERM, unblock both (a forked worker
-    starts with them blocked), then unpickle and run the pool's own initializer (unpickling it may
-    import much, so it comes after)."""
+    starts with them blocked), then run the pool's own initializer; a spawned worker gets it
+    pickled, and unpickling it (which may import much) comes after the signal set-up."""
     _received.clear()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, SIGNALS)
-    initializer, initargs = pickle.loads(payload)
+    if isinstance(initializer, bytes):
+        initializer, initargs = pickle.loads(initializer)
     if initializer is not None:
         initializer(*initargs)
 
@@ -173,13 +174,14 @@ def worker_pool(processes: int, initializer: Callable[..., None] | None = None, 
         context: a multiprocessing context (default: the platform's).
     """
     context = multiprocessing.get_context() if context is None else context
-    payload = pickle.dumps((initializer, initargs))
+    if context.get_start_method() != "fork":  # spawned workers unpickle their arguments: after set-up
+        initializer, initargs = pickle.dumps((initializer, initargs)), ()
     pool = None
     try:
         with deferred():
             previous = signal.pthread_sigmask(signal.SIG_BLOCK, SIGNALS)
             try:
-                pool = context.Pool(processes, _start_worker, (payload,))
+                pool = context.Pool(processes, _start_worker, (initializer, initargs))
             finally:
                 signal.pthread_sigmask(signal.SIG_SETMASK, previous)
         yield pool

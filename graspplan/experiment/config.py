@@ -198,6 +198,8 @@ Seed = Annotated[int, Field(ge=0, le=2**32 - 1)]
 # A sweep runs scenes x planners x seeds queries of up to time_limit each, and results.csv and the
 # OMPL logs hold one row per query: 10,000 seeds are days of planning already.
 MAX_SEEDS = 10_000
+SeedCount = Annotated[int, Field(ge=1, le=MAX_SEEDS)]
+SeedList = Annotated[list[Seed], Field(min_length=1, max_length=MAX_SEEDS)]
 MAX_BENCH_SCENES = 100
 # Each worker is a process holding its own scenes and planners (a few hundred MB).
 MAX_WORKERS = 64
@@ -222,7 +224,7 @@ class BenchConfig(StrictModel):
 
     planners: list[PlannerName] = Field(default_factory=lambda: list(PLANNERS), min_length=1, max_length=len(PLANNERS))
     scenes: list[BenchScene] = Field(default_factory=list, max_length=MAX_BENCH_SCENES)
-    seeds: Annotated[int, Field(ge=1, le=MAX_SEEDS)] | Annotated[list[Seed], Field(min_length=1, max_length=MAX_SEEDS)] = 10
+    seeds: SeedCount | SeedList = 10
     workers: int = Field(default=2, ge=1, le=MAX_WORKERS)
     validate_physics: bool = Field(default=False, alias="validate")
 

@@ -235,8 +235,9 @@ def _check_joint_limits(plan: PlanFile, robot) -> None:
         if outside.any():
             row, column = (int(i) for i in np.argwhere(outside)[0])
             index = f"[{row}][{column}]" if values.shape[0] > 1 or not where.startswith("grasp") else f"[{column}]"
-            raise InputError(f"{float(values[row, column])!r} is outside the limits [{lower[column]:.6g}, {upper[column]:.6g}] "
-                             f"of joint {robot.joint_names[column]}", source=plan.path, field=where + index)
+            value, low, high = float(values[row, column]), lower[column], upper[column]
+            raise InputError(f"{value!r} is outside the limits [{low:.6g}, {high:.6g}] of joint "
+                             f"{robot.joint_names[column]}", source=plan.path, field=where + index)
 
 
 def load_plan_scene(plan: PlanFile):
@@ -250,7 +251,8 @@ def load_plan_scene(plan: PlanFile):
     try:
         check_input_file(plan.scene, what="scene file")
     except InputError as exc:
-        raise InputError(f"the plan's scene file {plan.scene}: {exc.message}", source=plan.path, field="scene") from None
+        raise InputError(f"the plan's scene file {plan.scene}: {exc.message}", source=plan.path,
+                         field="scene") from None
     try:
         scene = load_scene(plan.scene, robot=plan.robot)
     except GraspPlanError as exc:

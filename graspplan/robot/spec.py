@@ -28,9 +28,10 @@ from graspplan.schema import StrictModel
 MAX_JOINT = 4 * 3.141592653589793
 # A coupling ratio (distal joint per actuated coordinate) or a closing direction component.
 MAX_RATIO = 100.0
-Offset = Annotated[list[Annotated[float, Field(ge=-MAX_COORDINATE_M, le=MAX_COORDINATE_M)]],
-                   Field(min_length=3, max_length=3)]
-Angles = Annotated[list[Annotated[float, Field(ge=-MAX_ANGLE_RAD, le=MAX_ANGLE_RAD)]], Field(min_length=3, max_length=3)]
+Coordinate = Annotated[float, Field(ge=-MAX_COORDINATE_M, le=MAX_COORDINATE_M)]
+Angle = Annotated[float, Field(ge=-MAX_ANGLE_RAD, le=MAX_ANGLE_RAD)]
+Offset = Annotated[list[Coordinate], Field(min_length=3, max_length=3)]
+Angles = Annotated[list[Angle], Field(min_length=3, max_length=3)]
 JointValue = Annotated[float, Field(ge=-MAX_JOINT, le=MAX_JOINT)]
 Ratio = Annotated[float, Field(ge=-MAX_RATIO, le=MAX_RATIO)]
 AccelerationLimit = Annotated[float, Field(ge=1e-3, le=1e4)]

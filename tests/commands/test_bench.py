@@ -40,7 +40,7 @@ def test_bench_on_two_workers_matches_an_in_process_sweep(tmp_path):
 
 @pytest.mark.parametrize("args, expected", [
     (["missing.yaml"], "missing.yaml: file not found"),
-    ([str(BOX), "--workers", "0"], "--workers: must be >= 1"),
+    ([str(BOX), "--workers", "0"], "--workers: Input should be greater than or equal to 1"),
 ])
 def test_bad_input_exits_2_with_one_line(tmp_path, args, expected):
     done = cli("bench", *args, "--out", str(tmp_path / "out"), timeout=120)

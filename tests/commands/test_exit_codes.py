@@ -19,6 +19,7 @@ import hashlib
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -178,17 +179,22 @@ def session_lock(path: Path):
 
 
 def run_concurrently(root: Path) -> dict:
-    """Start a run (anytime Grasp-RRT for 8 s, so it holds its --out that long at least); once it
-    holds its lock, start a second run into the same --out; wait for both."""
+    """Start a run; once it holds the lock of its --out, stop it there (SIGSTOP, so the overlap
+    does not depend on the machine's speed), run a second command into the same --out, let the
+    first go on (SIGCONT) and wait for it."""
     out = root / "run"
-    config = config_file(root, "planner: {grasp_rrt: {anytime: true}}\ntime_limit: 8.0\n", name="anytime.yaml")
-    first = subprocess.Popen([sys.executable, "-m", "graspplan.cli", "run", str(config), "--out", str(out),
+    first = subprocess.Popen([sys.executable, "-m", "graspplan.cli", "run", str(BOX_CONFIG), "--out", str(out),
                               "--no-replay", "--no-validate"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 300
-    while not leftovers(root) and first.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.05)
+    deadline = time.monotonic() + 300  # its temporary directory is made once it holds the lock
+    while not any(name.startswith(".graspplan-tmp-") for name in leftovers(root)) and first.poll() is None \
+            and time.monotonic() < deadline:
+        time.sleep(0.01)
+    first.send_signal(signal.SIGSTOP)
     held = leftovers(root)
-    second = graspplan("run", BOX_CONFIG, "--out", out, "--seed", "2", "--no-replay", "--no-validate")
+    try:
+        second = graspplan("run", BOX_CONFIG, "--out", out, "--seed", "2", "--no-replay", "--no-validate")
+    finally:
+        first.send_signal(signal.SIGCONT)
     first_out, first_err = first.communicate(timeout=600)
     return {"held": held, "first": [first.returncode, first_out, first_err, first.pid],
             "second": [second.returncode, second.stdout, second.stderr], "out": str(out),
