@@ -45,6 +45,7 @@ class Range:
 
     Attributes:
         why: the reason for the bounds, when it is not the quantity's physics.
+        integer: the number is an integer (also implied by an integer default).
     """
 
     ge: float | None = None
@@ -52,6 +53,7 @@ class Range:
     le: float | None = None
     lt: float | None = None
     why: str = ""
+    integer: bool = False
 
     def field_kwargs(self) -> dict[str, float]:
         """The bounds as pydantic ``Field`` keyword arguments."""
@@ -70,9 +72,11 @@ class Range:
 
 
 def ranged(default: Any, *, ge: float | None = None, gt: float | None = None, le: float | None = None,
-           lt: float | None = None, why: str = "") -> Any:
-    """A dataclass field with ``default`` and a documented range (see the module docstring)."""
-    return dataclasses.field(default=default, metadata={"range": Range(ge, gt, le, lt, why)})
+           lt: float | None = None, why: str = "", integer: bool = False) -> Any:
+    """A dataclass field with ``default`` and a documented range (see the module docstring). A
+    default of None makes None a valid value too (e.g. "no limit")."""
+    integer = integer or (isinstance(default, int) and not isinstance(default, bool))
+    return dataclasses.field(default=default, metadata={"range": Range(ge, gt, le, lt, why, integer)})
 
 
 def field_range(field: dataclasses.Field) -> Range | None:
@@ -88,9 +92,12 @@ def check_ranges(obj: Any) -> None:
         if bounds is None:
             continue
         value = getattr(obj, field.name)
-        integral = isinstance(field.default, int)
-        kind = numbers.Integral if integral else numbers.Real
+        if value is None and field.default is None:
+            continue
+        kind = numbers.Integral if bounds.integer else numbers.Real
         if isinstance(value, bool) or not isinstance(value, kind):
-            raise ValueError(f"{field.name}: expected {'an integer' if integral else 'a number'}, got {value!r}")
+            what = "an integer" if bounds.integer else "a number"
+            raise ValueError(f"{field.name}: expected {what}{' or None' if field.default is None else ''}, "
+                             f"got {value!r}")
         if not bounds.contains(value):
             raise ValueError(f"{field.name}: expected {bounds.describe()}, got {value!r}")

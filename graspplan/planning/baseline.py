@@ -58,6 +58,9 @@ class BaselineParams:
         min_epsilon: smallest epsilon a grasp may have.
         lift_height: lift after closing, m (0: none).
         lift_direction: world frame, shape (3,).
+        max_iterations: RRTConnect iterations of the transit search (see
+            :func:`~graspplan.planning.motion.plan_motion`), >= 1, or None for the time limit
+            alone; a search that ends here depends on the seed only.
 
     Every number has the range its field declares (:mod:`graspplan.ranges`), which the experiment
     config's ``planner.ranked_rrtconnect`` section enforces at load.
@@ -72,6 +75,8 @@ class BaselineParams:
     min_epsilon: float = ranged(0.0, ge=0.0, le=10.0)
     lift_height: float = ranged(0.1, ge=0.0, le=1.0)
     lift_direction: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    max_iterations: int | None = ranged(None, ge=1, le=100_000_000, integer=True,
+                                        why="the time limit ends a search anyway; this bounds a typo")
 
     def __post_init__(self) -> None:
         check_ranges(self)
@@ -180,7 +185,8 @@ def plan_ranked_rrtconnect(problem: GraspProblem, goals: Iterable[GraspGoal], *,
     remaining = time_limit - (time.perf_counter() - t0)
     if remaining <= 0:
         return unsolved(PlanStatus.TIMEOUT, "the time limit passed while preparing the first goal", stats(PlanStats()))
-    motion = plan_motion(cspace, x_start, region, time_limit=remaining, seed=seed, step_size=params.step_size)
+    motion = plan_motion(cspace, x_start, region, time_limit=remaining, seed=seed, step_size=params.step_size,
+                         max_iterations=params.max_iterations)
     if not motion.solved:
         return unsolved(motion.status, motion.message, stats(motion.stats))
     chosen = preparer.prepared[motion.goal_index]

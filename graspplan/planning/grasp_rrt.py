@@ -92,6 +92,9 @@ class GraspRRTParams:
         blocked_penalty: a direction bin whose approaches were trapped before reaching the object
             counts as used this many extra times per failure, so grasp steps move on to free
             directions (0: bins are chosen by use alone).
+        max_iterations: stop after this many iterations (exploration and grasp steps), >= 1, or
+            None for the time limit alone. A run that stops here, not at the time limit, depends
+            on the seed only, never on how fast the machine is (anytime mode included).
 
     The defaults (aim at the centre, random roll, candidates within 25 cm, closing within 6 cm,
     0.04 rad resolution, half the grasp steps entering from a pre-grasp point 15 cm out on an open
@@ -123,6 +126,8 @@ class GraspRRTParams:
     open_fraction: float = ranged(0.5, gt=0.0, le=1.0)
     roll_retries: int = ranged(2, ge=0, le=100, why="each retry is another approach of up to approach_steps steps")
     blocked_penalty: float = ranged(3.0, ge=0.0, le=1000.0)
+    max_iterations: int | None = ranged(None, ge=1, le=100_000_000, integer=True,
+                                        why="the time limit ends a search anyway; this bounds a typo")
 
     def __post_init__(self) -> None:
         check_ranges(self)
@@ -328,7 +333,8 @@ class GraspRRT(ob.Planner):
             self._start_valid = False
             return ob.PlannerStatus(ob.PlannerStatus.INVALID_START)
         self._add(x0, -1)
-        while not ptc():
+        budget = self._params.max_iterations
+        while not ptc() and (budget is None or self._iterations < budget):
             self._iterations += 1
             if self._rng.random() < self._params.p_grasp:
                 self._grasp_step()
@@ -538,8 +544,8 @@ class GraspRRT(ob.Planner):
         if not self._candidates:
             status = PlanStatus.NO_GRASP_FOUND if self._evaluated or self._hypotheses else PlanStatus.TIMEOUT
             return PlanResult(status=status, planner="grasp_rrt", joint_names=names, stats=self.stats(),
-                              seed=seed, message=f"no grasp passed within {self._elapsed:.3g} s "
-                              f"({self._hypotheses} hypotheses, {self._evaluated} closed)")
+                              seed=seed, message=f"no grasp passed within {self._elapsed:.3g} s and "
+                              f"{self._iterations} iterations ({self._hypotheses} hypotheses, {self._evaluated} closed)")
         best = self._best()
         nodes = self._tree.path_to(best.node)
         k = nodes.index(best.approach_start)
@@ -574,7 +580,8 @@ class GraspRRT(ob.Planner):
 
 def plan_grasp_rrt(problem: GraspProblem, *, time_limit: float, seed: int,
                    params: GraspRRTParams | None = None) -> PlanResult:
-    """Run Grasp-RRT on one query; deterministic under ``seed`` (wall-clock limits aside).
+    """Run Grasp-RRT on one query; deterministic under ``seed`` unless the time limit cuts it short
+    (``params.max_iterations`` gives a budget that does not depend on the machine's speed).
 
     Bad input (a time limit <= 0, a start of the wrong shape) gives status INVALID_INPUT, a start
     outside the limits or in collision START_INVALID; neither raises.
