@@ -65,10 +65,10 @@ class Range:
                 and (self.le is None or value <= self.le) and (self.lt is None or value < self.lt))
 
     def describe(self) -> str:
-        """The range in words, e.g. ``a finite number in (0, 3.14159]``."""
+        """The range in words, e.g. ``a finite number in (0, 3.14159]``, ``an integer in [1, 100]``."""
         low = f"[{self.ge:g}" if self.ge is not None else (f"({self.gt:g}" if self.gt is not None else "(-inf")
         high = f"{self.le:g}]" if self.le is not None else (f"{self.lt:g})" if self.lt is not None else "inf)")
-        return f"a finite number in {low}, {high}"
+        return f"{'an integer' if self.integer else 'a finite number'} in {low}, {high}"
 
 
 def ranged(default: Any, *, ge: float | None = None, gt: float | None = None, le: float | None = None,
@@ -95,9 +95,6 @@ def check_ranges(obj: Any) -> None:
         if value is None and field.default is None:
             continue
         kind = numbers.Integral if bounds.integer else numbers.Real
-        if isinstance(value, bool) or not isinstance(value, kind):
-            what = "an integer" if bounds.integer else "a number"
-            raise ValueError(f"{field.name}: expected {what}{' or None' if field.default is None else ''}, "
-                             f"got {value!r}")
-        if not bounds.contains(value):
-            raise ValueError(f"{field.name}: expected {bounds.describe()}, got {value!r}")
+        if isinstance(value, bool) or not isinstance(value, kind) or not bounds.contains(value):
+            none = " or None" if field.default is None else ""
+            raise ValueError(f"{field.name}: expected {bounds.describe()}{none}, got {value!r}")

@@ -24,10 +24,10 @@ def test_values_inside_the_range_pass():
     ({"rate": 0.0}, r"rate: expected a finite number in \(0, 10\], got 0.0"),
     ({"rate": math.inf}, r"rate: expected a finite number in \(0, 10\], got inf"),
     ({"rate": math.nan}, r"rate: expected a finite number in \(0, 10\], got nan"),
-    ({"rate": "1"}, r"rate: expected a number, got '1'"),
-    ({"steps": 101}, r"steps: expected a finite number in \[1, 100\], got 101"),
-    ({"steps": 2.0}, r"steps: expected an integer, got 2.0"),
-    ({"steps": True}, r"steps: expected an integer, got True"),
+    ({"rate": "1"}, r"rate: expected a finite number in \(0, 10\], got '1'"),
+    ({"steps": 101}, r"steps: expected an integer in \[1, 100\], got 101"),
+    ({"steps": 2.0}, r"steps: expected an integer in \[1, 100\], got 2.0"),
+    ({"steps": True}, r"steps: expected an integer in \[1, 100\], got True"),
 ])
 def test_values_outside_the_range_name_the_field_and_the_range(changes, expected):
     with pytest.raises(ValueError, match=expected):

@@ -198,7 +198,7 @@ def test_ctrl_c_exits_130_with_one_line_and_no_traceback(tmp_path):
             proc.kill()
             proc.wait()
     assert proc.returncode == 130
-    assert stderr.splitlines()[-1] == "graspplan run: interrupted"
+    assert stderr.splitlines()[-1] == "graspplan run: interrupted by SIGINT"
     assert "Traceback" not in "".join(lines) + stderr and stdout == ""
     assert not (tmp_path / "out").exists()
 

@@ -63,7 +63,7 @@ def test_the_baseline_honours_its_iteration_budget():
     result = plan_ranked_rrtconnect(problem, goals(grasp_configurations()), time_limit=NO_CLOCK, seed=5, params=cut)
     assert result.status is PlanStatus.TIMEOUT and "1 iterations" in result.message
     assert result.stats.grasp_hypotheses >= 1  # it had a goal, but no iterations left to reach it
-    with pytest.raises(ValueError, match="max_iterations: expected an integer >= 1 or None"):
+    with pytest.raises(ValueError, match=r"max_iterations: expected an integer in \[1, 1e\+08\] or None"):
         BaselineParams(max_iterations=0)
 
 

@@ -175,7 +175,7 @@ def test_the_iteration_budget_ends_a_search_before_its_first_grasp():
     _, cut = solve(seed=2, max_iterations=100)
     assert cut.status is PlanStatus.NO_GRASP_FOUND and cut.stats.iterations == 100
     # a budget is >= 1 (or None)
-    with pytest.raises(ValueError, match="max_iterations: expected an integer >= 1 or None"):
+    with pytest.raises(ValueError, match=r"max_iterations: expected an integer in \[1, 1e\+08\] or None"):
         GraspRRTParams(max_iterations=0)
 
 
@@ -230,7 +230,7 @@ def test_params_are_validated():
         GraspRRTParams(step_size=0.0)
     with pytest.raises(ValueError, match=r"resolution: expected a finite number in \[0.001, 0.5\], got nan"):
         GraspRRTParams(resolution=float("nan"))
-    with pytest.raises(ValueError, match="approach_steps: expected an integer, got 1.5"):
+    with pytest.raises(ValueError, match=r"approach_steps: expected an integer in \[1, 10000\], got 1.5"):
         GraspRRTParams(approach_steps=1.5)
     with pytest.raises(ValueError, match="lift_direction: expected a finite non-zero 3-vector"):
         GraspRRTParams(lift_direction=(0.0, float("inf"), 1.0))
