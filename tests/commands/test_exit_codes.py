@@ -7,8 +7,8 @@ for its exit status, its one stderr line (the file and the key it must name, wha
 and the state of ``--out`` (or of the plan file) afterwards.
 
 Work is shared: most cases fail at load (cheap); the cases that need a plan use the one made by
-the concurrent-runs scenario (two runs into one ``--out`` at once), which runs once per session
-even under pytest-xdist.
+the concurrent-runs scenario (a second run into the ``--out`` of a run at work), which runs once
+per session even under pytest-xdist.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ import subprocess
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
@@ -123,10 +123,8 @@ def unwritable_dir(tmp: Path) -> Path:
     read-only by its mode (for a user other than root), else /proc (for anyone)."""
     directory = tmp / "locked"
     directory.mkdir()
-    attempts = [["chattr", "+i", str(directory)]]
-    for command in attempts:
-        with contextlib.suppress(OSError):
-            subprocess.run(command, capture_output=True)
+    with contextlib.suppress(OSError):  # no chattr on this machine
+        subprocess.run(["chattr", "+i", str(directory)], capture_output=True)
     if _writable(directory):
         directory.chmod(0o555)
     if _writable(directory):
