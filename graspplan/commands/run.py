@@ -64,12 +64,13 @@ def run(args: argparse.Namespace) -> int:
                 raise PlanningError(f"no plan found ({result.status.value}): {result.message}")
             scene = prepared.scene
             result.trajectory.to_csv(tmp / TRAJECTORY_FILE)
-            if replay:
-                log.info("writing the replay")
-                write_replay(scene, result, tmp / REPLAY_FILE)
             if validate:
                 log.info("validating the grasp in physics")
-            physics = validate_plan(scene, result) if validate else None
+            physics = validate_plan(scene, result, engine=config.physics.engine, trials=config.physics.trials,
+                                    timing=config.timing) if validate else None
+            if replay:
+                log.info("writing the replay")
+                write_replay(scene, result, tmp / REPLAY_FILE, physics)
             write_plan(PlanFile.of(result, scene, config.source, physics), tmp / PLAN_FILE)
     out = Path(args.out)
 
@@ -88,8 +89,10 @@ def run(args: argparse.Namespace) -> int:
                          for s in result.trajectory.segments)
     console.print(f"  trajectory {result.trajectory.duration:.2f} s ({segments})")
     if physics is not None:
-        console.print(f"  physics: {'held' if physics.success else 'FAILED: ' + physics.reason} "
-                      f"(slip {physics.slip_m * 1000:.1f} mm, lifted {physics.lift_height_m * 1000:.0f} mm)")
+        from graspplan.commands.validate import verdict_lines
+
+        for line in verdict_lines(physics):
+            console.print(f"  {line}")
     written = [PLAN_FILE, TRAJECTORY_FILE] + ([REPLAY_FILE] if replay else [])
     console.print(f"wrote {', '.join(str(out / name) for name in written)}")
     return 0
