@@ -23,6 +23,7 @@ import argparse
 import importlib
 import logging
 import sys
+import warnings
 from collections.abc import Sequence
 
 from graspplan import signals
@@ -71,18 +72,24 @@ def _run(argv: Sequence[str] | None) -> int:
         return 2
     level = {0: _QUIET, 1: logging.INFO}.get(args.verbose, logging.DEBUG)
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr)
-    logging.captureWarnings(True)  # numpy's RuntimeWarnings and the like: log records like the rest
     name = f"graspplan {args.command}"
     error: BaseException | None = None
-    try:
-        from graspplan.experiment.quiet import quiet_cli
+    with warnings.catch_warnings():  # main() called in-process (tests) leaves Python's warnings as they were
+        # Deprecations are for the developers of the libraries graspplan imports (Python hides them
+        # outside __main__ too); numpy's RuntimeWarnings and the like become log records like the rest.
+        warnings.simplefilter("ignore", DeprecationWarning)
+        warnings.simplefilter("ignore", PendingDeprecationWarning)
+        logging.captureWarnings(True)
+        try:
+            from graspplan.experiment.quiet import quiet_cli
 
-        quiet_cli()  # before any command code can import pybullet (its banner) or start OMPL (its log)
-        code = int(args.func(args) or 0)
-    except BaseException as exc:  # noqa: BLE001 (each kind is reported or re-raised below)
-        error = exc
-    finally:
-        signals.finish()
+            quiet_cli()  # before any command code can import pybullet (its banner) or start OMPL (its log)
+            code = int(args.func(args) or 0)
+        except BaseException as exc:  # noqa: BLE001 (each kind is reported or re-raised below)
+            error = exc
+        finally:
+            signals.finish()
+            logging.captureWarnings(False)
     interrupted = signals.received()  # also a signal whose exception a library swallowed
     if interrupted is None and isinstance(error, signals.Interrupted):
         interrupted = error

@@ -15,7 +15,9 @@ Conventions every schema follows:
 - YAML numbers in exponent form without a dot (``1e2``, ``5E-3``) are numbers, as in YAML 1.2;
   PyYAML's YAML 1.1 resolver would read them as strings.
 - A path a user gives is checked with :func:`check_input_file` before it is opened, so an
-  unreadable name (too long, a directory, no permission) is a one-line error too.
+  unreadable name (too long, a directory, no permission) is a one-line error too; a path named
+  inside a file (a config's scene, a scene's mesh, a robot) with :func:`check_named_file`, whose
+  error blames that file and key.
 - Command-line flags that override a file's value are checked against the same field with
   :func:`check_value`, naming the flag.
 """
@@ -58,6 +60,21 @@ def describe_os_error(exc: OSError) -> str:
     return exc.strerror or str(exc) or type(exc).__name__
 
 
+def _file_problem(path: Path) -> tuple[str, str] | None:
+    """Why ``path`` is not a readable regular file: ("missing" | "not_file" | "unreadable", the
+    OS's reason), or None."""
+    try:
+        if not path.exists():
+            return "missing", ""
+        if not path.is_file():
+            return "not_file", ""
+        with path.open("rb"):
+            pass
+    except OSError as exc:
+        return "unreadable", describe_os_error(exc)
+    return None
+
+
 def check_input_file(path: str | os.PathLike, *, field: str | None = None, what: str = "file",
                      error: type[InputError] = InputError) -> Path:
     """``path`` as a Path if it names a readable regular file; ``error`` naming it otherwise.
@@ -72,16 +89,31 @@ def check_input_file(path: str | os.PathLike, *, field: str | None = None, what:
     if text == "":
         raise error(f"expected a {what} name, got ''", field=field)
     path = Path(text)
-    try:
-        if not path.exists():
-            raise error(f"{what} not found", source=path, field=field)
-        if not path.is_file():
-            raise error(f"not a {what} (a directory or a device)", source=path, field=field)
-        with path.open("rb"):
-            pass
-    except OSError as exc:
-        raise error(f"cannot read the {what}: {describe_os_error(exc)}", source=path, field=field) from None
+    problem = _file_problem(path)
+    if problem is not None:
+        kind, reason = problem
+        message = {"missing": f"{what} not found", "not_file": f"not a {what} (a directory or a device)",
+                   "unreadable": f"cannot read the {what}: {reason}"}[kind]
+        raise error(message, source=path, field=field)
     return path
+
+
+def check_named_file(path: str | os.PathLike, *, source: str | os.PathLike | None, field: str, what: str,
+                     error: type[InputError] = ConfigError) -> Path:
+    """``path``, a file named by key ``field`` of file ``source`` (a config's scene, a scene's
+    mesh), as a Path if it is a readable regular file; otherwise ``error`` blaming ``source`` and
+    ``field`` and naming the file, e.g. ``bench.yaml: scene: scene file /x/y.yaml not found``."""
+    text = os.fspath(path)
+    if text == "":
+        raise error(f"expected a {what} name, got ''", source=source, field=field)
+    problem = _file_problem(Path(text))
+    if problem is not None:
+        kind, reason = problem
+        message = {"missing": f"{what} {text} not found",
+                   "not_file": f"{what} {text} is not a file (a directory or a device)",
+                   "unreadable": f"cannot read the {what} {text}: {reason}"}[kind]
+        raise error(message, source=source, field=field)
+    return Path(text)
 
 
 def read_yaml(path: str | os.PathLike) -> Any:

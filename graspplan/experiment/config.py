@@ -26,13 +26,14 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, PrivateAttr, ValidationError, create_model, model_validator
 
-from graspplan.errors import ConfigError, InputError
+from graspplan.errors import ConfigError
 from graspplan.grasps.params import RankingParams, SynthesisParams
 from graspplan.planning.baseline import BaselineParams
 from graspplan.planning.cartesian import StepLimits
 from graspplan.planning.grasp_rrt import GraspRRTParams
 from graspplan.ranges import field_range
-from graspplan.schema import StrictModel, check_input_file, first_error_location, read_yaml, validation_error
+from graspplan.schema import (StrictModel, check_input_file, check_named_file, first_error_location, read_yaml,
+                              validation_error)
 from graspplan.sim.engines import DEFAULT_ENGINE, ENGINES
 
 SCENES_DIR = Path(__file__).resolve().parents[2] / "envs" / "scenes"
@@ -325,10 +326,7 @@ def scene_path(scene: str, source: str | os.PathLike | None = None, field: str =
     """The file of ``scene``: a path (relative ones against the working directory) or a shipped
     scene name; ConfigError (naming ``source`` and ``field``) for an unknown name or missing file."""
     if _is_path(scene):
-        try:
-            return check_input_file(scene, what="scene file")
-        except InputError as exc:
-            raise ConfigError(f"{exc.message}: {exc.source}", source=source, field=field) from None
+        return check_named_file(scene, source=source, field=field, what="scene file")
     path = SCENES_DIR / f"{scene}.yaml"
     if len(scene) > 200 or not path.is_file():
         raise ConfigError(f"unknown scene {scene!r}; shipped scenes: {', '.join(available_scenes())} "
@@ -387,11 +385,8 @@ def _read_merged(path: Path, stack: tuple[Path, ...], provenance: Provenance) ->
     merged: dict = {}
     for i, parent in enumerate(parents):
         parent_path = path.parent / parent
-        try:
-            check_input_file(parent_path)
-        except InputError as exc:
-            where = "extends" if isinstance(extends, str) else f"extends[{i}]"
-            raise ConfigError(f"{exc.message}: {parent_path}", source=path, field=where) from None
+        check_named_file(parent_path, source=path, field="extends" if isinstance(extends, str) else f"extends[{i}]",
+                         what="file")
         merged = deep_merge(merged, _read_merged(parent_path, (*stack, path), provenance), path, {}, ())
     _resolve_scene_paths(data, path.parent)
     return deep_merge(merged, data, path, provenance)

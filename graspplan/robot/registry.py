@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from graspplan.errors import ConfigError, InputError, RobotError
+from graspplan.errors import ConfigError, RobotError
 from graspplan.robot.model import RobotModel, check_transform
 from graspplan.robot.spec import RobotSpec
 from graspplan.robot.urdf import assemble_urdf, default_cache_dir, parse_urdf
@@ -33,18 +33,18 @@ def spec_path_of(name: str | os.PathLike) -> Path:
 
 
 def check_robot_name(name: str | None, *, source: str | os.PathLike | None, field: str) -> None:
-    """ConfigError naming ``source`` (the file that names the robot) and ``field`` unless ``name``
+    """RobotError naming ``source`` (the file that names the robot) and ``field`` unless ``name``
     is None, a registered robot or a readable spec file (so the error blames that file, not the
     scene the robot is put in)."""
-    from graspplan.schema import check_input_file
+    from graspplan.schema import check_named_file
 
     if name is None:
         return
     try:
-        check_input_file(spec_path_of(name), what="robot spec file")
-    except (RobotError, InputError) as exc:
-        detail = exc.message if exc.source is None else f"{exc.message}: {exc.source}"
-        raise ConfigError(detail, source=source, field=field) from None
+        path = spec_path_of(name)
+    except RobotError as exc:
+        raise RobotError(exc.message, source=source, field=field) from None
+    check_named_file(path, source=source, field=field, what="robot spec file", error=RobotError)
 
 
 def load_robot(name: str | os.PathLike, T_world_base: np.ndarray | None = None) -> RobotModel:

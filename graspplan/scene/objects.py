@@ -21,10 +21,10 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from graspplan.errors import InputError, SceneError
+from graspplan.errors import SceneError
 from graspplan.ranges import MAX_SIZE_M, MIN_SIZE_M
 from graspplan.robot.geometry import primitive_mesh
-from graspplan.schema import check_input_file
+from graspplan.schema import check_named_file
 from graspplan.scene.schema import BoxSpec, CapsuleSpec, CylinderSpec, MeshSpec, ObjectSpec, PoseSpec, SphereSpec
 
 log = logging.getLogger(__name__)
@@ -174,10 +174,7 @@ def load_mesh(mesh_spec: MeshSpec, *, base_dir=None, source=None, field: str = "
             stand-in.
     """
     path = resolve_mesh_path(mesh_spec.path, base_dir)
-    try:
-        check_input_file(path, what="mesh file")
-    except InputError as exc:
-        raise SceneError(f"{exc.message}: {exc.source}", source=source, field=f"{field}.path") from None
+    check_named_file(path, source=source, field=f"{field}.path", what="mesh file", error=SceneError)
     try:
         mesh = trimesh.load(path, force="mesh")
     except Exception as exc:  # trimesh raises many kinds for unreadable files

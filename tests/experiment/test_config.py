@@ -2,7 +2,7 @@ from pathlib import Path
 
 import pytest
 
-from graspplan.errors import ConfigError
+from graspplan.errors import ConfigError, RobotError
 from graspplan.experiment.config import (
     BaselineSection,
     ExperimentConfig,
@@ -129,10 +129,11 @@ def test_an_error_names_the_file_that_set_the_bad_key(tmp_path):
     ("scene: shelf\nphysics: {engine: mujoco, compare_engine: mujoco}\n", "physics",
      "compare_engine must differ from engine"),
     ("scene: shelf\nphysics: {trails: 3}\n", "physics.trails", "unknown key"),
+    ("scene: shelf\nphysics: {trials: 1001}\n", "physics.trials", "less than or equal to 1000"),
 ])
 def test_bad_values_name_the_key_and_what_was_expected(tmp_path, text, field, expected):
     path = write(tmp_path / "c.yaml", text)
-    with pytest.raises(ConfigError) as info:
+    with pytest.raises((ConfigError, RobotError)) as info:  # an unknown robot is a RobotError, blaming the config
         load_config(path)
     assert info.value.source == str(path) and info.value.field == field
     assert expected in info.value.message

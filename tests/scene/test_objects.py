@@ -68,7 +68,7 @@ def test_non_watertight_mesh_whose_hull_would_lie_is_rejected(tmp_path):
 
 
 def test_missing_mesh_names_file_and_field(tmp_path):
-    with pytest.raises(SceneError, match=r"s\.yaml: obstacles\[2\]\.mesh\.path: mesh file not found: .*nope\.obj"):
+    with pytest.raises(SceneError, match=r"s\.yaml: obstacles\[2\]\.mesh\.path: mesh file .*nope\.obj not found"):
         load_mesh(MeshSpec(path="nope.obj"), base_dir=tmp_path, source="s.yaml", field="obstacles[2].mesh")
 
 

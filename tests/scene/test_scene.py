@@ -121,7 +121,7 @@ def test_target_without_geometry_is_rejected(tmp_path):
 def test_missing_target_mesh_names_the_field(tmp_path):
     data = _variant()
     data["target"] = {"name": "ghost", "mesh": {"path": "ghost.obj"}, "mass": 0.1, "pose": {"xyz": [0.5, 0, 0.1]}}
-    with pytest.raises(SceneError, match=r"scene\.yaml: target\.mesh\.path: mesh file not found"):
+    with pytest.raises(SceneError, match=r"scene\.yaml: target\.mesh\.path: mesh file .*ghost\.obj not found"):
         graspplan.load_scene(_write(tmp_path, data))
 
 
