@@ -16,6 +16,8 @@ these three helpers):
 - :func:`output_file` for ``--out FILE`` (and files rewritten in place): the same checks and lock,
   a temporary file beside FILE renamed over it on success, removed on failure.
 - :func:`check_cache_dir` for ``--cache-dir``: a directory that exists or can be made, writable.
+- :func:`check_output_file`: the checks of :func:`output_file` alone, before the work of a command
+  whose library function writes its file itself (atomically, with :func:`write_text_atomic`).
 
 Every OSError of these checks becomes an :class:`~graspplan.errors.InputError` naming the path
 and the flag. Landing is done with SIGINT and SIGTERM held back (:mod:`graspplan.signals`), after
@@ -134,6 +136,15 @@ def _check_not_inputs(target: Path, inputs: Iterable[str | os.PathLike], field: 
             where = "is" if path == target else "is inside"
             raise InputError(f"the input file {given} {where} the output {target}; writing it would destroy its "
                              "own input", source=target, field=field)
+
+
+def check_output_file(path: str | os.PathLike, *, inputs: Iterable[str | os.PathLike] = (),
+                      field: str = "--out") -> Path:
+    """The absolute path of output file ``path`` after the checks of :func:`output_file` (for a
+    command whose library function writes the file itself, atomically: check before the work)."""
+    target = _check_target(path, field, "file")
+    _check_not_inputs(target, inputs, field, inside=False)
+    return target
 
 
 def check_cache_dir(path: str | os.PathLike, field: str = "--cache-dir") -> Path:
@@ -302,8 +313,7 @@ def output_file(path: str | os.PathLike, *, inputs: Iterable[str | os.PathLike] 
     """A temporary file to write one output into; it replaces ``path`` when the block succeeds and
     is removed when it fails (``path`` is then untouched). Checks and lock as :func:`output_dir`;
     ``inputs`` must not be ``path`` (for a file rewritten in place, leave it out)."""
-    target = _check_target(path, field, "file")
-    _check_not_inputs(target, inputs, field, inside=False)
+    target = check_output_file(path, inputs=inputs, field=field)
     with contextlib.ExitStack() as stack:
         with signals.deferred():  # the lock, the temporary file and its clean-up come together
             stack.enter_context(output_lock(target, field))

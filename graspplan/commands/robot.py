@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -85,21 +86,40 @@ def _command_line(args: argparse.Namespace) -> str:
     return " ".join(parts + ["--out", shlex.quote(args.out)])
 
 
+def _check_seed(seed: int) -> None:
+    from graspplan.experiment.config import ExperimentConfig
+    from graspplan.schema import check_value
+
+    check_value(ExperimentConfig, "seed", seed, "--seed")
+
+
+def _check_mount(xyz, rpy) -> None:
+    """The mount offset as the spec's schema will want it: finite, within the ranges of positions and angles."""
+    from graspplan.errors import InputError
+    from graspplan.ranges import MAX_ANGLE_RAD, MAX_COORDINATE_M
+
+    for flag, values, bound in (("--mount-xyz", xyz, MAX_COORDINATE_M), ("--mount-rpy", rpy, MAX_ANGLE_RAD)):
+        if not all(math.isfinite(v) and abs(v) <= bound for v in values):
+            raise InputError(f"expected three finite numbers in [-{bound:g}, {bound:g}], got {list(values)}",
+                             field=flag)
+
+
 def run_setup(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from graspplan.experiment.quiet import fd_silenced, quiet_cli
-
-    quiet_cli()
     from graspplan.assistant import propose_spec, write_spec
+    from graspplan.atomic import check_output_file, output_lock
     from graspplan.errors import InputError
+    from graspplan.experiment.quiet import fd_silenced
 
+    _check_seed(args.seed)
+    _check_mount(args.mount_xyz, args.mount_rpy)
     out = Path(args.out)
-    if out.exists() and not args.force:  # before the minutes of work, not only after
+    # before the minutes of work, not only after: a usable path, not one of the URDFs, no file without --force
+    target = check_output_file(out, inputs=[p for p in (args.arm, args.hand) if p and Path(p).is_file()])
+    if out.exists() and not args.force:
         raise InputError("file exists; give --force to overwrite it", source=out, field="--out")
-    if args.seed < 0:
-        raise InputError(f"expected an integer >= 0, got {args.seed}", field="--seed")
-    with fd_silenced(1):
+    with fd_silenced(1), output_lock(target, "--out"):
         proposal = propose_spec(args.arm, args.tip, out, hand=args.hand, mount_link=args.mount_link,
                                 mount_xyz=args.mount_xyz, mount_rpy=args.mount_rpy,
                                 remove_links=None if args.remove_links is None else tuple(args.remove_links),
@@ -117,18 +137,19 @@ def run_setup(args: argparse.Namespace) -> int:
 
 
 def run_check(args: argparse.Namespace) -> int:
-    from graspplan.experiment.quiet import fd_silenced, quiet_cli
-
-    quiet_cli()
     from graspplan.assistant import check_robot, write_check_page
-    from graspplan.errors import InputError
+    from graspplan.atomic import check_output_file, output_file
+    from graspplan.experiment.quiet import fd_silenced
     from graspplan.robot.registry import spec_path_of
 
-    if args.seed < 0:
-        raise InputError(f"expected an integer >= 0, got {args.seed}", field="--seed")
+    _check_seed(args.seed)
+    if args.out is not None:  # before the work; the default name needs the robot's name
+        check_output_file(args.out, inputs=[spec_path_of(args.spec)])
     with fd_silenced(1):
         report = check_robot(args.spec, seed=args.seed)
-        page = write_check_page(args.spec, args.out or f"{report.name}_check.html")
+        page = args.out or f"{report.name}_check.html"
+        with output_file(page, inputs=[spec_path_of(args.spec)]) as tmp:
+            write_check_page(args.spec, tmp)
     pairs = ", ".join(f"{a}-{b} {share:.0%}" for a, b, share in report.dominant_pairs) or "none"
     print(f"{report.name} ({spec_path_of(args.spec)}): {report.n_dof} joints: arm {report.n_arm}, hand "
           f"{report.n_dof - report.n_arm} driven by {report.n_actuated} actuators, {report.n_fingers} fingers")

@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
     import dataclasses
 
     from graspplan.atomic import output_file, output_lock
-    from graspplan.errors import PlanningError
+    from graspplan.errors import InputError, PlanningError
     from graspplan.experiment.config import ExperimentConfig, PhysicsConfig
     from graspplan.experiment.outputs import load_plan_scene, plan_json, read_plan, validate_plan
     from graspplan.experiment.quiet import fd_silenced
@@ -64,9 +64,13 @@ def run(args: argparse.Namespace) -> int:
     from graspplan.sim.engines import check_engine
 
     check_engine(args.engine, field="--engine")
-    check_value(PhysicsConfig, "trials", args.trials, "--trials")
+    if args.trials < 1:
+        raise InputError(f"must be >= 1 (got {args.trials})", field="--trials")
+    check_value(PhysicsConfig, "trials", args.trials, "--trials")  # and at most MAX_TRIALS
+    if args.seed is not None and args.seed < 0:
+        raise InputError(f"must be >= 0 (got {args.seed})", field="--seed")
     if args.seed is not None:
-        check_value(ExperimentConfig, "seed", args.seed, "--seed")
+        check_value(ExperimentConfig, "seed", args.seed, "--seed")  # and within 32 bits
     path = check_input_file(args.plan).resolve()
     with output_lock(path.parent, "plan.json"):  # the lock a `graspplan run` into the plan's directory holds
         plan = read_plan(path)

@@ -68,6 +68,7 @@ class PlanFile:
     def of(cls, result: PlanResult, scene, config: str | os.PathLike | None = None, physics=None) -> PlanFile:
         """The plan file of ``result``, planned in loaded ``scene`` (its file, robot and hashes)."""
         from graspplan.scene.digest import robot_digest, scene_digest
+    from graspplan.sim.validate import check_plan
 
         return cls(result, Path(scene.path).resolve(), scene.robot.name,
                    None if config is None else Path(config).resolve(), scene_digest(scene),
@@ -219,12 +220,11 @@ def read_plan(path: str | os.PathLike) -> PlanFile:
 
 
 def _joint_values(result: PlanResult) -> list[tuple[str, np.ndarray]]:
-    """(key path, joint rows (m, n)) of every joint vector a plan holds."""
+    """(key path, joint rows (m, n)) of the joint vectors a plan holds besides its trajectory (whose
+    limits :func:`graspplan.sim.validate.check_plan` checks with its coupling and start)."""
     rows = [(f"segments[{i}].waypoints", s.waypoints) for i, s in enumerate(result.segments)]
     if result.grasp is not None:
         rows += [("grasp.q_grasp", result.grasp.q_grasp[None, :]), ("grasp.q_closed", result.grasp.q_closed[None, :])]
-    if result.trajectory is not None:
-        rows.append(("trajectory.q", result.trajectory.q))
     return rows
 
 
@@ -242,8 +242,9 @@ def _check_joint_limits(plan: PlanFile, robot) -> None:
 
 def load_plan_scene(plan: PlanFile):
     """The scene a plan file was planned in (its scene file, its robot), after checking that the
-    plan belongs to it: the same content hashes, the robot's joints, every joint value within
-    its limits. InputError naming the plan file and the key otherwise."""
+    plan belongs to it: the robot's joints, the trajectory starting at the scene's start and keeping
+    the hand's coupling, every joint value within its limits, the same content hashes. InputError
+    naming the plan file and the key otherwise."""
     from graspplan.errors import GraspPlanError
     from graspplan.scene import load_scene
     from graspplan.scene.digest import robot_digest, scene_digest
@@ -257,16 +258,18 @@ def load_plan_scene(plan: PlanFile):
         scene = load_scene(plan.scene, robot=plan.robot)
     except GraspPlanError as exc:
         raise InputError(f"the plan's scene cannot be loaded: {exc}", source=plan.path, field="scene") from None
+    if tuple(scene.robot.joint_names) != plan.result.joint_names:
+        raise InputError(f"the plan's joints do not match robot '{plan.robot}'", source=plan.path,
+                         field="joint_names")
+    if plan.result.trajectory is not None:  # the trajectory's joints, limits, coupling and start (rule 1)
+        check_plan(scene, plan.result.trajectory, source=plan.path)
+    _check_joint_limits(plan, scene.robot)  # the other joint vectors
     if robot_digest(scene.robot) != plan.robot_sha256:
         raise InputError(f"robot '{plan.robot}' is not the one this plan was made with (its spec or URDF changed, "
                          "or the plan was edited); plan again", source=plan.path, field="robot_sha256")
     if scene_digest(scene) != plan.scene_sha256:
         raise InputError(f"the scene in {plan.scene} is not the one this plan was made in (the file changed, or "
                          "the plan was edited); plan again", source=plan.path, field="scene_sha256")
-    if tuple(scene.robot.joint_names) != plan.result.joint_names:
-        raise InputError(f"the plan's joints do not match robot '{plan.robot}'", source=plan.path,
-                         field="joint_names")
-    _check_joint_limits(plan, scene.robot)
     return scene
 
 

@@ -697,6 +697,27 @@ def _(tmp, shared):
                 watch=tmp / "out", after="written", check=_grasps_written)
 
 
+@case("robot check --out /proc/x, checked before any work")
+def _(tmp, shared):
+    return Case(["robot", "check", "panda_barrett", "--out", "/proc/graspplan-x.html"],
+                names=("/proc/graspplan-x.html", "--out"), says="cannot write in /proc")
+
+
+@case("robot setup --out its own URDF")
+def _(tmp, shared):
+    urdf = tmp / "hand.urdf"
+    shutil.copy(REPO / "envs" / "robots" / "barrett_hand.urdf", urdf)
+    return Case(["robot", "setup", urdf, "--tip", "bh_base_link", "--out", urdf, "--force"], names=(urdf, "--out"),
+                says="is the output", watch=urdf)
+
+
+@case("robot setup --mount-xyz nan")
+def _(tmp, shared):
+    return Case(["robot", "setup", REPO / "envs" / "robots" / "barrett_hand.urdf", "--tip", "bh_base_link",
+                 "--out", tmp / "spec.yaml", "--mount-xyz", "nan", "0", "0"], names=("--mount-xyz",),
+                says="three finite numbers", watch=tmp / "spec.yaml", after="absent")
+
+
 # mass .inf
 
 @case("mass .inf")
