@@ -230,7 +230,8 @@ def check_value(model: type[BaseModel], name: str, value: Any, flag: str) -> Any
     """``value`` validated against field ``name`` of ``model`` (its type and range), for a
     command-line flag that overrides it; ConfigError naming ``flag`` otherwise."""
     info = model.model_fields[name]
-    adapter = TypeAdapter(Annotated[info.annotation, *info.metadata], config=_STRICT_VALUE)
+    annotation = Annotated[info.annotation, *info.metadata] if info.metadata else info.annotation
+    adapter = TypeAdapter(annotation, config=_STRICT_VALUE)
     try:
         return adapter.validate_python(value)
     except ValidationError as exc:

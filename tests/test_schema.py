@@ -101,6 +101,11 @@ def test_check_value_names_the_flag():
         check_value(ExperimentConfig, "time_limit", float("inf"), "--time-limit")
     with pytest.raises(ConfigError, match=r"^--seed: Input should be greater than or equal to 0 \(got -1\)$"):
         check_value(ExperimentConfig, "seed", -1, "--seed")
+    from graspplan.experiment.config import BenchConfig
+
+    assert check_value(BenchConfig, "seeds", 3, "--seeds") == 3  # a union field (a count or a list)
+    with pytest.raises(ConfigError, match=r"^--seeds: "):
+        check_value(BenchConfig, "seeds", 0, "--seeds")
 
 
 @pytest.mark.parametrize("make, expected", [

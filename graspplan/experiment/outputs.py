@@ -68,7 +68,6 @@ class PlanFile:
     def of(cls, result: PlanResult, scene, config: str | os.PathLike | None = None, physics=None) -> PlanFile:
         """The plan file of ``result``, planned in loaded ``scene`` (its file, robot and hashes)."""
         from graspplan.scene.digest import robot_digest, scene_digest
-    from graspplan.sim.validate import check_plan
 
         return cls(result, Path(scene.path).resolve(), scene.robot.name,
                    None if config is None else Path(config).resolve(), scene_digest(scene),
@@ -248,6 +247,7 @@ def load_plan_scene(plan: PlanFile):
     from graspplan.errors import GraspPlanError
     from graspplan.scene import load_scene
     from graspplan.scene.digest import robot_digest, scene_digest
+    from graspplan.sim.validate import check_plan
 
     try:
         check_input_file(plan.scene, what="scene file")

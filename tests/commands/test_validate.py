@@ -85,7 +85,7 @@ def _other_robot(data):
     (None, ("--trials", "-2"), "--trials: must be >= 1 (got -2)"),
     (None, ("--engine", "bullet"), "--engine: unknown engine 'bullet'; engines: pybullet, mujoco"),
     (_beyond_limits, (), "trajectory.q[5]: joint panda_joint4 = 10 is outside its limits"),
-    (_nan, (), "plan.json: q: expected finite values"),
+    (_nan, (), "plan.json: trajectory.q[7][0]: Input should be a finite number (got nan)"),
     (_other_robot, (), "joint_names: the plan's joints do not match robot 'panda_gripper'"),
 ])
 def test_bad_input_exits_2_with_one_line_and_writes_nothing(planned, tmp_path, edit, args, expected):
