@@ -18,8 +18,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "s (lift_hold) or by more than 2 cm / 15 deg under gravity along each of the six world directions "
         "(gravity_6dir); shake and transport are reported beside. --trials N reruns it N - 1 times with the "
         "object perturbed (pose +-5 mm / +-5 deg, friction x0.7-1.0, mass x1.0-1.5) for a robust hold rate. "
-        "The verdict is printed and stored in the plan file (its 'physics' key). Exit status: 0 the grasp "
-        "holds, 1 it does not (the reason on stderr), 2 bad input.",
+        "The verdict is printed and stored in the plan file (its 'physics' key), which is checked in full "
+        "first: its numbers, and that its scene and robot are the ones it was made with (content hashes); a plan "
+        "that fails the checks is left as it is. Exit status: 0 the grasp holds, 1 it does not (the reason on "
+        "stderr), 2 bad input, 130 / 143 interrupted.",
     )
     parser.add_argument("plan", metavar="plan.json", help="a plan written by graspplan run")
     parser.add_argument("--engine", default="pybullet", help="physics engine: pybullet (default) or mujoco")
@@ -57,27 +59,34 @@ def verdict_lines(verdict) -> list[str]:
 def run(args: argparse.Namespace) -> int:
     import dataclasses
 
-    from graspplan.experiment.quiet import fd_silenced, quiet_cli
-
-    quiet_cli()
+    from graspplan.atomic import output_file, output_lock
     from graspplan.errors import InputError, PlanningError
-    from graspplan.experiment.outputs import load_plan_scene, read_plan, validate_plan, write_plan
+    from graspplan.experiment.config import ExperimentConfig, PhysicsConfig
+    from graspplan.experiment.outputs import load_plan_scene, plan_json, read_plan, validate_plan
+    from graspplan.experiment.quiet import fd_silenced
+    from graspplan.schema import check_input_file, check_value
     from graspplan.sim.engines import check_engine
 
     check_engine(args.engine, field="--engine")
     if args.trials < 1:
         raise InputError(f"must be >= 1 (got {args.trials})", field="--trials")
+    check_value(PhysicsConfig, "trials", args.trials, "--trials")  # and at most MAX_TRIALS
     if args.seed is not None and args.seed < 0:
         raise InputError(f"must be >= 0 (got {args.seed})", field="--seed")
-    plan = read_plan(args.plan)
-    timing = _plan_timing(plan)
-    result = plan.result if args.seed is None else dataclasses.replace(plan.result, seed=args.seed)
-    with fd_silenced(1):
-        scene = load_plan_scene(plan)
-        verdict = validate_plan(scene, result, engine=args.engine, trials=args.trials, timing=timing,
-                                squeeze=args.squeeze, source=plan.path)
-    if args.write:
-        write_plan(dataclasses.replace(plan, physics=verdict), plan.path)
+    if args.seed is not None:
+        check_value(ExperimentConfig, "seed", args.seed, "--seed")  # and within 32 bits
+    path = check_input_file(args.plan).resolve()
+    with output_lock(path.parent, "plan.json"):  # the lock a `graspplan run` into the plan's directory holds
+        plan = read_plan(path)
+        timing = _plan_timing(plan)
+        result = plan.result if args.seed is None else dataclasses.replace(plan.result, seed=args.seed)
+        with fd_silenced(1):
+            scene = load_plan_scene(plan)  # the whole plan is checked before anything is simulated
+            verdict = validate_plan(scene, result, engine=args.engine, trials=args.trials, timing=timing,
+                                    squeeze=args.squeeze, source=plan.path)
+        if args.write:
+            with output_file(path, field="plan.json") as tmp:
+                tmp.write_text(plan_json(dataclasses.replace(plan, physics=verdict)), encoding="utf-8")
     print("\n".join(verdict_lines(verdict)))
     if not verdict.success:
         raise PlanningError(f"the grasp does not hold: {verdict.reason}")

@@ -18,11 +18,13 @@ generated seed after seed and kept when the feasibility oracle (:mod:`graspplan.
 accepts them (:func:`expand_generated`). The report groups runs by family (a scene file's family is
 its name) and robot (:func:`summarize_families`): success, planning time, physics hold and the
 failure taxonomy of the runs that did not end in a held grasp.
+The workers keep out of the command's signal handling and are
+stopped when it is interrupted (:func:`graspplan.signals.worker_pool`).
 """
 
 from __future__ import annotations
 
-import concurrent.futures
+import contextlib
 import csv
 import dataclasses
 import io
@@ -45,11 +47,16 @@ from graspplan.atomic import atomic_path, write_text_atomic
 from graspplan.errors import InputError
 from graspplan.experiment.config import ExperimentConfig, scene_path
 from graspplan.planning.result import PlanStatus
+from graspplan.signals import worker_pool
 
 log = logging.getLogger(__name__)
 
 ProgressCallback = Callable[[int, int], None]
 """Called as progress(done, total) after each finished run."""
+
+PLOTS = ("success_rate.png", "planning_time.png", "grasp_quality.png")
+OUTPUTS = ("results.csv", "summary.json", *PLOTS, "ompl", "scenes")
+"""What a bench writes into its output directory (the OMPL logs go in the ``ompl`` folder)."""
 
 OMPL_PLANNER_NAMES = {"grasp_rrt": "geometric_GraspRRT", "ranked_rrtconnect": "geometric_RankedGraspsRRTConnect"}
 STATUS_ENUM = tuple(status.value for status in PlanStatus)
@@ -318,21 +325,21 @@ def expand_generated(config: ExperimentConfig, scenes_dir: str | os.PathLike, *,
     total = sum(len(e.seeds) for e in entries)
     done = 0
     out = []
-    pool = None
-    if workers > 1:
-        pool = concurrent.futures.ProcessPoolExecutor(
-            workers, mp_context=multiprocessing.get_context("spawn"), initializer=_init_worker,
-            initargs=(config, cache_dir, logging.getLogger().getEffectiveLevel()))
-    else:
-        _init_worker(config, cache_dir)
-    try:
+    with contextlib.ExitStack() as stack:
+        pool = None
+        if workers > 1:
+            pool = stack.enter_context(worker_pool(workers, _init_worker,
+                                                   (config, cache_dir, logging.getLogger().getEffectiveLevel()),
+                                                   multiprocessing.get_context("spawn")))
+        else:
+            _init_worker(config, cache_dir)
         for entry in entries:
             verdicts: list[SeedVerdict] = []
             seeds = list(entry.seeds)
             while seeds and sum(v.feasible for v in verdicts) < entry.count:
                 batch, seeds = seeds[:workers], seeds[workers:]
                 jobs = [(entry.generate, entry.split, entry.robot, entry.preshape, seed, str(scenes_dir)) for seed in batch]
-                results = list(pool.map(_oracle_job, jobs)) if pool is not None else [_oracle_job(j) for j in jobs]
+                results = pool.map(_oracle_job, jobs) if pool is not None else [_oracle_job(j) for j in jobs]
                 for verdict in results:  # in seed order: keep up to the count-th feasible
                     if sum(v.feasible for v in verdicts) < entry.count:
                         verdicts.append(verdict)
@@ -344,9 +351,6 @@ def expand_generated(config: ExperimentConfig, scenes_dir: str | os.PathLike, *,
                 log.warning("bench: only %d of %d %s scenes for %s were feasible in %d seeds", len(feasible),
                             entry.count, entry.generate, entry.robot, len(verdicts))
             out.append(GeneratedScenes(entry.generate, entry.split, entry.robot, tuple(verdicts), feasible))
-    finally:
-        if pool is not None:
-            pool.shutdown(cancel_futures=True)
     return tuple(out)
 
 
@@ -455,6 +459,10 @@ def physics_columns(verdict, compared=None) -> dict:
         robust_hold_rate=nan if rate is None else rate, compare_physics=_outcome(compared))
 
 
+def _run_indexed(item: tuple[int, BenchCase]) -> tuple[int, BenchRun]:
+    return item[0], run_case(item[1])
+
+
 @dataclass(frozen=True)
 class BenchOutcome:
     """The runs of a sweep (in case order), their wall-clock time [s] and time limit [s], the
@@ -488,6 +496,7 @@ def run_bench(config: ExperimentConfig, *, workers: int | None = None, progress:
     generated = expand_generated(config, scenes_dir, workers=workers, cache_dir=cache_dir, progress=oracle_progress)
     expand_s = time.perf_counter() - t_expand
     cases = bench_cases(config, generated)
+    log.info("bench: %d runs on %s", len(cases), f"{workers} worker processes" if workers > 1 else "this process")
     t0 = time.perf_counter()
     prepared = prepare_sweep(config, cache_dir, generated)
     runs: list[BenchRun | None] = [None] * len(cases)
@@ -503,19 +512,13 @@ def run_bench(config: ExperimentConfig, *, workers: int | None = None, progress:
         del prepared  # workers build their own (scenes hold fcl and pybullet objects that do not pickle)
         # spawn: workers start clean (no forked OMPL or pybullet state, no inherited threads)
         context = multiprocessing.get_context("spawn")
-        with concurrent.futures.ProcessPoolExecutor(workers, mp_context=context, initializer=_init_worker,
-                                                    initargs=(config, cache_dir, logging.getLogger().getEffectiveLevel())) as pool:
-            futures = {pool.submit(run_case, case): i for i, case in enumerate(cases)}
-            try:
-                for future in concurrent.futures.as_completed(futures):
-                    runs[futures[future]] = future.result()
-                    done += 1
-                    if progress:
-                        progress(done, len(cases))
-            except BaseException:
-                for future in futures:
-                    future.cancel()
-                raise
+        initargs = (config, cache_dir, logging.getLogger().getEffectiveLevel())
+        with worker_pool(workers, _init_worker, initargs, context) as pool:
+            for i, run in pool.imap_unordered(_run_indexed, list(enumerate(cases))):
+                runs[i] = run
+                done += 1
+                if progress:
+                    progress(done, len(cases))
     return BenchOutcome(tuple(runs), time.perf_counter() - t0, float(config.time_limit), generated, expand_s)
 
 

@@ -119,6 +119,7 @@ def prepare(config: ExperimentConfig, scene=None, *, robot: str | None = None, s
     source = config.source
     if scene is None:
         path = scene_path(scene_file or config.scene, source)
+        log.info("loading scene %s", path)
         scene = load_scene(path, robot=robot if robot is not None else config.robot)
     try:
         problem = problem_from_scene(
@@ -198,6 +199,7 @@ def run_planner(prepared: PreparedExperiment, planner: str | None = None, *, see
     time_limit = config.time_limit if time_limit is None else time_limit
     _check_query(planner, seed, time_limit)
     seed = int(seed)
+    log.info("planning with %s, seed %d, time limit %g s", planner, seed, time_limit)
     if planner == "grasp_rrt":
         result = plan_grasp_rrt(prepared.problem, time_limit=time_limit, seed=seed, params=config.grasp_rrt_params())
     else:
@@ -232,10 +234,16 @@ def _with_ranking_failures(result: PlanResult, ranking) -> PlanResult:
 
 
 def _timed(prepared: PreparedExperiment, result: PlanResult) -> PlanResult:
+    log.info("solved in %.3f s; timing the plan", result.stats.planning_time_s)
     validity = segment_validity(prepared, result)
     limits = prepared.limits
     for _ in range(2):
-        trajectory = time_plan(result, validity, limits)
+        try:
+            trajectory = time_plan(result, validity, limits)
+        except InputError as exc:  # limits that make the motion too long to sample (see graspplan.timing)
+            if exc.source != "timing":
+                raise
+            raise ConfigError(exc.message, source=prepared.config.source, field="timing") from None
         hit = first_collision(trajectory, validity)
         if hit is None:
             return dataclasses.replace(result, trajectory=trajectory)

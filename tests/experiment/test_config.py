@@ -2,7 +2,7 @@ from pathlib import Path
 
 import pytest
 
-from graspplan.errors import ConfigError
+from graspplan.errors import ConfigError, RobotError
 from graspplan.experiment.config import (
     BaselineSection,
     ExperimentConfig,
@@ -104,12 +104,23 @@ def test_an_error_names_the_file_that_set_the_bad_key(tmp_path):
 
 @pytest.mark.parametrize("text, field, expected", [
     ("scene: shelf\nplanner: {name: rrt_star}\n", "planner.name", "'grasp_rrt' or 'ranked_rrtconnect'"),
-    ("scene: shelf\nplanner: {grasp_rrt: {p_grasp: 1.5}}\n", "planner.grasp_rrt", "p_grasp: expected a probability"),
-    ("scene: shelf\nplanner: {grasp_rrt: {limits: {max_translation: 0}}}\n", "planner.grasp_rrt.limits",
-     "max_translation"),
+    ("scene: shelf\nplanner: {grasp_rrt: {p_grasp: 1.5}}\n", "planner.grasp_rrt.p_grasp", "less than or equal to 1"),
+    ("scene: shelf\nplanner: {grasp_rrt: {limits: {max_translation: 0}}}\n", "planner.grasp_rrt.limits.max_translation",
+     "greater than or equal to 0.0001"),
+    ("scene: shelf\nplanner: {grasp_rrt: {aim: middle}}\n", "planner.grasp_rrt", "aim: expected 'surface' or 'center'"),
+    ("scene: shelf\ntime_limit: .inf\n", "time_limit", "finite number"),
+    ("scene: shelf\ntime_limit: 1e5\n", "time_limit", "less than or equal to 3600"),
+    ("scene: shelf\nlift_height: .inf\n", "lift_height", "finite number"),
+    ("scene: shelf\ntiming: {control_rate_hz: 1.0e-9}\n", "timing.control_rate_hz", "greater than or equal to 10"),
+    ("scene: shelf\ntiming: {control_rate_hz: 1e7}\n", "timing.control_rate_hz", "less than or equal to 10000"),
+    ("scene: shelf\ntiming: {velocity_limits: {panda_joint1: 1e-12}}\n", "timing.velocity_limits.panda_joint1",
+     "greater than or equal to 0.001"),
+    ("scene: shelf\nsynthesis: {box_step: 1.0e-6}\n", "synthesis.box_step", "greater than or equal to 0.002"),
+    ("scene: shelf\nbench: {seeds: [1, .nan]}\n", "bench.seeds[1]", "valid integer"),
+    ("scene: shelf\nrobot: kuka_iiwa\n", "robot", "unknown robot 'kuka_iiwa'; available robots: "),
     ("scene: shelf\ntime_limit: 0\n", "time_limit", "greater than 0"),
     ("scene: shelf\nseed: 1.5\n", "seed", "valid integer"),
-    ("scene: shelf\nbench: {seeds: 0}\n", "bench.seeds", "a count >= 1"),
+    ("scene: shelf\nbench: {seeds: 0}\n", "bench.seeds", "greater than or equal to 1"),
     ("scene: nowhere\n", "scene", "shipped scenes: " + ", ".join(available_scenes())),
     ("scene: missing/scene.yaml\n", "scene", "not found"),
     ("robot: panda_barrett\n", "scene", "required key is missing"),
@@ -119,10 +130,11 @@ def test_an_error_names_the_file_that_set_the_bad_key(tmp_path):
     ("scene: shelf\nphysics: {engine: mujoco, compare_engine: mujoco}\n", "physics",
      "compare_engine must differ from engine"),
     ("scene: shelf\nphysics: {trails: 3}\n", "physics.trails", "unknown key"),
+    ("scene: shelf\nphysics: {trials: 1001}\n", "physics.trials", "less than or equal to 1000"),
 ])
 def test_bad_values_name_the_key_and_what_was_expected(tmp_path, text, field, expected):
     path = write(tmp_path / "c.yaml", text)
-    with pytest.raises(ConfigError) as info:
+    with pytest.raises((ConfigError, RobotError)) as info:  # an unknown robot is a RobotError, blaming the config
         load_config(path)
     assert info.value.source == str(path) and info.value.field == field
     assert expected in info.value.message
