@@ -16,7 +16,7 @@ from collections.abc import Sequence
 
 from graspplan.errors import GraspPlanError
 
-COMMANDS = ("analyze", "grasps", "run", "bench", "replay", "validate")
+COMMANDS = ("analyze", "grasps", "run", "bench", "replay", "validate", "db")
 
 
 def build_parser() -> argparse.ArgumentParser:

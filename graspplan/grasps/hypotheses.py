@@ -8,7 +8,9 @@ OpenRAVE's grasp database:
 * ``"normal"``: surface points sampled uniformly by area, approached against their outward normal;
 * ``"box"``: a regular grid on every face of the object's (slightly enlarged) bounding box, cast
   inward; the first hit on the mesh gives the point, and the approach runs against the outward
-  normal there (OpenRAVE's ``computeBoxApproachRays``).
+  normal there (OpenRAVE's ``computeBoxApproachRays``);
+* ``"transfer"``: a grasp of a similar object carried over from the grasp database
+  (:mod:`graspplan.db.transfer`).
 
 Everything is in the object frame. The only randomness, the surface samples (and the subsample
 synthesis may take), comes from the Generator passed in.
@@ -24,7 +26,7 @@ import trimesh
 
 from graspplan.errors import InputError
 
-SOURCES = ("normal", "box")
+SOURCES = ("normal", "box", "transfer")
 
 
 @dataclass(frozen=True)

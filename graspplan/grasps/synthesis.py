@@ -421,7 +421,7 @@ def build_grasp_set(
     hyps = make_hypotheses(obj.mesh, hand, params)
     log.info("evaluating %d grasp hypotheses for hand '%s' on %d workers", len(hyps), hand.name, workers)
     outcomes = evaluate_hypotheses(robot, obj, hyps, params, workers=workers, progress=progress)
-    return _assemble(robot, obj, params, hyps, outcomes, key)
+    return assemble_grasp_set(robot, obj, params, hyps, outcomes, key)
 
 
 def _with_param_friction(obj: ObjectModel, params: SynthesisParams) -> ObjectModel:
@@ -433,7 +433,10 @@ def _with_param_friction(obj: ObjectModel, params: SynthesisParams) -> ObjectMod
     )
 
 
-def _assemble(robot, obj: ObjectModel, params, hyps: Hypotheses, outcomes: list[_Outcome], key: str) -> GraspSet:
+def assemble_grasp_set(robot, obj: ObjectModel, params, hyps: Hypotheses, outcomes: list[_Outcome],
+                       key: str) -> GraspSet:
+    """The grasp set of ``hyps`` evaluated on ``obj`` (``outcomes`` in hypothesis order): the
+    hypotheses that became grasps, in order, and the rejection counts of the others."""
     hand = robot.hand
     kept = [i for i, o in enumerate(outcomes) if not o.reason]
     rejections = tuple(sorted(Counter(o.reason for o in outcomes if o.reason).items()))
