@@ -208,9 +208,8 @@ def pool_runner(workers: int) -> Runner:
                     except Exception as exc:  # the task raised, or the pool broke
                         result = exc
                     yield futures[future], result
-            finally:
-                for future in futures:
-                    future.cancel()
+            finally:  # stopped early (an error, an interrupt): drop what has not started
+                pool.shutdown(wait=False, cancel_futures=True)
 
     return serial if workers <= 1 else run
 

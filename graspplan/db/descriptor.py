@@ -11,9 +11,10 @@ hand's grasps depend on both. So the descriptor has three parts:
   distances divided by their mean. It is invariant to rotation and translation by construction
   (it only uses distances), invariant to scale by the normalisation, robust to the triangulation
   (it samples the surface by area) and costs one sample of the surface;
-- the **aspect ratios** of the principal extents (the object's extents along its principal axes of
-  inertia, largest first), ``log(e2 / e1)`` and ``log(e3 / e1)``: pose and scale invariant, they
-  separate shapes D2 confuses (a thin plate and a bar with similar distance histograms);
+- the **aspect ratios** of the principal extents (the sides of the solid box with the object's
+  volume and principal moments of inertia, largest first), ``log(e2 / e1)`` and ``log(e3 / e1)``:
+  pose and scale invariant, they separate shapes D2 confuses (a thin plate and a bar with similar
+  distance histograms);
 - the **size**, ``log(e1)`` with e1 the largest principal extent [m]: the only part that changes
   with scale.
 
@@ -62,7 +63,8 @@ class PrincipalFrame:
     Attributes:
         T_obj_principal: (4, 4) the frame in the object frame: origin at the centre of mass [m],
             columns the principal axes, largest extent first (right-handed).
-        extents: (3,) [m] the object's extents along those axes, descending.
+        extents: (3,) [m] the object's extents along those axes, descending: the sides of the solid
+            box with its volume and principal moments of inertia (see :func:`principal_frame`).
     """
 
     T_obj_principal: np.ndarray
@@ -96,6 +98,11 @@ class ShapeDescriptor:
 def principal_frame(mesh: trimesh.Trimesh, points: np.ndarray | None = None) -> PrincipalFrame:
     """The principal frame of a watertight mesh (object frame [m]).
 
+    The extents are those of the solid box with the mesh's volume and principal moments of inertia
+    (sides ``sqrt(6 (I_j + I_k - I_i) / V)``): exactly pose invariant (eigenvalues are), linear in
+    scale, the true sides for a box, and insensitive to how a round shape is faceted, which the spans
+    of the vertices along axes chosen within a symmetric shape's degenerate eigenspace are not.
+
     Args:
         mesh: the object.
         points: (m, 3) surface samples used for the sign of the axes (default: drawn here).
@@ -103,10 +110,9 @@ def principal_frame(mesh: trimesh.Trimesh, points: np.ndarray | None = None) -> 
     if points is None:
         points = surface_samples(mesh)
     com = np.asarray(mesh.center_mass, dtype=float)
-    _, vectors = np.linalg.eigh(np.asarray(mesh.moment_inertia, dtype=float))
-    local = np.asarray(mesh.vertices, dtype=float) - com
-    spans = local @ vectors
-    extents = spans.max(axis=0) - spans.min(axis=0)
+    moments, vectors = np.linalg.eigh(np.asarray(mesh.moment_inertia, dtype=float))
+    squares = 6.0 * (moments.sum() - 2.0 * moments) / float(mesh.volume)
+    extents = np.sqrt(np.maximum(squares, 0.0))
     order = np.argsort(-extents, kind="stable")
     axes, extents = vectors[:, order], extents[order]
     rel = (points - com) @ axes

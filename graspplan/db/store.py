@@ -88,6 +88,7 @@ CREATE TABLE grasp_sets (
     T_palm_tcp BLOB NOT NULL,
     preshape_names TEXT NOT NULL,
     link_names TEXT NOT NULL,
+    n_actuated INTEGER NOT NULL,
     n_hypotheses INTEGER NOT NULL,
     n_grasps INTEGER NOT NULL,
     rejections TEXT NOT NULL,
@@ -331,12 +332,13 @@ class GraspStore:
                 object_id = self._object_id(conn, record)
                 cursor = conn.execute(
                     "INSERT INTO grasp_sets (job_key, object_id, hand, hand_name, params, contact_model, friction, "
-                    "torsional_friction, torque_scale, T_palm_tcp, preshape_names, link_names, n_hypotheses, "
-                    "n_grasps, rejections, reason, build_s, worker, created) "
-                    "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                    "torsional_friction, torque_scale, T_palm_tcp, preshape_names, link_names, n_actuated, "
+                    "n_hypotheses, n_grasps, rejections, reason, build_s, worker, created) "
+                    "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                     (info.job_key, object_id, info.hand, g.hand_name, json.dumps(g.params, sort_keys=True),
                      g.contact_model, g.friction, g.torsional_friction, g.torque_scale, _blob(g.T_palm_tcp),
-                     json.dumps(list(g.preshape_names)), json.dumps(list(g.link_names)), g.n_hypotheses, len(g),
+                     json.dumps(list(g.preshape_names)), json.dumps(list(g.link_names)), int(g.u.shape[1]),
+                     g.n_hypotheses, len(g),
                      json.dumps(dict(g.rejections), sort_keys=True), g.reason, info.build_s, info.worker, _now()))
                 set_id = int(cursor.lastrowid)
                 conn.executemany(
@@ -450,7 +452,7 @@ class GraspStore:
         with self._reading() as conn:
             meta = conn.execute(
                 "SELECT hand_name, params, contact_model, friction, torsional_friction, torque_scale, T_palm_tcp, "
-                "preshape_names, link_names, n_hypotheses, rejections, reason, job_key, hand FROM grasp_sets "
+                "preshape_names, link_names, n_hypotheses, rejections, reason, job_key, hand, n_actuated FROM grasp_sets "
                 "WHERE object_id = ? AND hand = ? ORDER BY id LIMIT 1", (int(object_id), hand)).fetchone()
             if meta is None:
                 raise InputError(f"object {object_id} has no grasps for hand {hand!r}", source=self.path)
@@ -477,7 +479,7 @@ def _grasp_set(meta: tuple, rows: list[tuple], center_of_mass: np.ndarray) -> Gr
         center_of_mass=center_of_mass, torque_scale=float(meta[5]), key=meta[12], params=json.loads(meta[1]),
         n_hypotheses=int(meta[9]), rejections=tuple(sorted(json.loads(meta[10]).items())), reason=meta[11],
         T_obj_palm=np.array([_array(r[0], (4, 4)) for r in rows]).reshape(-1, 4, 4),
-        u=np.array([_array(r[2], (-1,)) for r in rows]).reshape(n, -1),
+        u=np.array([_array(r[2], (-1,)) for r in rows]).reshape(n, int(meta[14])),
         preshape=np.array([preshape_names.index(r[1]) for r in rows], dtype=np.int64),
         approach_obj=np.array([_array(r[3], (3,)) for r in rows]).reshape(-1, 3),
         roll=np.array([r[4] for r in rows], float), standoff=np.array([r[5] for r in rows], float),

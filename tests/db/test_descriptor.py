@@ -27,7 +27,8 @@ def test_d2_of_a_sphere_matches_its_closed_form():
     expected = 4.0 / 9.0 * (edges[1:] ** 2 - edges[:-1] ** 2)
     assert descriptor.d2.sum() == pytest.approx(1.0)
     assert 0.5 * np.abs(descriptor.d2 - expected).sum() < 0.01
-    assert descriptor.extents == pytest.approx([0.1, 0.1, 0.1], rel=2e-3)
+    # a solid sphere of radius R has the moments of inertia of a cube of side sqrt(2.4) R
+    assert descriptor.extents == pytest.approx([np.sqrt(2.4) * 0.05] * 3, rel=2e-3)
 
 
 def test_descriptor_is_invariant_to_pose():
