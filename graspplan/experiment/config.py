@@ -201,6 +201,31 @@ class BenchConfig(StrictModel):
         return tuple(range(self.seeds)) if isinstance(self.seeds, int) else tuple(self.seeds)
 
 
+class GraspSourceConfig(StrictModel):
+    """Where the grasps the planners start from come from.
+
+    Attributes:
+        source: "synthesis" (the target's grasp set, synthesised with ``synthesis`` and cached) or
+            "database" (grasps transferred to the target from the most similar objects of a grasp
+            database, :class:`graspplan.db.GraspDatabase`): the ranked baseline plans to them and
+            Grasp-RRT tries them as its first grasp hypotheses.
+        db: the database file (relative to the config file naming it); required with "database".
+        k: similar objects to take grasps from.
+        grasps_per_object: best stored grasps taken from each.
+    """
+
+    source: Literal["synthesis", "database"] = "synthesis"
+    db: str | None = Field(default=None, min_length=1)
+    k: int = Field(default=5, ge=1, le=100)
+    grasps_per_object: int = Field(default=4, ge=1, le=100)
+
+    @model_validator(mode="after")
+    def _db_with_database(self):
+        if self.source == "database" and self.db is None:
+            raise ValueError("source 'database' needs db: the grasp database file")
+        return self
+
+
 class ExperimentConfig(StrictModel):
     """An experiment: a scene, a robot, a planner and its parameters, timing and outputs.
 
@@ -209,6 +234,7 @@ class ExperimentConfig(StrictModel):
         robot: a registered robot overriding the scene's (e.g. panda_barrett); None: the scene's.
         planner: planner name and parameters.
         synthesis: grasp-set parameters (the baseline plans to the ranked grasp set).
+        grasps: where the planners' grasps come from (synthesis, or a grasp database).
         ranking: ranking parameters; its weights and clearance scale also score Grasp-RRT's grasps.
         timing: time-parameterisation limits.
         lift_height: height the object is lifted after closing [m] (0: no lift).
@@ -222,6 +248,7 @@ class ExperimentConfig(StrictModel):
     robot: str | None = None
     planner: PlannerConfig = Field(default_factory=PlannerConfig)
     synthesis: SynthesisParams = Field(default_factory=SynthesisParams)
+    grasps: GraspSourceConfig = Field(default_factory=GraspSourceConfig)
     ranking: RankingParams = Field(default_factory=RankingParams)
     timing: TimingConfig = Field(default_factory=TimingConfig)
     lift_height: float = Field(default=0.1, ge=0)
@@ -278,9 +305,13 @@ Provenance = dict[tuple, Path]
 
 
 def _resolve_scene_paths(data: dict, base_dir: Path) -> None:
-    """Make the scene paths a file names absolute (relative to that file), in place."""
+    """Make the scene paths (and the grasp database path) a file names absolute (relative to that
+    file), in place."""
     if isinstance(data.get("scene"), str) and _is_path(data["scene"]):
         data["scene"] = str((base_dir / data["scene"]).resolve())
+    grasps = data.get("grasps")
+    if isinstance(grasps, dict) and isinstance(grasps.get("db"), str) and grasps["db"]:
+        grasps["db"] = str((base_dir / grasps["db"]).resolve())
     scenes = data.get("bench", {}).get("scenes") if isinstance(data.get("bench"), dict) else None
     if isinstance(scenes, list):
         for entry in scenes:
@@ -364,5 +395,5 @@ def load_config(path: str | os.PathLike) -> ExperimentConfig:
     return config
 
 
-__all__ = ["PLANNERS", "BenchConfig", "ExperimentConfig", "OutputsConfig", "PlannerConfig", "TimingConfig",
-           "available_scenes", "deep_merge", "load_config", "scene_path", "section_model"]
+__all__ = ["PLANNERS", "BenchConfig", "ExperimentConfig", "GraspSourceConfig", "OutputsConfig", "PlannerConfig",
+           "TimingConfig", "available_scenes", "deep_merge", "load_config", "scene_path", "section_model"]

@@ -43,6 +43,8 @@ class PreparedExperiment:
         problem: the :class:`graspplan.planning.problem.GraspProblem` of the scene.
         limits: joint limits for timing.
         ranking: the scene's ranking of the target's grasp set (for the baseline; None until needed).
+        grasp_set: with ``grasps: {source: database}``, the grasps transferred to the target from the
+            grasp database (a GraspSet in the target's frame, best first); None otherwise.
     """
 
     config: ExperimentConfig
@@ -50,6 +52,7 @@ class PreparedExperiment:
     problem: Any
     limits: JointLimits
     ranking: Any = None
+    grasp_set: Any = None
 
 
 def config_of(config_or_scene) -> tuple[ExperimentConfig, Any]:
@@ -119,9 +122,11 @@ def prepare(config: ExperimentConfig, scene=None, *, robot: str | None = None, s
     if scene is None:
         path = scene_path(scene_file or config.scene, source)
         scene = load_scene(path, robot=robot if robot is not None else config.robot)
+    grasp_set = _database_grasps(config, scene) if config.grasps.source == "database" else None
+    hypotheses = None if grasp_set is None else np.asarray(scene.target.T_world_obj, float) @ grasp_set.T_obj_tcp
     try:
         problem = problem_from_scene(
-            scene, preshape=config.planner.preshape, lift=config.lift_height > 0,
+            scene, preshape=config.planner.preshape, lift=config.lift_height > 0, grasp_hypotheses=hypotheses,
             weights=config.ranking.weights, clearance_scale=config.ranking.clearance_scale,
             contact_model=None if config.synthesis.contact_model == "auto" else config.synthesis.contact_model)
     except InputError as exc:
@@ -131,24 +136,42 @@ def prepare(config: ExperimentConfig, scene=None, *, robot: str | None = None, s
         raise
     _check_start(scene, problem)
     _check_reach(scene)
-    prepared = PreparedExperiment(config, scene, problem, joint_limits(scene.robot, config.timing, source))
+    prepared = PreparedExperiment(config, scene, problem, joint_limits(scene.robot, config.timing, source),
+                                  grasp_set=grasp_set)
     return with_ranking(prepared, cache_dir) if planner == "ranked_rrtconnect" else prepared
 
 
+def _database_grasps(config: ExperimentConfig, scene):
+    """The grasps the config's grasp database transfers to the scene's target (its friction and
+    centre of mass), for the scene's robot: a GraspSet in the target's frame, best first."""
+    from graspplan.db import GraspDatabase
+    from graspplan.grasps import ObjectModel
+
+    with GraspDatabase(config.grasps.db) as db:
+        result = db.query(ObjectModel.from_scene_object(scene.target), scene.robot.name, k=config.grasps.k,
+                          grasps_per_object=config.grasps.grasps_per_object)
+    log.info("grasp database %s: %d of %d transferred grasps in force closure on '%s'", config.grasps.db,
+             result.n_force_closure, result.n_candidates, scene.target.name)
+    return result.grasp_set
+
+
 def with_ranking(prepared: PreparedExperiment, cache_dir: str | os.PathLike | None = None) -> PreparedExperiment:
-    """``prepared`` with the ranking of its target's grasp set (what the baseline plans to), built
-    (or read from the grasp-set cache ``cache_dir``) if it has none yet."""
+    """``prepared`` with the ranking of its target's grasp set (what the baseline plans to): the
+    database's transferred grasps, or the synthesised set, built (or read from the grasp-set cache
+    ``cache_dir``), if it has none yet."""
     if prepared.ranking is not None:
         return prepared
-    return dataclasses.replace(prepared, ranking=_ranking(prepared.config, prepared.scene, cache_dir))
+    return dataclasses.replace(prepared, ranking=_ranking(prepared.config, prepared.scene, cache_dir,
+                                                          prepared.grasp_set))
 
 
-def _ranking(config: ExperimentConfig, scene, cache_dir):
+def _ranking(config: ExperimentConfig, scene, cache_dir, grasp_set=None):
     from graspplan.grasps import ObjectModel, get_grasp_set, rank_grasps
 
-    cached = get_grasp_set(scene.robot, ObjectModel.from_scene_object(scene.target), config.synthesis,
-                           cache_dir=cache_dir, workers=1)
-    return rank_grasps(cached.grasp_set, scene, config.ranking)
+    if grasp_set is None:
+        grasp_set = get_grasp_set(scene.robot, ObjectModel.from_scene_object(scene.target), config.synthesis,
+                                  cache_dir=cache_dir, workers=1).grasp_set
+    return rank_grasps(grasp_set, scene, config.ranking)
 
 
 def _check_query(planner: str, seed, time_limit) -> None:
@@ -202,7 +225,7 @@ def run_planner(prepared: PreparedExperiment, planner: str | None = None, *, see
     else:
         ranking = prepared.ranking
         if ranking is None:
-            ranking = _ranking(config, prepared.scene, None)
+            ranking = _ranking(config, prepared.scene, None, prepared.grasp_set)
         result = plan_ranked_rrtconnect(prepared.problem, ranked_goals(ranking, prepared.problem.model),
                                         time_limit=time_limit, seed=seed, params=config.baseline_params())
     # prepare() already refuses such queries; a planner that still finds them bad reports bad input

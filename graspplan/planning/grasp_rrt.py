@@ -19,6 +19,10 @@ nearest the node; the tcp moves to a pre-grasp point out on that axis, then stra
 follows the rate at which each kind of step closes in force closure, and direction bins whose
 approaches were trapped are used less.
 
+A problem may bring grasp poses of its own (``GraspProblem.grasp_hypotheses``, e.g. the grasps a
+grasp database transferred to the target): the first grasp steps use them, one each, through their
+pre-grasp points with their exact orientation, before the planner makes hypotheses itself.
+
 :class:`GraspRRT` is an ``ompl.base.Planner``; :func:`plan_grasp_rrt` runs one query and returns a
 :class:`~graspplan.planning.result.PlanResult`.
 """
@@ -334,6 +338,8 @@ class GraspRRT(ob.Planner):
         self._open = None
         if self._params.p_pregrasp > 0:
             self._open = open_directions(self._problem.target, self._params.open_fraction)
+        given = self._problem.grasp_hypotheses
+        self._given_left = [] if given is None else list(range(len(given)))
 
     def solve(self, ptc) -> ob.PlannerStatus:
         if isinstance(ptc, (int, float)):
@@ -419,6 +425,10 @@ class GraspRRT(ob.Planner):
         self._tried[i] = True
         params = self._params
         x = self._tree.X[i].copy()
+        T_given = self._given_hypothesis(self._tree.p_tcp[i])
+        if T_given is not None:
+            self._enter_given(i, x, T_given)
+            return
         p_target = self._hypothesis(self._tree.p_tcp[i])
         # A random roll about the approach axis (as a reference direction the hand's x axis follows).
         roll_ref = self._rng.normal(size=3) if params.random_roll else None
@@ -446,6 +456,34 @@ class GraspRRT(ob.Planner):
                     return
             return
         self._enter(i, kind, node, x, p_target, None, roll_ref)
+
+    def _given_hypothesis(self, p_tcp: np.ndarray) -> np.ndarray | None:
+        """The next of the problem's own grasp poses (``grasp_hypotheses``) for a node with its tcp
+        at p_tcp (3,): of those not tried yet, the one whose approach axis points most nearly from the
+        node to its grasp centre (the hand comes from the node's side); None once all were tried."""
+        if not self._given_left:
+            return None
+        poses = self._problem.grasp_hypotheses
+        left = np.array(self._given_left)
+        toward = poses[left, :3, 3] - p_tcp
+        toward /= np.maximum(np.linalg.norm(toward, axis=1, keepdims=True), 1e-12)
+        k = int(left[np.argmax(np.sum(poses[left, :3, 2] * toward, axis=1))])  # first one wins ties
+        self._given_left.remove(k)
+        return poses[k]
+
+    def _enter_given(self, i: int, x: np.ndarray, T_world_tcp: np.ndarray) -> bool:
+        """A grasp step to a given grasp pose (4, 4) from node i: to its pre-grasp point out on its
+        approach axis, turned to its orientation, then straight in; True if it became a candidate."""
+        params = self._params
+        self._hypotheses += 1
+        self._kind_tries[1] += 1
+        p_target, axis, R = T_world_tcp[:3, 3], T_world_tcp[:3, 2], T_world_tcp[:3, :3]
+        p_pre = p_target - params.pregrasp_distance * axis
+        node, x, _ = self._approach(i, x, p_pre, R, None)
+        if np.linalg.norm(self._tree.p_tcp[node] - p_pre) > params.grasp_distance:
+            self._bin_blocked[self._bin_of[i]] += 1
+            return False
+        return self._enter(i, 1, node, x, p_target, R, None)
 
     def _enter(self, i: int, kind: int, node: int, x: np.ndarray, p_target: np.ndarray, orientation,
                roll_ref) -> bool:

@@ -111,6 +111,9 @@ class GraspProblem:
         held_validity: given the closed configuration x_closed (n,), the collision test with the
             object held as the hand grasps it there (for the lift); None plans no lift. The test
             it returns is used right away, before the next call (it may share state).
+        grasp_hypotheses: grasp poses T_world_tcp (k, 4, 4) to try first, best first (e.g. grasps
+            a grasp database transferred to the target; z axis the approach); None: the planner
+            makes all of its hypotheses itself.
     """
 
     model: PlanningModel
@@ -121,3 +124,4 @@ class GraspProblem:
     held_validity: Callable[[np.ndarray], ValidityFn] | None = None
     touches_target: ValidityFn | None = None
     is_valid_batch: BatchValidityFn | None = None
+    grasp_hypotheses: np.ndarray | None = None

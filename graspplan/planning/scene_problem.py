@@ -329,7 +329,8 @@ class HeldObjectValidity:
         return lambda x: not world.in_collision(full_q(x))
 
 
-def problem_from_scene(scene, *, preshape: str | None = None, lift: bool = True, **evaluator_options) -> GraspProblem:
+def problem_from_scene(scene, *, preshape: str | None = None, lift: bool = True,
+                       grasp_hypotheses: np.ndarray | None = None, **evaluator_options) -> GraspProblem:
     """The grasp-planning query of a scene: from ``scene.q_start`` to grasping ``scene.target``.
 
     Args:
@@ -337,6 +338,7 @@ def problem_from_scene(scene, *, preshape: str | None = None, lift: bool = True,
         preshape: name of a hand pre-shape (``hand.preshapes``) the hand holds while the arm moves;
             None keeps the hand as in ``q_start``.
         lift: plan the lift with the object held.
+        grasp_hypotheses: T_world_tcp (k, 4, 4) grasp poses Grasp-RRT tries first (see GraspProblem).
         evaluator_options: passed to :class:`HandGraspEvaluator`.
     """
     model = RobotPlanningModel(scene.robot)
@@ -365,6 +367,7 @@ def problem_from_scene(scene, *, preshape: str | None = None, lift: bool = True,
         x_start=x_start,
         held_validity=HeldObjectValidity(scene, model) if lift else None,
         touches_target=touches_target,
+        grasp_hypotheses=None if grasp_hypotheses is None else np.asarray(grasp_hypotheses, float).reshape(-1, 4, 4),
     )
 
 
