@@ -11,9 +11,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "bench",
         help="sweep planners x scenes x seeds and write tables, plots and OMPL benchmark logs",
         description="Run every planner of the config's bench section on every scene for every seed, on a local "
-        "process pool, and write DIR/results.csv (one row per run), DIR/summary.json (success rate, median and "
-        "90th-percentile planning time, trajectory duration, grasp quality, physics success), PNG plots "
-        "(success_rate, planning_time, grasp_quality) and DIR/ompl/<scene>_<robot>.log in OMPL's benchmark "
+        "process pool (or as Ray tasks with bench: {engine: ray}; $RAY_ADDRESS joins a cluster), and write "
+        "DIR/results.csv (one row per run), DIR/summary.json (success rate, median and 90th-percentile planning "
+        "time, trajectory duration, grasp quality, physics success), PNG plots (success_rate, planning_time, "
+        "grasp_quality) and DIR/ompl/<scene>_<robot>.log in OMPL's benchmark "
         "format (`ompl_benchmark_statistics DIR/ompl/*.log -d bench.db` makes a Planner Arena database). "
         "Exit status: 0 done (whatever the success rate), 2 bad input.",
     )

@@ -1,4 +1,4 @@
-"""Benchmark sweeps: every planner on every scene for every seed, on a local process pool.
+"""Benchmark sweeps: every planner on every scene for every seed, on a local process pool or on Ray.
 
 :func:`run_bench` runs the sweep of a config's ``bench`` section and returns one
 :class:`BenchRun` per query; :func:`write_bench_outputs` writes ``results.csv`` (one row per run),
@@ -10,7 +10,9 @@ database for Planner Arena.
 
 Every scene of the sweep is loaded and checked in the calling process before the first run (bad
 input fails in seconds); each worker process then loads a scene and builds its problem once and
-reuses it for every seed and planner.
+reuses it for every seed and planner. With ``bench: {engine: ray}`` the runs are Ray tasks (a new
+local cluster, or the cluster ``$RAY_ADDRESS`` names; see :mod:`graspplan.distributed`), each
+worker set up once per config in the same way.
 """
 
 from __future__ import annotations
@@ -238,10 +240,20 @@ class BenchOutcome:
     time_limit: float
 
 
+def _run_case_on_ray(job: tuple[ExperimentConfig, Any, BenchCase]) -> BenchRun:
+    """One query as a Ray task: (config, cache_dir, case). A Ray worker runs many tasks; it is set up
+    for a config the first time it sees it."""
+    config, cache_dir, case = job
+    if _worker_config != config or _worker_cache.get("cache_dir") != cache_dir:
+        _init_worker(config, cache_dir)
+    return run_case(case)
+
+
 def run_bench(config: ExperimentConfig, *, workers: int | None = None, progress: ProgressCallback | None = None,
               cache_dir: str | os.PathLike | None = None) -> BenchOutcome:
     """Run the sweep of ``config.bench``: on ``workers`` processes (default the config's), or in this
-    process when workers is 1. Results do not depend on the worker count.
+    process when workers is 1 (``engine: ray``: as Ray tasks, ``workers`` the CPUs of a local
+    cluster). Results do not depend on the worker count or the engine.
 
     Every scene of the sweep is loaded and checked first (:func:`prepare_sweep`), so bad input
     raises before the first run; in this process the runs reuse what that built."""
@@ -251,7 +263,19 @@ def run_bench(config: ExperimentConfig, *, workers: int | None = None, progress:
     prepared = prepare_sweep(config, cache_dir)
     runs: list[BenchRun | None] = [None] * len(cases)
     done = 0
-    if workers <= 1:
+    if config.bench.engine == "ray":
+        from graspplan.distributed import task_runner
+
+        del prepared  # Ray workers build their own, as pool workers do
+        with task_runner("ray", workers=workers) as run:
+            for i, result in run(_run_case_on_ray, [(config, cache_dir, case) for case in cases]):
+                if isinstance(result, BaseException):
+                    raise result
+                runs[i] = result
+                done += 1
+                if progress:
+                    progress(done, len(cases))
+    elif workers <= 1:
         _init_worker(config, cache_dir, prepared=prepared)
         for i, case in enumerate(cases):
             runs[i] = run_case(case)

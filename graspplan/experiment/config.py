@@ -179,7 +179,9 @@ class BenchConfig(StrictModel):
         planners: planner names.
         scenes: scenes (with robots); empty: the config's own scene and robot.
         seeds: a count n (seeds 0..n-1) or an explicit list.
-        workers: local worker processes.
+        workers: local worker processes (with the Ray engine: the CPUs of a local cluster).
+        engine: "pool" (local processes) or "ray" (a new local Ray cluster, or the one
+            ``$RAY_ADDRESS`` names).
         validate: replay each solved plan in physics.
     """
 
@@ -187,6 +189,7 @@ class BenchConfig(StrictModel):
     scenes: list[BenchScene] = Field(default_factory=list)
     seeds: int | list[int] = 10
     workers: int = Field(default=2, ge=1)
+    engine: Literal["pool", "ray"] = "pool"
     validate_physics: bool = Field(default=False, alias="validate")
 
     @field_validator("seeds")
