@@ -42,7 +42,8 @@ class PreparedExperiment:
         scene: the loaded :class:`graspplan.scene.Scene`.
         problem: the :class:`graspplan.planning.problem.GraspProblem` of the scene.
         limits: joint limits for timing.
-        ranking: the scene's ranking of the target's grasp set (for the baseline; None until needed).
+        ranking: the scene's ranking of the target's grasp set (a LazyRanking, for the baseline; None until
+            needed).
         grasp_set: with ``grasps: {source: database}``, the grasps transferred to the target from the
             grasp database (a GraspSet in the target's frame, best first); None otherwise.
     """
@@ -166,12 +167,12 @@ def with_ranking(prepared: PreparedExperiment, cache_dir: str | os.PathLike | No
 
 
 def _ranking(config: ExperimentConfig, scene, cache_dir, grasp_set=None):
-    from graspplan.grasps import ObjectModel, get_grasp_set, rank_grasps
+    from graspplan.grasps import LazyRanking, ObjectModel, get_grasp_set
 
     if grasp_set is None:
         grasp_set = get_grasp_set(scene.robot, ObjectModel.from_scene_object(scene.target), config.synthesis,
                                   cache_dir=cache_dir, workers=1).grasp_set
-    return rank_grasps(grasp_set, scene, config.ranking)
+    return LazyRanking(grasp_set, scene, config.ranking)  # scored as the planner pulls goals
 
 
 def _check_query(planner: str, seed, time_limit) -> None:

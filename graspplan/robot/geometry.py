@@ -69,10 +69,14 @@ def primitive_mesh(kind: str, params: tuple[float, ...]) -> trimesh.Trimesh:
 
 
 def load_mesh(path: Path, scale: np.ndarray) -> trimesh.Trimesh:
-    """Load a mesh file as one Trimesh (scenes are concatenated), scaled. RobotError if unreadable."""
+    """Load a mesh file as one Trimesh (scenes are concatenated), in metres, scaled. A file that
+    declares its unit (COLLADA's ``<unit meter=...>``) is converted to metres, as pybullet does;
+    files without one (STL, OBJ, ...) are taken as metres. RobotError if unreadable."""
     try:
         # geometry only: colours come from the URDF, textures are never used
         mesh = trimesh.load(path, force="mesh", process=False, skip_materials=True)
+        if isinstance(mesh, trimesh.Trimesh) and mesh.units not in (None, "meters"):
+            mesh.convert_units("meters")
     except Exception as exc:  # trimesh raises many types for broken files
         raise RobotError(f"cannot read mesh: {exc}", source=path) from None
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.vertices) == 0:
@@ -97,6 +101,12 @@ def visual_shape(geom: UrdfGeometry, link: str, link_index: int) -> VisualShape:
         mesh = primitive_mesh(geom.kind, geom.params)
     rgba = _DEFAULT_RGBA if geom.rgba is None else geom.rgba
     return VisualShape(link, link_index, geom.mesh_path, mesh, geom.scale, geom.T_link_geom, rgba)
+
+
+def visual_from_collision(shape: LinkShape) -> VisualShape:
+    """A collision shape drawn as a visual (in the default colour): the stand-in for a visual mesh
+    that cannot be read."""
+    return VisualShape(shape.link, shape.link_index, None, shape.mesh, np.ones(3), shape.T_link_shape, _DEFAULT_RGBA)
 
 
 def fcl_geometry(shape: LinkShape) -> fcl.CollisionGeometry:

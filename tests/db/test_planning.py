@@ -73,10 +73,13 @@ def test_the_baseline_plans_to_a_transferred_grasp(planning_db):
     prepared = prepare(config, planner="ranked_rrtconnect")
     grasps = prepared.grasp_set
     assert grasps is not None and len(grasps) >= 1 and set(grasps.source) == {2}  # "transfer"
-    assert len(prepared.ranking) == len(grasps)  # the ranking is of the transferred grasps
+    ranked = prepared.ranking.complete()  # the ranking is of the transferred grasps
+    assert len(ranked) == len(grasps)
+    T_world_obj = prepared.scene.target.T_world_obj
+    for r in ranked.grasps:
+        np.testing.assert_allclose(r.T_world_tcp, T_world_obj @ grasps.T_obj_tcp[r.index], atol=1e-12)
     result = run_planner(prepared)
     assert result.solved, result.message
-    T_world_obj = prepared.scene.target.T_world_obj
     planned = result.grasp.T_world_tcp
     poses = T_world_obj @ grasps.T_obj_tcp
     errors = [(np.linalg.norm(T[:3, 3] - planned[:3, 3]), _angle(T[:3, :3], planned[:3, :3])) for T in poses]
