@@ -76,9 +76,8 @@ def _sources(args: argparse.Namespace):
         raise InputError(f"must be >= 1 (got {args.limit})", field="--limit")
     if Path(args.pool).is_dir():
         sources = folder_sources(args.pool, args.scale)
-    else:
-        sources = pool_sources(args.pool, None if args.split == "all" else args.split, args.hands.split(","))
-    return sources if args.limit is None else sources[: args.limit]
+        return sources if args.limit is None else sources[: args.limit]
+    return pool_sources(args.pool, None if args.split == "all" else args.split, args.hands.split(","), args.limit)
 
 
 def run_build(args: argparse.Namespace) -> int:

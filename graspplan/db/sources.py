@@ -8,6 +8,7 @@ a digest of its content, which keys the build's jobs.
 from __future__ import annotations
 
 import hashlib
+import logging
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -15,6 +16,8 @@ from pathlib import Path
 import trimesh
 
 from graspplan.errors import InputError
+
+log = logging.getLogger(__name__)
 
 MESH_SUFFIXES = (".obj", ".stl", ".ply", ".off", ".glb", ".gltf", ".dae")
 
@@ -84,9 +87,64 @@ def folder_sources(folder: str | os.PathLike, scale: float = 1.0) -> list[Object
             for p in files]
 
 
-def pool_sources(pool: str, split: str | None, robots: list[str]) -> list[ObjectSource]:
-    """The entries of a generated-benchmark pool (``split`` None: both splits)."""
-    raise InputError(f"{pool!r} is neither a folder of meshes nor a known pool", field="--pool")
+def pool_width(robots: list[str]) -> float:
+    """The graspable width [m] a database gives every pool entry built for ``robots``: the middle of
+    the scene generator's range (:data:`graspplan.scene.generate.WIDTH_FRACTION` of a hand's widest
+    aperture) for the hand with the narrowest aperture, so that every hand of the build can take
+    every object, and one object row serves all the hands.
+
+    Raises:
+        RobotError: an unknown robot (naming ``--hands``).
+    """
+    from graspplan.robot import load_robot
+    from graspplan.robot.aperture import widest_aperture
+    from graspplan.scene.generate import MIN_WIDTH_M, WIDTH_FRACTION
+
+    if not robots:
+        raise InputError("expected at least one hand (a robot name such as panda_barrett)", field="--hands")
+    apertures = []
+    for name in robots:
+        try:
+            apertures.append(widest_aperture(load_robot(name)).width_m)
+        except InputError as exc:
+            raise type(exc)(exc.message, source=exc.source, field=exc.field or "--hands") from None
+    return max(MIN_WIDTH_M, 0.5 * (WIDTH_FRACTION[0] + WIDTH_FRACTION[1]) * min(apertures))
+
+
+def pool_sources(pool: str, split: str | None, robots: list[str], limit: int | None = None) -> list[ObjectSource]:
+    """The entries of a generated-benchmark pool (:mod:`graspplan.scene.pools`; ``split`` None:
+    both splits), in id order (the first ``limit`` of them, None: all), each at the scale where its smallest width across any axis is
+    :func:`pool_width` (an entry has no size of its own). An entry whose mesh cannot be used keeps
+    scale 1: its build task fails on the same mesh and the database records the reason.
+
+    Raises:
+        InputError: an unknown pool or split (listing the known ones); RobotError: an unknown robot.
+    """
+    from graspplan.errors import SceneError
+    from graspplan.scene.objects import resolve_mesh_path
+    from graspplan.scene.pools import POOLS, check_split, pool_entries
+
+    if pool not in POOLS:
+        raise InputError(f"{pool!r} is neither a folder of meshes nor a known pool (pools: {', '.join(POOLS)})",
+                         field="--pool")
+    if split is not None:
+        check_split(split, field="--split")
+    width = pool_width(robots)
+    sources = []
+    for entry in pool_entries(split, pool)[:limit]:
+        try:
+            scale = entry.scale_for_width(width)
+        except SceneError as exc:
+            log.info("pool entry %s cannot be used (%s); its build task will record why", entry.id, exc)
+            scale = 1.0
+        if entry.primitive is not None:
+            params = tuple(float(v) for v in entry.primitive.params)
+            digest = hashlib.sha256(repr((entry.primitive.kind, params)).encode()).hexdigest()
+            sources.append(ObjectSource(entry.id, scale, primitive=(entry.primitive.kind, params), digest=digest))
+        else:
+            sources.append(ObjectSource(entry.id, scale, mesh_path=entry.mesh_path, convex_hull=entry.convex_hull,
+                                        digest=file_digest(resolve_mesh_path(entry.mesh_path, None))))
+    return sources
 
 
 def load_query_mesh(path: str | os.PathLike, scale: float = 1.0) -> trimesh.Trimesh:
