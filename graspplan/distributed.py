@@ -133,7 +133,11 @@ def ray_session(address: str | None = None, *, num_cpus: int | None = None,
     kwargs: dict[str, Any] = dict(include_dashboard=False, log_to_driver=log_to_driver, configure_logging=False,
                                   runtime_env={"env_vars": env} if env else None)
     if address is None:
-        kwargs.update(address="local", num_cpus=num_cpus, object_store_memory=object_store_memory)
+        # Ray starts its workers at niceness 15 by default, so on a shared machine its tasks yield
+        # the CPU to everything else while a process pool's workers do not: a local cluster's
+        # workers run at the caller's priority, like the pool's (Ray's own job runner does the same).
+        kwargs.update(address="local", num_cpus=num_cpus, object_store_memory=object_store_memory,
+                      _system_config={"worker_niceness": 0})
     else:
         _probe(address, CONNECT_TIMEOUT_S)
         kwargs.update(address=address)

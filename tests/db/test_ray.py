@@ -93,3 +93,12 @@ def test_a_malformed_address_is_refused():
     with pytest.raises(InputError, match="expected a Ray address HOST:PORT"):
         with task_runner("ray", address="no-port-here"):
             pass
+
+
+def test_a_local_clusters_tasks_run_at_the_callers_priority():
+    import os
+
+    # Ray's default worker niceness (15) would let every other process on a shared machine go first
+    with task_runner("ray", workers=1) as run:
+        [(index, niceness)] = list(run(lambda _: os.nice(0), [None]))
+    assert (index, niceness) == (0, os.nice(0))
