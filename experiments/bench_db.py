@@ -38,7 +38,8 @@
    where the query finds no force-closure grasp are misses (``objects_with_fc`` counts the others)
    and are left out of the ratios.
 
-Times are wall-clock seconds on a shared machine (other sessions' load counts): noisy.
+Times are wall-clock seconds on a shared machine (other sessions' load counts): noisy. A query runs
+in one thread, so its CPU time (``*_cpu_s``) is what it would take on an idle machine.
 
 Last stdout line: one JSON object with ``query_median_s``, ``objects``, ``build_objects_per_min
 {ray, pool}``, ``transfer {fc_fraction, first_fc_s, scratch_first_fc_s, speedup}`` and more;
@@ -203,9 +204,11 @@ def query_objects(db_path: Path, hand: str, objects, k: int, per_object: int, *,
         db.query(objects[0][1], hand, k=k, grasps_per_object=per_object)
         cold_s = time.perf_counter() - t0
         for name, obj in objects:
+            cpu = time.process_time()
             result = db.query(obj, hand, k=k, grasps_per_object=per_object)
+            cpu = time.process_time() - cpu
             gs = result.grasp_set
-            row = {"object": name, "hand": hand, "cold_query_s": cold_s, "total_s": result.total_s, "descriptor_s": result.descriptor_s,
+            row = {"object": name, "hand": hand, "cold_query_s": cold_s, "total_s": result.total_s, "cpu_s": cpu, "descriptor_s": result.descriptor_s,
                    "search_s": result.search_s, "refine_s": result.refine_s, "n_candidates": result.n_candidates,
                    "n_force_closure": result.n_force_closure, "first_fc_s": result.first_fc_s,
                    "first_eps": float(gs.epsilon_l1[np.argmin(gs.hypothesis_index)]) if len(gs) else None,
@@ -219,14 +222,14 @@ def query_objects(db_path: Path, hand: str, objects, k: int, per_object: int, *,
     return rows
 
 
-def fresh_query_s(db_path: Path, hand: str, objects, k: int, per_object: int) -> list[float]:
-    """Each query's time with the database opened afresh (descriptor load included) [s]."""
+def fresh_query_s(db_path: Path, hand: str, objects, k: int, per_object: int) -> list[tuple[float, float]]:
+    """Each query's (wall, CPU) time with the database opened afresh (descriptor load included) [s]."""
     times = []
     for _, obj in objects:
-        t0 = time.perf_counter()
+        t0, cpu = time.perf_counter(), time.process_time()
         with GraspDatabase(db_path) as db:
             db.query(obj, hand, k=k, grasps_per_object=per_object)
-        times.append(time.perf_counter() - t0)
+        times.append((time.perf_counter() - t0, time.process_time() - cpu))
     return times
 
 
@@ -314,8 +317,10 @@ def main(argv: list[str] | None = None) -> int:
     out = {
         "query_median_s": median(r["total_s"] for r in rows),
         "objects": n_db,
-        "query_median_1000_s": median(t for ts in fresh.values() for t in ts) if args.db is None else None,
-        "query_median_fresh_s": median(t for ts in fresh.values() for t in ts),
+        "query_median_cpu_s": median(r["cpu_s"] for r in rows),
+        "query_median_1000_s": median(t for ts in fresh.values() for t, _ in ts) if args.db is None else None,
+        "query_median_1000_cpu_s": median(c for ts in fresh.values() for _, c in ts) if args.db is None else None,
+        "query_median_fresh_s": median(t for ts in fresh.values() for t, _ in ts),
         "cold_query_s": median(r["cold_query_s"] for r in rows),
         "queries": len(rows),
     }
