@@ -113,9 +113,10 @@ def pool_width(robots: list[str]) -> float:
 
 def pool_sources(pool: str, split: str | None, robots: list[str], limit: int | None = None) -> list[ObjectSource]:
     """The entries of a generated-benchmark pool (:mod:`graspplan.scene.pools`; ``split`` None:
-    both splits), in id order (the first ``limit`` of them, None: all), each at the scale where its smallest width across any axis is
-    :func:`pool_width` (an entry has no size of its own). An entry whose mesh cannot be used keeps
-    scale 1: its build task fails on the same mesh and the database records the reason.
+    both splits), in id order (the first ``limit`` of them; None: all), each at the scale where its
+    smallest width across any axis is :func:`pool_width` (an entry has no size of its own). An
+    entry whose mesh cannot be used keeps scale 1: its build task fails on the same mesh and the
+    database records the reason.
 
     Raises:
         InputError: an unknown pool or split (listing the known ones); RobotError: an unknown robot.
