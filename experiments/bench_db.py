@@ -3,11 +3,11 @@
 1. Build: the same development-split objects of the generated benchmark's pools
    (:mod:`graspplan.scene.pools`: random_urdfs 000-499 and the primitives, alternating, at the
    database's scale rule :func:`graspplan.db.sources.pool_width`) are built into two fresh
-   databases, once on the local process pool and once on Ray (a new local cluster), with
-   ``--workers`` CPUs each: objects (object-hand jobs) per minute, from the first submission to the
-   last result (workers' start-up included; Ray's cluster start is not, it is ``ray_connect_s``),
-   and the median time of one task as each engine ran it. The two databases must hold the same
-   grasps (``build_same_grasps``).
+   databases, on the local process pool and on Ray (a new local cluster), with ``--workers`` CPUs
+   each, ``--repeats`` times per engine in ABBA order: the median objects (object-hand jobs) per
+   minute, from the first submission to the last result (workers' start-up included; Ray's cluster
+   start is not, it is ``ray_connect_s``), and the median time of one task as each engine ran it.
+   Every database must hold the same grasps (``build_same_grasps``).
 2. Query: evaluation-split objects (random_urdfs 500-999 and the named meshes, never in the
    database), each at a graspable width drawn (seeded) from the scene generator's range of the
    hand's widest aperture, are queried (k nearest objects, their best grasps transferred and
@@ -114,23 +114,32 @@ def evaluation_objects(n: int, hand: str, rng: np.random.Generator) -> list[tupl
     return out
 
 
-def build_throughput(sources, hands, params, workers: int, folder: Path) -> dict:
-    """Build the same objects on the pool and on Ray: per engine its summary and median task time."""
-    out = {}
-    for engine in ("pool", "ray"):
-        path = folder / f"{engine}.db"
-        summary = build_database(path, sources, hands, params, engine=engine, workers=workers)
-        if summary.errors:
-            raise RuntimeError(f"{engine} build: {summary.errors[0]}")
-        with GraspStore(path, readonly=True) as store:
-            counts = store.counts()
-        with contextlib.closing(sqlite3.connect(f"file:{path}?mode=ro", uri=True)) as conn:
-            task_s = [row[0] for row in conn.execute("SELECT build_s FROM grasp_sets")]
-        out[engine] = {"jobs": summary.jobs, "built": summary.built, "failed": summary.failed,
-                       "grasps": summary.grasps, "wall_s": summary.wall_s, "connect_s": summary.connect_s,
-                       "objects_per_min": summary.objects_per_min, "task_median_s": median(task_s),
-                       "counts": dataclasses.asdict(counts)}
-    out["same_grasps"] = out["pool"]["counts"] == out["ray"]["counts"]
+def build_throughput(sources, hands, params, workers: int, folder: Path, repeats: int) -> dict:
+    """Build the same objects on the pool and on Ray, ``repeats`` times each in ABBA order (pool,
+    ray, ray, pool, ...: a load that drifts during the run weighs on both alike): per engine the
+    median objects per minute, the median task time and each run's summary."""
+    order = [("pool", "ray") if r % 2 == 0 else ("ray", "pool") for r in range(repeats)]
+    runs: dict[str, list[dict]] = {"pool": [], "ray": []}
+    for r, engines in enumerate(order):
+        for engine in engines:
+            path = folder / f"{engine}_{r}.db"
+            summary = build_database(path, sources, hands, params, engine=engine, workers=workers)
+            if summary.errors:
+                raise RuntimeError(f"{engine} build: {summary.errors[0]}")
+            with GraspStore(path, readonly=True) as store:
+                counts = store.counts()
+            with contextlib.closing(sqlite3.connect(f"file:{path}?mode=ro", uri=True)) as conn:
+                task_s = [row[0] for row in conn.execute("SELECT build_s FROM grasp_sets")]
+            runs[engine].append({"path": str(path), "jobs": summary.jobs, "built": summary.built,
+                                 "failed": summary.failed, "grasps": summary.grasps, "wall_s": summary.wall_s,
+                                 "connect_s": summary.connect_s, "objects_per_min": summary.objects_per_min,
+                                 "task_median_s": median(task_s), "counts": dataclasses.asdict(counts)})
+    out = {engine: {"objects_per_min": median(x["objects_per_min"] for x in rs),
+                    "task_median_s": median(x["task_median_s"] for x in rs),
+                    "connect_s": median(x["connect_s"] for x in rs), "jobs": rs[0]["jobs"], "runs": rs}
+           for engine, rs in runs.items()}
+    counts = [x["counts"] for rs in runs.values() for x in rs]
+    out["same_grasps"] = all(c == counts[0] for c in counts)
     return out
 
 
@@ -280,6 +289,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--objects", type=int, help="development objects in the database (default 6 / 24)")
     parser.add_argument("--queries", type=int, help="evaluation objects queried per hand (default 3 / 12)")
     parser.add_argument("--workers", type=int, default=2, help="CPUs of each build engine (default 2)")
+    parser.add_argument("--repeats", type=int, help="builds per engine, ABBA order (default 1 / 2)")
     parser.add_argument("--k", type=int, default=5, help="neighbours per query (default 5)")
     parser.add_argument("--per-object", type=int, default=4, help="grasps taken from each neighbour (default 4)")
     args = parser.parse_args(argv)
@@ -298,8 +308,8 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         if args.db is None:
             report["build"] = build_throughput(development_sources(n_objects, hands), hands, params, args.workers,
-                                               Path(tmp))
-            db_path = Path(tmp) / "ray.db"
+                                               Path(tmp), args.repeats or (1 if args.quick else 2))
+            db_path = Path(report["build"]["ray"]["runs"][0]["path"])
             big = Path(tmp) / "replicated.db"
             report["replicated_objects"] = replicate(db_path, big, hands, TARGET_OBJECTS)
         else:
@@ -330,6 +340,7 @@ def main(argv: list[str] | None = None) -> int:
         out["build_ray_over_pool"] = b["ray"]["objects_per_min"] / b["pool"]["objects_per_min"]
         out["build_task_median_s"] = {"ray": b["ray"]["task_median_s"], "pool": b["pool"]["task_median_s"]}
         out["build_jobs"] = b["ray"]["jobs"]
+        out["build_repeats"] = len(b["ray"]["runs"])
         out["build_same_grasps"] = b["same_grasps"]
         out["ray_connect_s"] = b["ray"]["connect_s"]
         out["transfer"] = transfer_summary(rows)
