@@ -14,6 +14,12 @@ input fails in seconds); each worker process then loads a scene and builds its p
 reuses it for every seed and planner. With ``bench: {engine: ray}`` the runs are Ray tasks (a new
 local cluster, or the cluster ``$RAY_ADDRESS`` names; see :mod:`graspplan.distributed`), each
 worker set up once per config in the same way.
+
+Generated entries (``{generate: FAMILY, split, count, robot}``) are expanded first: scenes are
+generated seed after seed and kept when the feasibility oracle (:mod:`graspplan.experiment.oracle`)
+accepts them (:func:`expand_generated`). The report groups runs by family (a scene file's family is
+its name) and robot (:func:`summarize_families`): success, planning time, physics hold and the
+failure taxonomy of the runs that did not end in a held grasp.
 """
 
 from __future__ import annotations
@@ -54,13 +60,15 @@ STATUS_ENUM = tuple(status.value for status in PlanStatus)
 @dataclass(frozen=True)
 class BenchCase:
     """One query of a sweep: planner, scene file, robot (None: the scene's), seed, pre-shape (None:
-    the config's)."""
+    the config's), and for a generated scene its family and split (None for a scene file)."""
 
     planner: str
     scene: str
     robot: str | None
     seed: int
     preshape: str | None = None
+    family: str | None = None
+    split: str | None = None
 
 
 @dataclass(frozen=True)
@@ -87,6 +95,14 @@ class BenchRun:
         robust_hold_rate: share of the perturbed trials held (nan without trials).
         compare_physics: the second engine's verdict, "held", "failed" or "" (none).
         message: the reason for an unsolved status.
+        family: the generated scene's family, or the scene's name for a scene file (runs are
+            grouped by family and robot in the report).
+        split: the object split of a generated scene ("" for a scene file).
+        failure: why the run did not end in a held grasp: a planner failure
+            (:data:`graspplan.planning.result.FAILURES`), "physics_failed" (solved, dropped in
+            physics: see ``physics_reason``), or "" (solved and held, or solved and not validated).
+        approaches_unreachable, approaches_blocked, closings_failed, closings_weak, lifts_blocked,
+            grasp_goals: where the planner's grasp attempts ended (PlanStats).
     """
 
     planner: str
@@ -118,24 +134,52 @@ class BenchRun:
     robust_hold_rate: float
     compare_physics: str
     message: str
+    family: str = ""
+    split: str = ""
+    failure: str = ""
+    approaches_unreachable: int = 0
+    approaches_blocked: int = 0
+    closings_failed: int = 0
+    closings_weak: int = 0
+    lifts_blocked: int = 0
+    grasp_goals: int = 0
 
 
 COLUMNS = tuple(f.name for f in dataclasses.fields(BenchRun))
+FAILURE_COUNTERS = ("approaches_unreachable", "approaches_blocked", "closings_failed", "closings_weak", "lifts_blocked",
+                    "grasp_goals")
 
 
-def _sweep_entries(config: ExperimentConfig) -> list[tuple[str, str, str | None, str | None]]:
-    """(key path of the entry, resolved scene file, robot, pre-shape) of each scene of the sweep."""
+def _sweep_entries(config: ExperimentConfig, generated: tuple[GeneratedScenes, ...] | None = ()
+                   ) -> list[tuple[str, str, str | None, str | None, str | None, str | None]]:
+    """(key path of the entry, resolved scene file, robot, pre-shape, family, split) of each scene of
+    the sweep, in entry order. Generated entries give their feasible scenes from ``generated``
+    (:func:`expand_generated`, in the config's order); with ``generated`` None they are left out
+    (for checks before the expansion), otherwise it must cover every generated entry."""
     bench = config.bench
     if not bench.scenes:
-        return [("", str(scene_path(config.scene, config.source).resolve()), config.robot, None)]
-    return [(f"bench.scenes[{i}]", str(scene_path(e.scene, config.source, f"bench.scenes[{i}].scene").resolve()),
-             e.robot, e.preshape) for i, e in enumerate(bench.scenes)]
+        return [("", str(scene_path(config.scene, config.source).resolve()), config.robot, None, None, None)]
+    expanded = iter(() if generated is None else generated)
+    out = []
+    for i, e in enumerate(bench.scenes):
+        where = f"bench.scenes[{i}]"
+        if e.generate is None:
+            out.append((where, str(scene_path(e.scene, config.source, f"{where}.scene").resolve()), e.robot,
+                        e.preshape, None, None))
+        elif generated is not None:
+            g = next(expanded, None)
+            if g is None:
+                raise ValueError(f"{where}: generated entry not expanded (call expand_generated first)")
+            out += [(where, str(path), e.robot, e.preshape, g.family, g.split) for path in g.feasible]
+    return out
 
 
-def bench_cases(config: ExperimentConfig) -> list[BenchCase]:
-    """The sweep of ``config.bench``, ordered scene-major (then planner, then seed)."""
+def bench_cases(config: ExperimentConfig, generated: tuple[GeneratedScenes, ...] = ()) -> list[BenchCase]:
+    """The sweep of ``config.bench``, ordered entry-major (then scene, planner, seed). Generated
+    entries come from ``generated`` (:func:`expand_generated`, in the order of the config's)."""
     bench = config.bench
-    return [BenchCase(planner, scene, robot, seed, preshape) for _, scene, robot, preshape in _sweep_entries(config)
+    return [BenchCase(planner, scene, robot, seed, preshape, family, split)
+            for _, scene, robot, preshape, family, split in _sweep_entries(config, generated)
             for planner in bench.planners for seed in bench.seed_list]
 
 
@@ -145,11 +189,36 @@ def _with_preshape(config: ExperimentConfig, preshape: str | None) -> Experiment
     return config.model_copy(update={"planner": config.planner.model_copy(update={"preshape": preshape})})
 
 
-def prepare_sweep(config: ExperimentConfig, cache_dir: str | os.PathLike | None = None) -> dict[tuple, Any]:
+def check_sweep_robots(config: ExperimentConfig) -> None:
+    """Every entry's robot exists, and a generated entry's pre-shape is one of its robot's (checked
+    before any scene is generated: generating and the oracle take minutes). InputError naming the
+    config and the entry (``bench.scenes[i].robot`` / ``.preshape``)."""
+    from graspplan.errors import ConfigError
+    from graspplan.robot import load_robot
+    from graspplan.robot.registry import spec_path_of
+
+    for i, e in enumerate(config.bench.scenes):
+        where = f"bench.scenes[{i}]"
+        if e.robot is None:
+            continue
+        try:
+            spec_path_of(e.robot)
+        except InputError as exc:
+            raise type(exc)(exc.message, source=config.source, field=f"{where}.robot") from None
+        if e.generate is not None and e.preshape is not None:
+            hand = load_robot(e.robot).hand
+            if e.preshape not in hand.preshapes:
+                raise ConfigError(f"unknown pre-shape {e.preshape!r}; available: {', '.join(hand.preshapes)} "
+                                  f"(hand '{hand.name}')", source=config.source, field=f"{where}.preshape")
+
+def prepare_sweep(config: ExperimentConfig, cache_dir: str | os.PathLike | None = None,
+                  generated: tuple[GeneratedScenes, ...] = ()) -> dict[tuple, Any]:
     """Load every scene of the sweep with its robot and build its planning problem with its
     pre-shape, in this process, before any run: bad input anywhere in the sweep (an unknown robot or
     pre-shape, a scene file that cannot be loaded, a start in collision, a target out of reach)
     raises here, within seconds, not after the runs of the scenes before it.
+
+    Generated entries are checked with the scenes ``generated`` holds (:func:`expand_generated`).
 
     Returns:
         The prepared experiments (without rankings) by ``(scene file, robot, pre-shape)``.
@@ -160,17 +229,10 @@ def prepare_sweep(config: ExperimentConfig, cache_dir: str | os.PathLike | None 
     """
     from graspplan.errors import ConfigError
     from graspplan.experiment.pipeline import prepare
-    from graspplan.robot.registry import spec_path_of
 
-    entries = _sweep_entries(config)
-    for where, _, robot, _ in entries:
-        if robot is not None and where:
-            try:
-                spec_path_of(robot)
-            except InputError as exc:
-                raise type(exc)(exc.message, source=config.source, field=f"{where}.robot") from None
+    check_sweep_robots(config)
     prepared = {}
-    for where, scene, robot, preshape in entries:
+    for where, scene, robot, preshape, _, _ in _sweep_entries(config, generated):
         key = (scene, robot, preshape)
         if key in prepared:
             continue
@@ -183,6 +245,121 @@ def prepare_sweep(config: ExperimentConfig, cache_dir: str | os.PathLike | None 
             raise ConfigError(exc.message, source=config.source, field=f"{where}.preshape") from None
     log.info("bench: %d scene setups loaded and checked", len(prepared))
     return prepared
+
+
+# -- generated scenes -------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class SeedVerdict:
+    """The oracle's answer for one generated scene: its seed, file, and FeasibilityVerdict fields
+    (feasible, reason, wall_s)."""
+
+    seed: int
+    scene: str
+    feasible: bool
+    reason: str
+    wall_s: float
+
+
+@dataclass(frozen=True)
+class GeneratedScenes:
+    """A ``generate`` entry of a sweep, expanded.
+
+    Attributes:
+        family, split, robot: what was asked for.
+        verdicts: the oracle's answer per seed tried, in seed order (up to the count-th feasible).
+        feasible: the scene files kept (the first ``count`` feasible), in seed order.
+    """
+
+    family: str
+    split: str
+    robot: str
+    verdicts: tuple[SeedVerdict, ...]
+    feasible: tuple[Path, ...]
+
+    @property
+    def tried(self) -> int:
+        return len(self.verdicts)
+
+    def to_dict(self) -> dict:
+        return {"family": self.family, "split": self.split, "robot": self.robot, "tried": self.tried,
+                "feasible": len(self.feasible), "verdicts": [dataclasses.asdict(v) for v in self.verdicts]}
+
+
+def _generate_and_check(config: ExperimentConfig, family: str, split: str, robot: str, preshape: str | None,
+                        seed: int, scenes_dir: str, cache_dir) -> SeedVerdict:
+    """Generate one scene, write it under scenes_dir/<robot>/ and ask the oracle about it."""
+    from graspplan.experiment.oracle import check_feasible
+    from graspplan.scene.generate import generate_scene, write_scene
+
+    scene = generate_scene(family, seed, robot=robot, split=split)
+    path = write_scene(scene, Path(scenes_dir) / Path(robot).stem / f"{scene.name}.yaml")
+    verdict = check_feasible(path, _with_preshape(config, preshape), robot=robot, oracle=config.bench.oracle,
+                             cache_dir=cache_dir)
+    return SeedVerdict(seed, str(path.resolve()), verdict.feasible, verdict.reason, verdict.wall_s)
+
+
+def _oracle_job(job: tuple) -> SeedVerdict:
+    return _generate_and_check(_worker_config, *job, _worker_cache.get("cache_dir"))
+
+
+def expand_generated(config: ExperimentConfig, scenes_dir: str | os.PathLike, *, workers: int | None = None,
+                     cache_dir: str | os.PathLike | None = None,
+                     progress: ProgressCallback | None = None) -> tuple[GeneratedScenes, ...]:
+    """Generate the scenes of every ``generate`` entry of ``config.bench`` into ``scenes_dir`` and
+    keep, per entry, the first ``count`` the feasibility oracle accepts, trying seeds in order.
+
+    Seeds are checked ``workers`` at a time (the oracle's answers are cached, so a rerun pays only
+    for new scenes); the scenes kept do not depend on the worker count. ``progress(done, total)``
+    counts scenes checked against the most an entry may need.
+    """
+    entries = [e for e in config.bench.scenes if e.generate is not None]
+    if not entries:
+        return ()
+    workers = config.bench.workers if workers is None else workers
+    total = sum(len(e.seeds) for e in entries)
+    done = 0
+    out = []
+    pool = None
+    if workers > 1:
+        pool = concurrent.futures.ProcessPoolExecutor(
+            workers, mp_context=multiprocessing.get_context("spawn"), initializer=_init_worker,
+            initargs=(config, cache_dir, logging.getLogger().getEffectiveLevel()))
+    else:
+        _init_worker(config, cache_dir)
+    try:
+        for entry in entries:
+            verdicts: list[SeedVerdict] = []
+            seeds = list(entry.seeds)
+            while seeds and sum(v.feasible for v in verdicts) < entry.count:
+                batch, seeds = seeds[:workers], seeds[workers:]
+                jobs = [(entry.generate, entry.split, entry.robot, entry.preshape, seed, str(scenes_dir)) for seed in batch]
+                results = list(pool.map(_oracle_job, jobs)) if pool is not None else [_oracle_job(j) for j in jobs]
+                for verdict in results:  # in seed order: keep up to the count-th feasible
+                    if sum(v.feasible for v in verdicts) < entry.count:
+                        verdicts.append(verdict)
+                done += len(batch)
+                if progress:
+                    progress(done, total)
+            feasible = tuple(Path(v.scene) for v in verdicts if v.feasible)
+            if len(feasible) < entry.count:
+                log.warning("bench: only %d of %d %s scenes for %s were feasible in %d seeds", len(feasible),
+                            entry.count, entry.generate, entry.robot, len(verdicts))
+            out.append(GeneratedScenes(entry.generate, entry.split, entry.robot, tuple(verdicts), feasible))
+    finally:
+        if pool is not None:
+            pool.shutdown(cancel_futures=True)
+    return tuple(out)
+
+
+def feasibility_summary(generated: tuple[GeneratedScenes, ...]) -> dict | None:
+    """The feasible fraction over all generated scenes checked, and per entry; None without any."""
+    if not generated:
+        return None
+    tried = sum(g.tried for g in generated)
+    feasible = sum(len(g.feasible) for g in generated)
+    return {"feasible_fraction": feasible / tried if tried else None, "tried": tried, "feasible": feasible,
+            "entries": [g.to_dict() for g in generated]}
 
 
 # -- running ----------------------------------------------------------------------------------
@@ -251,7 +428,9 @@ def run_case(case: BenchCase) -> BenchRun:
         epsilon=grasp.epsilon if grasp is not None else nan, score=grasp.score if grasp is not None else nan,
         tree_size=stats.tree_size, collision_checks=stats.collision_checks, grasp_hypotheses=stats.grasp_hypotheses,
         grasps_evaluated=stats.grasps_evaluated, iterations=stats.iterations, **physics_columns(verdict, compared),
-        message=result.message)
+        message=result.message, family=case.family or prepared.scene.name, split=case.split or "",
+        failure=result.failure or ("physics_failed" if verdict is not None and not verdict.success else ""),
+        **{name: getattr(stats, name) for name in FAILURE_COUNTERS})
 
 
 def _outcome(verdict) -> str:
@@ -279,11 +458,14 @@ def physics_columns(verdict, compared=None) -> dict:
 
 @dataclass(frozen=True)
 class BenchOutcome:
-    """The runs of a sweep (in case order) and its wall-clock time [s]."""
+    """The runs of a sweep (in case order), their wall-clock time [s] and time limit [s], the
+    generated entries' expansion and its wall-clock time [s] (generation and oracle)."""
 
     runs: tuple[BenchRun, ...]
     wall_s: float
     time_limit: float
+    generated: tuple[GeneratedScenes, ...] = ()
+    expand_s: float = 0.0
 
 
 def _run_case_on_ray(job: tuple[ExperimentConfig, Any, BenchCase]) -> BenchRun:
@@ -296,17 +478,29 @@ def _run_case_on_ray(job: tuple[ExperimentConfig, Any, BenchCase]) -> BenchRun:
 
 
 def run_bench(config: ExperimentConfig, *, workers: int | None = None, progress: ProgressCallback | None = None,
-              cache_dir: str | os.PathLike | None = None) -> BenchOutcome:
+              cache_dir: str | os.PathLike | None = None, scenes_dir: str | os.PathLike | None = None,
+              oracle_progress: ProgressCallback | None = None) -> BenchOutcome:
     """Run the sweep of ``config.bench``: on ``workers`` processes (default the config's), or in this
     process when workers is 1 (``engine: ray``: as Ray tasks, ``workers`` the CPUs of a local
     cluster). Results do not depend on the worker count or the engine.
 
-    Every scene of the sweep is loaded and checked first (:func:`prepare_sweep`), so bad input
-    raises before the first run; in this process the runs reuse what that built."""
-    cases = bench_cases(config)
+    Generated entries are expanded first (:func:`expand_generated`) into ``scenes_dir`` (default
+    ``<cache>/generated``), reporting to ``oracle_progress``, after a check of their robots and
+    pre-shapes; then every scene of the sweep is loaded and checked (:func:`prepare_sweep`), so bad
+    input raises before the first run; in this process the runs reuse what that built.
+    ``progress`` follows the runs."""
     workers = config.bench.workers if workers is None else workers
+    if scenes_dir is None:
+        from graspplan.grasps.cache import resolve_cache_dir
+
+        scenes_dir = resolve_cache_dir(cache_dir) / "generated"
+    check_sweep_robots(config)
+    t_expand = time.perf_counter()
+    generated = expand_generated(config, scenes_dir, workers=workers, cache_dir=cache_dir, progress=oracle_progress)
+    expand_s = time.perf_counter() - t_expand
+    cases = bench_cases(config, generated)
     t0 = time.perf_counter()
-    prepared = prepare_sweep(config, cache_dir)
+    prepared = prepare_sweep(config, cache_dir, generated)
     runs: list[BenchRun | None] = [None] * len(cases)
     done = 0
     if config.bench.engine == "ray":
@@ -345,7 +539,7 @@ def run_bench(config: ExperimentConfig, *, workers: int | None = None, progress:
                 for future in futures:
                     future.cancel()
                 raise
-    return BenchOutcome(tuple(runs), time.perf_counter() - t0, float(config.time_limit))
+    return BenchOutcome(tuple(runs), time.perf_counter() - t0, float(config.time_limit), generated, expand_s)
 
 
 # -- summary ----------------------------------------------------------------------------------
@@ -393,6 +587,66 @@ def summarize(runs: tuple[BenchRun, ...]) -> dict:
                 "test_hold_rates": {name: _rate([getattr(r, name) == "held" for r in validated if getattr(r, name)])
                                     for name in ("lift_hold", "gravity_6dir", "shake", "transport")},
                 "engine_agreement": _rate([r.compare_physics == r.physics for r in validated if r.compare_physics]),
+            }
+    return out
+
+
+def group_key(run: BenchRun) -> str:
+    """The report's group of a run: "family/robot" (a scene file's family is its scene name)."""
+    return f"{run.family or run.scene}/{run.robot}"
+
+
+def reason_kind(reason: str) -> str:
+    """A physics reason without its numbers, for counting ("object slipped 0.012 m relative to the
+    palm" -> "object slipped"): the text before the first digit, colon, parenthesis or semicolon."""
+    for i, char in enumerate(reason):
+        if char.isdigit() or char in ":(;":
+            return reason[:i].strip() or reason
+    return reason.strip()
+
+
+def summarize_families(runs: tuple[BenchRun, ...]) -> dict:
+    """Per planner, per "family/robot" (:func:`group_key`):
+
+    - runs, scenes: queries and distinct scenes;
+    - success_rate: solved / runs; median_s: planning time over all runs [s];
+    - hold_rate: held / validated solved runs (the nominal verdict; None when none was validated);
+      held_rate: held / runs (success and hold together); robust_hold_rate: the mean of the runs'
+      robust hold rates over runs with perturbed trials (None without trials, ``physics.trials: 1``);
+      engine_agreement: share of validated runs where the second engine gave the same verdict
+      (None without ``physics.compare_engine``);
+    - failures: runs per :attr:`BenchRun.failure` (planner failures and "physics_failed");
+      physics_failures: failed verdicts per :func:`reason_kind`.
+    """
+    groups: dict = {}
+    for run in runs:
+        groups.setdefault(run.planner, {}).setdefault(group_key(run), []).append(run)
+    out: dict = {}
+    for planner, by_group in groups.items():
+        out[planner] = {}
+        for key, group in by_group.items():
+            validated = [r for r in group if r.solved and r.physics]
+            held = sum(r.physics == "held" for r in validated)
+            failures: dict[str, int] = {}
+            for r in group:
+                if r.failure:
+                    failures[r.failure] = failures.get(r.failure, 0) + 1
+            physics: dict[str, int] = {}
+            for r in validated:
+                if r.physics != "held":
+                    kind = reason_kind(r.physics_reason)
+                    physics[kind] = physics.get(kind, 0) + 1
+            out[planner][key] = {
+                "runs": len(group),
+                "scenes": len({r.scene for r in group}),
+                "success_rate": sum(r.solved for r in group) / len(group),
+                "median_s": float(np.median([r.planning_time_s for r in group])),
+                "hold_rate": held / len(validated) if validated else None,
+                "held_rate": held / len(group) if validated else None,
+                "robust_hold_rate": _mean([r.robust_hold_rate for r in validated if np.isfinite(r.robust_hold_rate)]),
+                "engine_agreement": _rate([r.compare_physics == r.physics for r in validated if r.compare_physics]),
+                "failures": dict(sorted(failures.items(), key=lambda kv: -kv[1])),
+                "physics_failures": dict(sorted(physics.items(), key=lambda kv: -kv[1])),
             }
     return out
 
@@ -480,25 +734,50 @@ def _save(figure, path: Path) -> None:
         figure.savefig(tmp, format="png", dpi=110)
 
 
-def write_plots(runs: tuple[BenchRun, ...], out_dir: Path) -> list[Path]:
-    """success_rate.png, planning_time.png and grasp_quality.png (matplotlib, Agg, no display)."""
-    keys = list(dict.fromkeys(f"{r.scene}/{r.robot}" for r in runs))
+def _plot_groups(runs: tuple[BenchRun, ...]):
+    """(group keys, planners, runs per (planner, key), bar width, group positions (k,), tick labels)."""
+    keys = list(dict.fromkeys(group_key(r) for r in runs))
     planners = list(dict.fromkeys(r.planner for r in runs))
-    groups = {(p, k): [r for r in runs if r.planner == p and f"{r.scene}/{r.robot}" == k] for p in planners for k in keys}
+    groups = {(p, k): [r for r in runs if r.planner == p and group_key(r) == k] for p in planners for k in keys}
     width = 0.8 / len(planners)
     x = np.arange(len(keys))
-    labels = [k.replace("/", "\n") for k in keys]  # scene over robot: long names would overlap
-    paths = []
+    labels = [k.replace("/", "\n") for k in keys]  # family over robot: long names would overlap
+    return keys, planners, groups, width, x, labels
 
+
+def success_figure(runs: tuple[BenchRun, ...]):
+    """The success plot as a matplotlib Figure: per family and robot and per planner, the share of
+    runs solved (light bar) and, inside it, the share whose grasp held in physics (dark bar), so a
+    planner that solves every run but drops every object reads as such. Labels are family over
+    robot on two lines, the figure 1.4 inches wide per group, so that they do not overlap."""
+    keys, planners, groups, width, x, labels = _plot_groups(runs)
     figure = _figure(width=max(7.0, 1.4 * len(keys)))
     ax = figure.add_subplot()
+    validated = any(r.physics for r in runs)
     for i, planner in enumerate(planners):
-        rates = [np.mean([r.solved for r in groups[planner, k]]) if groups[planner, k] else 0.0 for k in keys]
-        ax.bar(x + (i - (len(planners) - 1) / 2) * width, rates, width, label=planner)
+        position = x + (i - (len(planners) - 1) / 2) * width
+        solved = [np.mean([r.solved for r in groups[planner, k]]) if groups[planner, k] else 0.0 for k in keys]
+        ax.bar(position, solved, width, color=f"C{i}", alpha=0.35 if validated else 1.0,
+               label=f"{planner} solved")
+        if validated:
+            held = [np.mean([r.physics == "held" for r in groups[planner, k]]) if groups[planner, k] else 0.0
+                    for k in keys]
+            ax.bar(position, held, width * 0.6, color=f"C{i}", label=f"{planner} held in physics")
     ax.set_xticks(x, labels)
-    ax.set_ylim(0, 1.2)  # room for the legend above the bars
-    ax.set_ylabel("success rate")
-    ax.legend(loc="upper center", ncol=len(planners))
+    ax.set_ylim(0, 1.25)  # room for the legend above the bars
+    ax.set_ylabel("share of runs")
+    ax.legend(loc="upper center", ncol=2 * len(planners) if validated else len(planners), fontsize="small")
+    return figure
+
+
+def write_plots(runs: tuple[BenchRun, ...], out_dir: Path) -> list[Path]:
+    """success_rate.png (:func:`success_figure`), planning_time.png and grasp_quality.png
+    (matplotlib, Agg, no display), one group of bars per family (a scene file's family is its
+    scene) and robot."""
+    keys, planners, groups, width, x, labels = _plot_groups(runs)
+    paths = []
+
+    figure = success_figure(runs)
     paths.append(out_dir / "success_rate.png")
     _save(figure, paths[-1])
 
@@ -536,7 +815,10 @@ def write_bench_outputs(outcome: BenchOutcome, out_dir: str | os.PathLike, *, se
     try:
         write_text_atomic(paths[0], results_csv(runs))
         summary = {"runs": len(runs), "wall_s": outcome.wall_s, "time_limit_s": outcome.time_limit,
-                   "planners": summarize(runs)}
+                   "planners": summarize(runs), "families": summarize_families(runs)}
+        generated = feasibility_summary(outcome.generated)
+        if generated is not None:
+            summary["generated"] = {**generated, "expand_s": outcome.expand_s}
         write_text_atomic(paths[1], json.dumps(summary, indent=1) + "\n")
         paths += write_plots(runs, out)
         for key in dict.fromkeys((r.scene, r.robot) for r in runs):

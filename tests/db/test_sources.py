@@ -11,10 +11,10 @@ import pytest
 from graspplan.db.build import build_one, plan_jobs
 from graspplan.db.sources import pool_sources, pool_width
 from graspplan.errors import InputError, SceneError
+from graspplan.scene import pools
 
 from .conftest import FAST, HAND
 
-pools = pytest.importorskip("graspplan.scene.pools")  # lands on main with the scene generator
 
 
 def test_the_width_is_the_middle_of_the_generators_range_for_the_narrowest_hand():
