@@ -16,7 +16,6 @@ from graspplan.scene import pools
 from .conftest import FAST, HAND
 
 
-
 def test_the_width_is_the_middle_of_the_generators_range_for_the_narrowest_hand():
     from graspplan.robot import load_robot
     from graspplan.robot.aperture import widest_aperture
