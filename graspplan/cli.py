@@ -29,7 +29,7 @@ from collections.abc import Sequence
 from graspplan import signals
 from graspplan.errors import GraspPlanError
 
-COMMANDS = ("analyze", "grasps", "run", "bench", "replay", "validate", "generate", "robot")
+COMMANDS = ("analyze", "grasps", "run", "bench", "replay", "validate", "generate", "robot", "db")
 signals.ignore_interrupts_if_spawned()  # in a pool worker of a command: Ctrl-C is the command's
 _QUIET = logging.CRITICAL + 1  # no log record reaches the terminal without -v
 

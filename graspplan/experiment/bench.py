@@ -1,4 +1,4 @@
-"""Benchmark sweeps: every planner on every scene for every seed, on a local process pool.
+"""Benchmark sweeps: every planner on every scene for every seed, on a local process pool or on Ray.
 
 :func:`run_bench` runs the sweep of a config's ``bench`` section and returns one
 :class:`BenchRun` per query; :func:`write_bench_outputs` writes ``results.csv`` (one row per run),
@@ -11,7 +11,9 @@ database for Planner Arena.
 
 Every scene of the sweep is loaded and checked in the calling process before the first run (bad
 input fails in seconds); each worker process then loads a scene and builds its problem once and
-reuses it for every seed and planner.
+reuses it for every seed and planner. With ``bench: {engine: ray}`` the runs are Ray tasks (a new
+local cluster, or the cluster ``$RAY_ADDRESS`` names; see :mod:`graspplan.distributed`), each
+worker set up once per config in the same way.
 
 Generated entries (``{generate: FAMILY, split, count, robot}``) are expanded first: scenes are
 generated seed after seed and kept when the feasibility oracle (:mod:`graspplan.experiment.oracle`)
@@ -475,11 +477,21 @@ class BenchOutcome:
     expand_s: float = 0.0
 
 
+def _run_case_on_ray(job: tuple[ExperimentConfig, Any, BenchCase]) -> BenchRun:
+    """One query as a Ray task: (config, cache_dir, case). A Ray worker runs many tasks; it is set up
+    for a config the first time it sees it."""
+    config, cache_dir, case = job
+    if _worker_config != config or _worker_cache.get("cache_dir") != cache_dir:
+        _init_worker(config, cache_dir)
+    return run_case(case)
+
+
 def run_bench(config: ExperimentConfig, *, workers: int | None = None, progress: ProgressCallback | None = None,
               cache_dir: str | os.PathLike | None = None, scenes_dir: str | os.PathLike | None = None,
               oracle_progress: ProgressCallback | None = None) -> BenchOutcome:
     """Run the sweep of ``config.bench``: on ``workers`` processes (default the config's), or in this
-    process when workers is 1. Results do not depend on the worker count.
+    process when workers is 1 (``engine: ray``: as Ray tasks, ``workers`` the CPUs of a local
+    cluster). Results do not depend on the worker count or the engine.
 
     Generated entries are expanded first (:func:`expand_generated`) into ``scenes_dir`` (default
     ``<cache>/generated``), reporting to ``oracle_progress``, after a check of their robots and
@@ -501,7 +513,19 @@ def run_bench(config: ExperimentConfig, *, workers: int | None = None, progress:
     prepared = prepare_sweep(config, cache_dir, generated)
     runs: list[BenchRun | None] = [None] * len(cases)
     done = 0
-    if workers <= 1:
+    if config.bench.engine == "ray":
+        from graspplan.distributed import task_runner
+
+        del prepared  # Ray workers build their own, as pool workers do
+        with task_runner("ray", workers=workers) as run:
+            for i, result in run(_run_case_on_ray, [(config, cache_dir, case) for case in cases]):
+                if isinstance(result, BaseException):
+                    raise result
+                runs[i] = result
+                done += 1
+                if progress:
+                    progress(done, len(cases))
+    elif workers <= 1:
         _init_worker(config, cache_dir, prepared=prepared)
         for i, case in enumerate(cases):
             runs[i] = run_case(case)

@@ -314,7 +314,10 @@ class BenchConfig(StrictModel):
             robot.
         seeds: a count n in [1, MAX_SEEDS] (seeds 0..n-1) or an explicit list of at most
             MAX_SEEDS seeds in [0, 2^32 - 1].
-        workers: local worker processes, in [1, MAX_WORKERS].
+        workers: local worker processes, in [1, MAX_WORKERS] (with the Ray engine: the CPUs of a
+            local cluster).
+        engine: "pool" (local processes) or "ray" (a new local Ray cluster, or the one
+            ``$RAY_ADDRESS`` names).
         validate: replay each solved plan in physics.
         oracle: the feasibility oracle deciding which generated scenes count.
     """
@@ -323,12 +326,38 @@ class BenchConfig(StrictModel):
     scenes: list[BenchScene] = Field(default_factory=list, max_length=MAX_BENCH_SCENES)
     seeds: SeedCount | SeedList = 10
     workers: int = Field(default=2, ge=1, le=MAX_WORKERS)
+    engine: Literal["pool", "ray"] = "pool"
     validate_physics: bool = Field(default=False, alias="validate")
     oracle: OracleConfig = Field(default_factory=OracleConfig)
 
     @property
     def seed_list(self) -> tuple[int, ...]:
         return tuple(range(self.seeds)) if isinstance(self.seeds, int) else tuple(self.seeds)
+
+
+class GraspSourceConfig(StrictModel):
+    """Where the grasps the planners start from come from.
+
+    Attributes:
+        source: "synthesis" (the target's grasp set, synthesised with ``synthesis`` and cached) or
+            "database" (grasps transferred to the target from the most similar objects of a grasp
+            database, :class:`graspplan.db.GraspDatabase`): the ranked baseline plans to them and
+            Grasp-RRT tries them as its first grasp hypotheses.
+        db: the database file (relative to the config file naming it); required with "database".
+        k: similar objects to take grasps from.
+        grasps_per_object: best stored grasps taken from each.
+    """
+
+    source: Literal["synthesis", "database"] = "synthesis"
+    db: str | None = Field(default=None, min_length=1)
+    k: int = Field(default=5, ge=1, le=100)
+    grasps_per_object: int = Field(default=4, ge=1, le=100)
+
+    @model_validator(mode="after")
+    def _db_with_database(self):
+        if self.source == "database" and self.db is None:
+            raise ValueError("source 'database' needs db: the grasp database file")
+        return self
 
 
 class ExperimentConfig(StrictModel):
@@ -339,6 +368,7 @@ class ExperimentConfig(StrictModel):
         robot: a registered robot overriding the scene's (e.g. panda_barrett); None: the scene's.
         planner: planner name and parameters.
         synthesis: grasp-set parameters (the baseline plans to the ranked grasp set).
+        grasps: where the planners' grasps come from (synthesis, or a grasp database).
         ranking: ranking parameters; its weights and clearance scale also score Grasp-RRT's grasps.
         timing: time-parameterisation limits.
         lift_height: height the object is lifted after closing [m], in [0, MAX_LIFT_M] (0: no lift).
@@ -353,6 +383,7 @@ class ExperimentConfig(StrictModel):
     robot: str | None = Field(default=None, min_length=1)
     planner: PlannerConfig = Field(default_factory=PlannerConfig)
     synthesis: SynthesisParams = Field(default_factory=SynthesisParams)
+    grasps: GraspSourceConfig = Field(default_factory=GraspSourceConfig)
     ranking: RankingParams = Field(default_factory=RankingParams)
     timing: TimingConfig = Field(default_factory=TimingConfig)
     lift_height: float = Field(default=0.1, ge=0, le=MAX_LIFT_M)
@@ -407,9 +438,13 @@ Provenance = dict[tuple, Path]
 
 
 def _resolve_scene_paths(data: dict, base_dir: Path) -> None:
-    """Make the scene paths a file names absolute (relative to that file), in place."""
+    """Make the scene paths (and the grasp database path) a file names absolute (relative to that
+    file), in place."""
     if isinstance(data.get("scene"), str) and _is_path(data["scene"]):
         data["scene"] = str((base_dir / data["scene"]).resolve())
+    grasps = data.get("grasps")
+    if isinstance(grasps, dict) and isinstance(grasps.get("db"), str) and grasps["db"]:
+        grasps["db"] = str((base_dir / grasps["db"]).resolve())
     scenes = data.get("bench", {}).get("scenes") if isinstance(data.get("bench"), dict) else None
     if isinstance(scenes, list):
         for entry in scenes:
@@ -495,6 +530,6 @@ def load_config(path: str | os.PathLike) -> ExperimentConfig:
     return config
 
 
-__all__ = ["PLANNERS", "BenchConfig", "BenchScene", "ExperimentConfig", "OracleConfig", "OutputsConfig", "PhysicsConfig",
-           "PlannerConfig", "TimingConfig",
-           "available_scenes", "deep_merge", "load_config", "scene_path", "section_model"]
+__all__ = ["PLANNERS", "BenchConfig", "BenchScene", "ExperimentConfig", "GraspSourceConfig", "OracleConfig",
+           "OutputsConfig", "PhysicsConfig", "PlannerConfig", "TimingConfig", "available_scenes", "deep_merge",
+           "load_config", "scene_path", "section_model"]
