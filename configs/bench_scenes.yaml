@@ -1,7 +1,7 @@
-# The full sweep: both planners on every shipped scene with both Panda hands and with the UR5 carrying
-# the three-finger hand (envs/robots/ur5_barrett.yaml, same base pose as the Panda), 20 seeds each, physics on.
-# graspplan bench configs/bench_scenes.yaml --out out/bench_scenes   (about 2 minutes on 2 cores for the six Panda rows
-# once the grasp sets are cached; the three UR5 rows add about half as much again)
+# The full sweep: both planners on every shipped scene with every Panda hand (the Panda gripper, the
+# Barrett-style, Allegro and Salisbury-style hands) and with the UR5 carrying the three-finger hand
+# (envs/robots/ur5_barrett.yaml, same base pose as the Panda), 20 seeds each, physics on.
+# graspplan bench configs/bench_scenes.yaml --out out/bench_scenes
 extends: base.yaml
 bench:
   planners: [grasp_rrt, ranked_rrtconnect]
@@ -12,6 +12,12 @@ bench:
     - {scene: shelf, robot: panda_gripper, preshape: open}
     - {scene: narrow_bin, robot: panda_barrett, preshape: spherical}
     - {scene: narrow_bin, robot: panda_gripper, preshape: open}
+    - {scene: tabletop_clutter, robot: panda_allegro, preshape: power}
+    - {scene: shelf, robot: panda_allegro, preshape: power}
+    - {scene: narrow_bin, robot: panda_allegro, preshape: power}
+    - {scene: tabletop_clutter, robot: panda_salisbury, preshape: wide}
+    - {scene: shelf, robot: panda_salisbury, preshape: wide}
+    - {scene: narrow_bin, robot: panda_salisbury, preshape: wide}
     - {scene: tabletop_clutter, robot: ur5_barrett, preshape: spherical}
     - {scene: shelf, robot: ur5_barrett, preshape: spherical}
     - {scene: narrow_bin, robot: ur5_barrett, preshape: spherical}

@@ -1,4 +1,4 @@
-"""Benchmark sweeps: every planner on every scene for every seed, on a local process pool.
+"""Benchmark sweeps: every planner on every scene for every seed, on a local process pool or on Ray.
 
 :func:`run_bench` runs the sweep of a config's ``bench`` section and returns one
 :class:`BenchRun` per query; :func:`write_bench_outputs` writes ``results.csv`` (one row per run),
@@ -11,18 +11,22 @@ database for Planner Arena.
 
 Every scene of the sweep is loaded and checked in the calling process before the first run (bad
 input fails in seconds); each worker process then loads a scene and builds its problem once and
-reuses it for every seed and planner.
+reuses it for every seed and planner. With ``bench: {engine: ray}`` the runs are Ray tasks (a new
+local cluster, or the cluster ``$RAY_ADDRESS`` names; see :mod:`graspplan.distributed`), each
+worker set up once per config in the same way.
 
 Generated entries (``{generate: FAMILY, split, count, robot}``) are expanded first: scenes are
 generated seed after seed and kept when the feasibility oracle (:mod:`graspplan.experiment.oracle`)
 accepts them (:func:`expand_generated`). The report groups runs by family (a scene file's family is
 its name) and robot (:func:`summarize_families`): success, planning time, physics hold and the
 failure taxonomy of the runs that did not end in a held grasp.
+The workers keep out of the command's signal handling and are
+stopped when it is interrupted (:func:`graspplan.signals.worker_pool`).
 """
 
 from __future__ import annotations
 
-import concurrent.futures
+import contextlib
 import csv
 import dataclasses
 import io
@@ -45,11 +49,16 @@ from graspplan.atomic import atomic_path, write_text_atomic
 from graspplan.errors import InputError
 from graspplan.experiment.config import ExperimentConfig, scene_path
 from graspplan.planning.result import PlanStatus
+from graspplan.signals import worker_pool
 
 log = logging.getLogger(__name__)
 
 ProgressCallback = Callable[[int, int], None]
 """Called as progress(done, total) after each finished run."""
+
+PLOTS = ("success_rate.png", "planning_time.png", "grasp_quality.png")
+OUTPUTS = ("results.csv", "summary.json", *PLOTS, "ompl", "scenes")
+"""What a bench writes into its output directory (the OMPL logs go in the ``ompl`` folder)."""
 
 OMPL_PLANNER_NAMES = {"grasp_rrt": "geometric_GraspRRT", "ranked_rrtconnect": "geometric_RankedGraspsRRTConnect"}
 STATUS_ENUM = tuple(status.value for status in PlanStatus)
@@ -318,21 +327,21 @@ def expand_generated(config: ExperimentConfig, scenes_dir: str | os.PathLike, *,
     total = sum(len(e.seeds) for e in entries)
     done = 0
     out = []
-    pool = None
-    if workers > 1:
-        pool = concurrent.futures.ProcessPoolExecutor(
-            workers, mp_context=multiprocessing.get_context("spawn"), initializer=_init_worker,
-            initargs=(config, cache_dir, logging.getLogger().getEffectiveLevel()))
-    else:
-        _init_worker(config, cache_dir)
-    try:
+    with contextlib.ExitStack() as stack:
+        pool = None
+        if workers > 1:
+            pool = stack.enter_context(worker_pool(workers, _init_worker,
+                                                   (config, cache_dir, logging.getLogger().getEffectiveLevel()),
+                                                   multiprocessing.get_context("spawn")))
+        else:
+            _init_worker(config, cache_dir)
         for entry in entries:
             verdicts: list[SeedVerdict] = []
             seeds = list(entry.seeds)
             while seeds and sum(v.feasible for v in verdicts) < entry.count:
                 batch, seeds = seeds[:workers], seeds[workers:]
                 jobs = [(entry.generate, entry.split, entry.robot, entry.preshape, seed, str(scenes_dir)) for seed in batch]
-                results = list(pool.map(_oracle_job, jobs)) if pool is not None else [_oracle_job(j) for j in jobs]
+                results = pool.map(_oracle_job, jobs) if pool is not None else [_oracle_job(j) for j in jobs]
                 for verdict in results:  # in seed order: keep up to the count-th feasible
                     if sum(v.feasible for v in verdicts) < entry.count:
                         verdicts.append(verdict)
@@ -344,9 +353,6 @@ def expand_generated(config: ExperimentConfig, scenes_dir: str | os.PathLike, *,
                 log.warning("bench: only %d of %d %s scenes for %s were feasible in %d seeds", len(feasible),
                             entry.count, entry.generate, entry.robot, len(verdicts))
             out.append(GeneratedScenes(entry.generate, entry.split, entry.robot, tuple(verdicts), feasible))
-    finally:
-        if pool is not None:
-            pool.shutdown(cancel_futures=True)
     return tuple(out)
 
 
@@ -415,9 +421,10 @@ def run_case(case: BenchCase) -> BenchRun:
     if result.solved and config.bench.validate_physics:
         physics = config.physics
         verdict = validate_plan(prepared.scene, result, engine=physics.engine, trials=physics.trials,
-                                timing=config.timing)
+                                timing=config.timing, squeeze=physics.squeeze)
         if physics.compare_engine is not None:
-            compared = validate_plan(prepared.scene, result, engine=physics.compare_engine, timing=config.timing)
+            compared = validate_plan(prepared.scene, result, engine=physics.compare_engine, timing=config.timing,
+                                     squeeze=physics.squeeze)
     grasp, stats = result.grasp, result.stats
     path = result.path
     return BenchRun(
@@ -456,6 +463,10 @@ def physics_columns(verdict, compared=None) -> dict:
         robust_hold_rate=nan if rate is None else rate, compare_physics=_outcome(compared))
 
 
+def _run_indexed(item: tuple[int, BenchCase]) -> tuple[int, BenchRun]:
+    return item[0], run_case(item[1])
+
+
 @dataclass(frozen=True)
 class BenchOutcome:
     """The runs of a sweep (in case order), their wall-clock time [s] and time limit [s], the
@@ -468,11 +479,21 @@ class BenchOutcome:
     expand_s: float = 0.0
 
 
+def _run_case_on_ray(job: tuple[ExperimentConfig, Any, BenchCase]) -> BenchRun:
+    """One query as a Ray task: (config, cache_dir, case). A Ray worker runs many tasks; it is set up
+    for a config the first time it sees it."""
+    config, cache_dir, case = job
+    if _worker_config != config or _worker_cache.get("cache_dir") != cache_dir:
+        _init_worker(config, cache_dir)
+    return run_case(case)
+
+
 def run_bench(config: ExperimentConfig, *, workers: int | None = None, progress: ProgressCallback | None = None,
               cache_dir: str | os.PathLike | None = None, scenes_dir: str | os.PathLike | None = None,
               oracle_progress: ProgressCallback | None = None) -> BenchOutcome:
     """Run the sweep of ``config.bench``: on ``workers`` processes (default the config's), or in this
-    process when workers is 1. Results do not depend on the worker count.
+    process when workers is 1 (``engine: ray``: as Ray tasks, ``workers`` the CPUs of a local
+    cluster). Results do not depend on the worker count or the engine.
 
     Generated entries are expanded first (:func:`expand_generated`) into ``scenes_dir`` (default
     ``<cache>/generated``), reporting to ``oracle_progress``, after a check of their robots and
@@ -489,11 +510,24 @@ def run_bench(config: ExperimentConfig, *, workers: int | None = None, progress:
     generated = expand_generated(config, scenes_dir, workers=workers, cache_dir=cache_dir, progress=oracle_progress)
     expand_s = time.perf_counter() - t_expand
     cases = bench_cases(config, generated)
+    log.info("bench: %d runs on %s", len(cases), f"{workers} worker processes" if workers > 1 else "this process")
     t0 = time.perf_counter()
     prepared = prepare_sweep(config, cache_dir, generated)
     runs: list[BenchRun | None] = [None] * len(cases)
     done = 0
-    if workers <= 1:
+    if config.bench.engine == "ray":
+        from graspplan.distributed import task_runner
+
+        del prepared  # Ray workers build their own, as pool workers do
+        with task_runner("ray", workers=workers) as run:
+            for i, result in run(_run_case_on_ray, [(config, cache_dir, case) for case in cases]):
+                if isinstance(result, BaseException):
+                    raise result
+                runs[i] = result
+                done += 1
+                if progress:
+                    progress(done, len(cases))
+    elif workers <= 1:
         _init_worker(config, cache_dir, prepared=prepared)
         for i, case in enumerate(cases):
             runs[i] = run_case(case)
@@ -504,19 +538,13 @@ def run_bench(config: ExperimentConfig, *, workers: int | None = None, progress:
         del prepared  # workers build their own (scenes hold fcl and pybullet objects that do not pickle)
         # spawn: workers start clean (no forked OMPL or pybullet state, no inherited threads)
         context = multiprocessing.get_context("spawn")
-        with concurrent.futures.ProcessPoolExecutor(workers, mp_context=context, initializer=_init_worker,
-                                                    initargs=(config, cache_dir, logging.getLogger().getEffectiveLevel())) as pool:
-            futures = {pool.submit(run_case, case): i for i, case in enumerate(cases)}
-            try:
-                for future in concurrent.futures.as_completed(futures):
-                    runs[futures[future]] = future.result()
-                    done += 1
-                    if progress:
-                        progress(done, len(cases))
-            except BaseException:
-                for future in futures:
-                    future.cancel()
-                raise
+        initargs = (config, cache_dir, logging.getLogger().getEffectiveLevel())
+        with worker_pool(workers, _init_worker, initargs, context) as pool:
+            for i, run in pool.imap_unordered(_run_indexed, list(enumerate(cases))):
+                runs[i] = run
+                done += 1
+                if progress:
+                    progress(done, len(cases))
     return BenchOutcome(tuple(runs), time.perf_counter() - t0, float(config.time_limit), generated, expand_s)
 
 

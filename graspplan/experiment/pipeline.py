@@ -44,6 +44,8 @@ class PreparedExperiment:
         limits: joint limits for timing.
         ranking: the scene's ranking of the target's grasp set (a LazyRanking, for the baseline; None until
             needed).
+        grasp_set: with ``grasps: {source: database}``, the grasps transferred to the target from the
+            grasp database (a GraspSet in the target's frame, best first); None otherwise.
     """
 
     config: ExperimentConfig
@@ -51,6 +53,7 @@ class PreparedExperiment:
     problem: Any
     limits: JointLimits
     ranking: Any = None
+    grasp_set: Any = None
 
 
 def config_of(config_or_scene) -> tuple[ExperimentConfig, Any]:
@@ -119,10 +122,13 @@ def prepare(config: ExperimentConfig, scene=None, *, robot: str | None = None, s
     source = config.source
     if scene is None:
         path = scene_path(scene_file or config.scene, source)
+        log.info("loading scene %s", path)
         scene = load_scene(path, robot=robot if robot is not None else config.robot)
+    grasp_set = _database_grasps(config, scene) if config.grasps.source == "database" else None
+    hypotheses = None if grasp_set is None else np.asarray(scene.target.T_world_obj, float) @ grasp_set.T_obj_tcp
     try:
         problem = problem_from_scene(
-            scene, preshape=config.planner.preshape, lift=config.lift_height > 0,
+            scene, preshape=config.planner.preshape, lift=config.lift_height > 0, grasp_hypotheses=hypotheses,
             weights=config.ranking.weights, clearance_scale=config.ranking.clearance_scale,
             contact_model=None if config.synthesis.contact_model == "auto" else config.synthesis.contact_model)
     except InputError as exc:
@@ -132,18 +138,35 @@ def prepare(config: ExperimentConfig, scene=None, *, robot: str | None = None, s
         raise
     _check_start(scene, problem)
     _check_reach(scene)
-    prepared = PreparedExperiment(config, scene, problem, joint_limits(scene.robot, config.timing, source))
+    prepared = PreparedExperiment(config, scene, problem, joint_limits(scene.robot, config.timing, source),
+                                  grasp_set=grasp_set)
     if planner == "ranked_rrtconnect":
         return with_ranking(prepared, cache_dir)
     return with_grasp_prior(prepared, cache_dir) if planner == "grasp_rrt" else prepared
 
 
+def _database_grasps(config: ExperimentConfig, scene):
+    """The grasps the config's grasp database transfers to the scene's target (its friction and
+    centre of mass), for the scene's robot: a GraspSet in the target's frame, best first."""
+    from graspplan.db import GraspDatabase
+    from graspplan.grasps import ObjectModel
+
+    with GraspDatabase(config.grasps.db) as db:
+        result = db.query(ObjectModel.from_scene_object(scene.target), scene.robot.name, k=config.grasps.k,
+                          grasps_per_object=config.grasps.grasps_per_object)
+    log.info("grasp database %s: %d of %d transferred grasps in force closure on '%s'", config.grasps.db,
+             result.n_force_closure, result.n_candidates, scene.target.name)
+    return result.grasp_set
+
+
 def with_ranking(prepared: PreparedExperiment, cache_dir: str | os.PathLike | None = None) -> PreparedExperiment:
-    """``prepared`` with the ranking of its target's grasp set (what the baseline plans to), built
-    (or read from the grasp-set cache ``cache_dir``) if it has none yet."""
+    """``prepared`` with the ranking of its target's grasp set (what the baseline plans to): the
+    database's transferred grasps, or the synthesised set, built (or read from the grasp-set cache
+    ``cache_dir``), if it has none yet."""
     if prepared.ranking is not None:
         return prepared
-    return dataclasses.replace(prepared, ranking=_ranking(prepared.config, prepared.scene, cache_dir))
+    return dataclasses.replace(prepared, ranking=_ranking(prepared.config, prepared.scene, cache_dir,
+                                                          prepared.grasp_set))
 
 
 def with_grasp_prior(prepared: PreparedExperiment, cache_dir: str | os.PathLike | None = None) -> PreparedExperiment:
@@ -155,8 +178,9 @@ def with_grasp_prior(prepared: PreparedExperiment, cache_dir: str | os.PathLike 
 
     if prepared.problem.grasp_prior is not None or prepared.config.grasp_rrt_params().p_prior == 0:
         return prepared
-    prior = grasp_prior(_grasp_set(prepared.config, prepared.scene, cache_dir), prepared.scene,
-                        prepared.config.ranking)
+    grasp_set = prepared.grasp_set if prepared.grasp_set is not None else _grasp_set(prepared.config, prepared.scene,
+                                                                                      cache_dir)
+    prior = grasp_prior(grasp_set, prepared.scene, prepared.config.ranking)
     return dataclasses.replace(prepared, problem=dataclasses.replace(prepared.problem, grasp_prior=prior))
 
 
@@ -167,10 +191,12 @@ def _grasp_set(config: ExperimentConfig, scene, cache_dir):
                          cache_dir=cache_dir, workers=1).grasp_set
 
 
-def _ranking(config: ExperimentConfig, scene, cache_dir):
+def _ranking(config: ExperimentConfig, scene, cache_dir, grasp_set=None):
     from graspplan.grasps import LazyRanking
 
-    return LazyRanking(_grasp_set(config, scene, cache_dir), scene, config.ranking)  # scored as the planner pulls goals
+    if grasp_set is None:
+        grasp_set = _grasp_set(config, scene, cache_dir)
+    return LazyRanking(grasp_set, scene, config.ranking)  # scored as the planner pulls goals
 
 
 def _check_query(planner: str, seed, time_limit) -> None:
@@ -219,13 +245,14 @@ def run_planner(prepared: PreparedExperiment, planner: str | None = None, *, see
     time_limit = config.time_limit if time_limit is None else time_limit
     _check_query(planner, seed, time_limit)
     seed = int(seed)
+    log.info("planning with %s, seed %d, time limit %g s", planner, seed, time_limit)
     if planner == "grasp_rrt":
         prepared = with_grasp_prior(prepared)
         result = plan_grasp_rrt(prepared.problem, time_limit=time_limit, seed=seed, params=config.grasp_rrt_params())
     else:
         ranking = prepared.ranking
         if ranking is None:
-            ranking = _ranking(config, prepared.scene, None)
+            ranking = _ranking(config, prepared.scene, None, prepared.grasp_set)
         result = plan_ranked_rrtconnect(prepared.problem, ranked_goals(ranking, prepared.problem.model),
                                         time_limit=time_limit, seed=seed, params=config.baseline_params())
         result = _with_ranking_failures(result, ranking)
@@ -254,10 +281,16 @@ def _with_ranking_failures(result: PlanResult, ranking) -> PlanResult:
 
 
 def _timed(prepared: PreparedExperiment, result: PlanResult) -> PlanResult:
+    log.info("solved in %.3f s; timing the plan", result.stats.planning_time_s)
     validity = segment_validity(prepared, result)
     limits = prepared.limits
     for _ in range(2):
-        trajectory = time_plan(result, validity, limits)
+        try:
+            trajectory = time_plan(result, validity, limits)
+        except InputError as exc:  # limits that make the motion too long to sample (see graspplan.timing)
+            if exc.source != "timing":
+                raise
+            raise ConfigError(exc.message, source=prepared.config.source, field="timing") from None
         hit = first_collision(trajectory, validity)
         if hit is None:
             return dataclasses.replace(result, trajectory=trajectory)

@@ -19,7 +19,9 @@ For each hypothesis (see :mod:`graspplan.grasps.hypotheses`), in the object fram
 
 Everything is geometric (python-fcl), no physics. Hypotheses are generated once in the calling
 process from the seed; workers only evaluate them, in chunks whose results are reassembled in
-hypothesis order, so the set is the same for any number of workers.
+hypothesis order, so the set is the same for any number of workers. The workers keep out of the
+command's signal handling and are stopped when it is interrupted
+(:func:`graspplan.signals.worker_pool`).
 """
 
 from __future__ import annotations
@@ -28,7 +30,6 @@ import logging
 import os
 from collections import Counter
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -41,6 +42,7 @@ from graspplan.grasps.hand_object import HandObjectChecker
 from graspplan.grasps.hypotheses import Hypotheses, expand, frames_from_approach, sample_rays
 from graspplan.grasps.pads import PadPatches
 from graspplan.grasps.params import SynthesisParams
+from graspplan.signals import worker_pool
 from graspplan.tolerances import TOL
 
 log = logging.getLogger(__name__)
@@ -50,7 +52,7 @@ DEFAULT_TORSIONAL_FRICTION = 0.005  # [m], a soft pad's contact patch radius tim
 MAX_WORKERS = 2
 # Part of the cache key: bump it whenever a change here changes the grasps a set would hold,
 # so stale cached sets are rebuilt rather than served.
-SYNTHESIS_VERSION = 1
+SYNTHESIS_VERSION = 2  # 2: fingers stop at one another and the palm; pre-shape synergies
 # Conservative advancement stops after this many steps (grazing approaches converge slowly).
 _MAX_ADVANCE_STEPS = 60
 _GJK_TOL = 1e-6  # [m] accuracy of fcl distances (GJK)
@@ -201,8 +203,9 @@ class HypothesisEvaluator:
             return _Outcome("approach_missed")
         T_obj_tcp[:3, 3] += (travel - hyps.standoff[i]) * approach
         T_obj_palm = T_obj_tcp @ self.T_tcp_palm
+        synergy = self.hand.preshape_synergies.get(hyps.preshape_names[hyps.preshape[i]])
         try:
-            closing = self._close(T_obj_palm, u0)
+            closing = self._close(T_obj_palm, u0, synergy)
         except ValueError:
             # Hand.close_until_contact can fail to find a contact point on a link fcl reported as
             # touching (an empty max()); count it rather than lose the whole set.
@@ -237,8 +240,9 @@ class HypothesisEvaluator:
                 u[moving] = u0[moving]
         return u
 
-    def _close(self, T_obj_palm: np.ndarray, u0: np.ndarray):
-        """Close from ``u0``; a coupled (parallel-jaw) hand is first centred on the object.
+    def _close(self, T_obj_palm: np.ndarray, u0: np.ndarray, synergy: str | None = None):
+        """Close from ``u0`` (along ``synergy``, the pre-shape's, if any); a coupled (parallel-jaw)
+        hand is first centred on the object.
 
         Coupled fingers stop together when the first one touches, so an off-centre jaw would
         never get two contacts. Like a compliant wrist, the palm is shifted (in place, in
@@ -246,7 +250,7 @@ class HypothesisEvaluator:
         hand closes again, up to ``centring_steps`` times.
         """
         closing = self.hand.close_until_contact(
-            T_obj_palm, u0, self.obj.mesh, np.eye(4), max_steps=self.params.closing_steps
+            T_obj_palm, u0, self.obj.mesh, np.eye(4), max_steps=self.params.closing_steps, synergy=synergy
         )
         if not self.coupled:
             return closing
@@ -259,7 +263,7 @@ class HypothesisEvaluator:
             gap = self.checker.distance(self.checker.finger_shapes[finger.name])
             T_obj_palm[:3, 3] += 0.5 * gap * self._finger_motion(finger, closing.u, T_obj_palm)
             closing = self.hand.close_until_contact(
-                T_obj_palm, u0, self.obj.mesh, np.eye(4), max_steps=self.params.closing_steps
+                T_obj_palm, u0, self.obj.mesh, np.eye(4), max_steps=self.params.closing_steps, synergy=synergy
             )
         return closing
 
@@ -375,12 +379,9 @@ def evaluate_hypotheses(
             if progress:
                 progress(done, len(hyps))
         return outcomes
-    with ProcessPoolExecutor(
-        max_workers=min(workers, MAX_WORKERS), initializer=_init_worker, initargs=(robot.name, obj, params)
-    ) as pool:
-        futures = [pool.submit(_evaluate_in_worker, chunk) for chunk in chunks]
-        for chunk, future in zip(chunks, futures):  # in submission order: deterministic assembly
-            outcomes.extend(future.result())
+    with worker_pool(min(workers, MAX_WORKERS), _init_worker, (robot.name, obj, params)) as pool:
+        for chunk, result in zip(chunks, pool.imap(_evaluate_in_worker, chunks)):  # in order: deterministic
+            outcomes.extend(result)
             done += len(chunk)
             if progress:
                 progress(done, len(hyps))
@@ -421,7 +422,7 @@ def build_grasp_set(
     hyps = make_hypotheses(obj.mesh, hand, params)
     log.info("evaluating %d grasp hypotheses for hand '%s' on %d workers", len(hyps), hand.name, workers)
     outcomes = evaluate_hypotheses(robot, obj, hyps, params, workers=workers, progress=progress)
-    return _assemble(robot, obj, params, hyps, outcomes, key)
+    return assemble_grasp_set(robot, obj, params, hyps, outcomes, key)
 
 
 def _with_param_friction(obj: ObjectModel, params: SynthesisParams) -> ObjectModel:
@@ -433,7 +434,10 @@ def _with_param_friction(obj: ObjectModel, params: SynthesisParams) -> ObjectMod
     )
 
 
-def _assemble(robot, obj: ObjectModel, params, hyps: Hypotheses, outcomes: list[_Outcome], key: str) -> GraspSet:
+def assemble_grasp_set(robot, obj: ObjectModel, params, hyps: Hypotheses, outcomes: list[_Outcome],
+                       key: str) -> GraspSet:
+    """The grasp set of ``hyps`` evaluated on ``obj`` (``outcomes`` in hypothesis order): the
+    hypotheses that became grasps, in order, and the rejection counts of the others."""
     hand = robot.hand
     kept = [i for i, o in enumerate(outcomes) if not o.reason]
     rejections = tuple(sorted(Counter(o.reason for o in outcomes if o.reason).items()))

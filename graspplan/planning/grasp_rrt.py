@@ -31,6 +31,10 @@ there: an approach stopped more than 1 cm short, by anything but the target, is 
 at which its closings end in force closure, so the closest-point steps remain a fallback where the
 set's grasps do not fit the scene.
 
+A problem may bring grasp poses of its own (``GraspProblem.grasp_hypotheses``, e.g. the grasps a
+grasp database transferred to the target): the first grasp steps use them, one each, through their
+pre-grasp points with their exact orientation, before the planner makes hypotheses itself.
+
 :class:`GraspRRT` is an ``ompl.base.Planner``; :func:`plan_grasp_rrt` runs one query and returns a
 :class:`~graspplan.planning.result.PlanResult`.
 """
@@ -47,12 +51,15 @@ import numpy as np
 from ompl import base as ob
 from ompl import geometric as og
 
-from graspplan.planning.cartesian import StepLimits, cartesian_path, cartesian_step
+from graspplan.planning.cartesian import (RESOLUTION_WHY, STEPS_WHY, StepLimits, cartesian_path, cartesian_step,
+                                         check_direction)
 from graspplan.planning.motion import DENSE_FACTOR, simplify_path
 from graspplan.planning.ompl_setup import seed_ompl
 from graspplan.planning.problem import GraspOutcome, GraspProblem, PlanningModel
-from graspplan.planning.result import GraspChoice, PathSegment, PlanResult, PlanStats, PlanStatus
+from graspplan.planning.result import (GraspChoice, PathSegment, PlanResult, PlanStats, PlanStatus,
+                                       grasp_force_fields)
 from graspplan.planning.space import ConfigSpace, check_configuration
+from graspplan.ranges import check_ranges, ranged
 
 log = logging.getLogger(__name__)
 
@@ -115,60 +122,42 @@ class GraspRRTParams:
     0.04 rad resolution, half the grasp steps entering from a pre-grasp point 15 cm out on an open
     side at first) are the ones that worked for the Panda in the shipped scenes (tabletop, shelf
     compartment, narrow bin) with both hands; figures in the commit log, measured on a shared
-    2-core machine.
+    2-core machine. Every number has the range its field declares (:mod:`graspplan.ranges`), which
+    the experiment config's ``planner.grasp_rrt`` section enforces at load.
     """
 
-    p_grasp: float = 0.1
-    step_size: float = 0.3
-    resolution: float = 0.04
+    p_grasp: float = ranged(0.1, ge=0.0, le=1.0)
+    step_size: float = ranged(0.3, gt=0.0, le=math.pi)
+    resolution: float = ranged(0.04, ge=1e-3, le=0.5, why=RESOLUTION_WHY)
     limits: StepLimits = StepLimits()
-    approach_steps: int = 150
-    near_radius: float = 0.25
-    grasp_distance: float = 0.06
-    approach_depth: float = 0.0
+    approach_steps: int = ranged(150, ge=1, le=10_000, why=STEPS_WHY)
+    near_radius: float = ranged(0.25, gt=0.0, le=2.0)
+    grasp_distance: float = ranged(0.06, gt=0.0, le=0.5)
+    approach_depth: float = ranged(0.0, ge=0.0, le=0.5)
     aim: str = "center"
     random_roll: bool = True
-    position_tolerance: float = 1e-3
-    direction_bins: int = 32
-    min_epsilon: float = 0.0
+    position_tolerance: float = ranged(1e-3, ge=1e-5, le=0.05)
+    direction_bins: int = ranged(32, ge=1, le=4096, why="one table entry per bin on the sphere of directions; "
+                                 "thousands are already finer than a tree fills")
+    min_epsilon: float = ranged(0.0, ge=0.0, le=10.0)
     anytime: bool = False
-    lift_height: float = 0.1
+    lift_height: float = ranged(0.1, ge=0.0, le=1.0)
     lift_direction: tuple[float, float, float] = (0.0, 0.0, 1.0)
-    p_pregrasp: float = 0.5
-    pregrasp_distance: float = 0.15
-    open_fraction: float = 0.5
-    roll_retries: int = 2
-    blocked_penalty: float = 3.0
-    p_prior: float = 0.7
-    prior_temperature: float = 0.05
-    max_iterations: int | None = None
+    p_pregrasp: float = ranged(0.5, ge=0.0, le=1.0)
+    pregrasp_distance: float = ranged(0.15, gt=0.0, le=1.0)
+    open_fraction: float = ranged(0.5, gt=0.0, le=1.0)
+    roll_retries: int = ranged(2, ge=0, le=100, why="each retry is another approach of up to approach_steps steps")
+    blocked_penalty: float = ranged(3.0, ge=0.0, le=1000.0)
+    p_prior: float = ranged(0.7, ge=0.0, le=1.0)
+    prior_temperature: float = ranged(0.05, gt=0.0, le=10.0)
+    max_iterations: int | None = ranged(None, ge=1, le=100_000_000, integer=True,
+                                        why="the time limit ends a search anyway; this bounds a typo")
 
     def __post_init__(self) -> None:
-        for name in ("p_grasp", "p_pregrasp", "p_prior"):
-            if not 0.0 <= getattr(self, name) <= 1.0:
-                raise ValueError(f"{name}: expected a probability in [0, 1], got {getattr(self, name)}")
-        for name in ("step_size", "resolution", "near_radius", "grasp_distance", "position_tolerance",
-                     "pregrasp_distance", "prior_temperature"):
-            value = getattr(self, name)
-            if not (value > 0 and math.isfinite(value)):
-                raise ValueError(f"{name}: expected a finite value > 0, got {value}")
-        if self.roll_retries < 0:
-            raise ValueError(f"roll_retries: expected an integer >= 0, got {self.roll_retries}")
-        if self.max_iterations is not None and self.max_iterations < 1:
-            raise ValueError(f"max_iterations: expected an integer >= 1 or None, got {self.max_iterations}")
-        for name in ("approach_steps", "direction_bins"):
-            if getattr(self, name) < 1:
-                raise ValueError(f"{name}: expected an integer >= 1, got {getattr(self, name)}")
-        for name in ("min_epsilon", "lift_height", "approach_depth", "blocked_penalty"):
-            value = getattr(self, name)
-            if not (value >= 0 and math.isfinite(value)):
-                raise ValueError(f"{name}: expected a finite value >= 0, got {value}")
-        if not 0.0 < self.open_fraction <= 1.0:
-            raise ValueError(f"open_fraction: expected a value in (0, 1], got {self.open_fraction}")
+        check_ranges(self)
         if self.aim not in ("surface", "center"):
             raise ValueError(f"aim: expected 'surface' or 'center', got {self.aim!r}")
-        if np.linalg.norm(self.lift_direction) == 0:
-            raise ValueError("lift_direction: expected a non-zero vector")
+        check_direction(self.lift_direction, "lift_direction")
 
 
 def approach_frame(z: np.ndarray, roll_ref: np.ndarray | None):
@@ -269,6 +258,16 @@ def lift_path(model: PlanningModel, space: ConfigSpace, x_closed: np.ndarray, *,
     p_goal = T0[:3, 3] + height * direction / np.linalg.norm(direction)
     return cartesian_path(model, space, x_closed, p_goal, T0[:3, 2], limits, tolerance=tolerance,
                           max_steps=max_steps)
+
+
+def close_waypoints(x_grasp: np.ndarray, outcome: GraspOutcome) -> np.ndarray:
+    """Planning configurations (m, n) of the "close" segment from x_grasp: the evaluator's closing
+    motion when it gives one (fingers stopping one by one), else the straight line to x_closed."""
+    if outcome.close_path is None:
+        return np.array([x_grasp, outcome.x_closed])
+    path = np.array(outcome.close_path, dtype=float)
+    path[0] = x_grasp  # the same configuration (the approach ends where the closing starts)
+    return path
 
 
 @dataclass(frozen=True)
@@ -379,6 +378,8 @@ class GraspRRT(ob.Planner):
             ray_clearance = clearance(points.reshape(-1, 3)).reshape(len(prior), len(t)).min(axis=1)
             free = ray_clearance >= self._params.open_fraction * ray_clearance.max()
             self._prior_weight = np.where(free, 1.0, PRIOR_CLOSED_SIDE_WEIGHT)
+        given = self._problem.grasp_hypotheses
+        self._given_left = [] if given is None else list(range(len(given)))
 
     def solve(self, ptc) -> ob.PlannerStatus:
         if isinstance(ptc, (int, float)):
@@ -467,6 +468,10 @@ class GraspRRT(ob.Planner):
         self._tried[i] = True
         params = self._params
         x = self._tree.X[i].copy()
+        T_given = self._given_hypothesis(self._tree.p_tcp[i])
+        if T_given is not None:
+            self._enter_given(i, x, T_given)
+            return
         p_target = self._hypothesis(self._tree.p_tcp[i])
         # A random roll about the approach axis (as a reference direction the hand's x axis follows).
         roll_ref = self._rng.normal(size=3) if params.random_roll else None
@@ -495,6 +500,34 @@ class GraspRRT(ob.Planner):
                     return
             return
         self._enter(i, kind, node, x, p_target, None, roll_ref)
+
+    def _given_hypothesis(self, p_tcp: np.ndarray) -> np.ndarray | None:
+        """The next of the problem's own grasp poses (``grasp_hypotheses``) for a node with its tcp
+        at p_tcp (3,): of those not tried yet, the one whose approach axis points most nearly from the
+        node to its grasp centre (the hand comes from the node's side); None once all were tried."""
+        if not self._given_left:
+            return None
+        poses = self._problem.grasp_hypotheses
+        left = np.array(self._given_left)
+        toward = poses[left, :3, 3] - p_tcp
+        toward /= np.maximum(np.linalg.norm(toward, axis=1, keepdims=True), 1e-12)
+        k = int(left[np.argmax(np.sum(poses[left, :3, 2] * toward, axis=1))])  # first one wins ties
+        self._given_left.remove(k)
+        return poses[k]
+
+    def _enter_given(self, i: int, x: np.ndarray, T_world_tcp: np.ndarray) -> bool:
+        """A grasp step to a given grasp pose (4, 4) from node i: to its pre-grasp point out on its
+        approach axis, turned to its orientation, then straight in; True if it became a candidate."""
+        params = self._params
+        self._hypotheses += 1
+        self._kind_tries[1] += 1
+        p_target, axis, R = T_world_tcp[:3, 3], T_world_tcp[:3, 2], T_world_tcp[:3, :3]
+        p_pre = p_target - params.pregrasp_distance * axis
+        node, x, _ = self._approach(i, x, p_pre, R, None)
+        if np.linalg.norm(self._tree.p_tcp[node] - p_pre) > params.grasp_distance:
+            self._bin_blocked[self._bin_of[i]] += 1
+            return False
+        return self._enter(i, 1, node, x, p_target, R, None)
 
     def _enter(self, i: int, kind: int, node: int, x: np.ndarray, p_target: np.ndarray, orientation,
                roll_ref) -> bool:
@@ -753,7 +786,7 @@ class GraspRRT(ob.Planner):
         segments = [
             PathSegment("transit", np.array([model.full_q(x) for x in transit])),
             PathSegment("approach", np.array([model.full_q(x) for x in approach])),
-            PathSegment("close", np.array([model.full_q(x_grasp), model.full_q(best.outcome.x_closed)])),
+            PathSegment("close", np.array([model.full_q(x) for x in close_waypoints(x_grasp, best.outcome)])),
         ]
         if len(best.lift) > 1:
             segments.append(PathSegment("lift", np.array([model.full_q(x) for x in best.lift]), attached=True))
@@ -767,6 +800,7 @@ class GraspRRT(ob.Planner):
             epsilon=outcome.epsilon,
             score=outcome.score,
             scores=outcome.scores,
+            **grasp_force_fields(outcome.forces),
         )
         return PlanResult(status=PlanStatus.SOLVED, planner="grasp_rrt", joint_names=names,
                           segments=tuple(segments), grasp=grasp, stats=self.stats(), seed=seed)

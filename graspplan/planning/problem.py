@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -71,6 +71,11 @@ class GraspOutcome:
         adjustment: configurations (k, n) the arm moved through after the given x to centre the
             hand before closing (a parallel-jaw gripper); the fingers closed from the last one.
             None or empty (0, n) when the hand closed where it was.
+        close_path: the closing motion (m, n), m >= 2: from the configuration the fingers closed
+            from to ``x_closed``, straight between rows (the plan's "close" segment); None: the
+            straight line between the two.
+        forces: what holding the object takes of the hand (a
+            :class:`graspplan.grasps.finger_forces.FingerForces`), None when not computed.
     """
 
     x_closed: np.ndarray
@@ -80,6 +85,8 @@ class GraspOutcome:
     score: float
     scores: dict[str, float] = field(default_factory=dict)
     adjustment: np.ndarray | None = None
+    close_path: np.ndarray | None = None
+    forces: Any = None
 
 
 class GraspEvaluator(Protocol):
@@ -147,6 +154,9 @@ class GraspProblem:
             configuration with the tcp at T_world_tcp and the hand coordinates of x_seed, searched
             from x_seed (random restarts drawn from the numpy Generator rng), None when there is
             none; or None (Grasp-RRT then reaches a prior grasp's pre-grasp by Jacobian steps).
+        grasp_hypotheses: grasp poses T_world_tcp (k, 4, 4) to try first, best first (e.g. grasps
+            a grasp database transferred to the target; z axis the approach); None: the planner
+            makes all of its hypotheses itself.
     """
 
     model: PlanningModel
@@ -159,3 +169,4 @@ class GraspProblem:
     is_valid_batch: BatchValidityFn | None = None
     grasp_prior: GraspPrior | None = None
     ik: Callable[[np.ndarray, np.ndarray, np.random.Generator], np.ndarray | None] | None = None
+    grasp_hypotheses: np.ndarray | None = None

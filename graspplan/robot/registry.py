@@ -32,6 +32,21 @@ def spec_path_of(name: str | os.PathLike) -> Path:
     return path
 
 
+def check_robot_name(name: str | None, *, source: str | os.PathLike | None, field: str) -> None:
+    """RobotError naming ``source`` (the file that names the robot) and ``field`` unless ``name``
+    is None, a registered robot or a readable spec file (so the error blames that file, not the
+    scene the robot is put in)."""
+    from graspplan.schema import check_named_file
+
+    if name is None:
+        return
+    try:
+        path = spec_path_of(name)
+    except RobotError as exc:
+        raise RobotError(exc.message, source=source, field=field) from None
+    check_named_file(path, source=source, field=field, what="robot spec file", error=RobotError)
+
+
 def load_robot(name: str | os.PathLike, T_world_base: np.ndarray | None = None) -> RobotModel:
     """The robot ``name`` (a registered name such as "panda_barrett", or a spec .yaml path) with its
     base at T_world_base (4, 4; identity by default). RobotError names the file and field at fault.
@@ -62,6 +77,7 @@ def robot_from_spec(spec: RobotSpec, spec_path: Path, T_world_base: np.ndarray |
         urdf_path = assemble_urdf(urdf_path, remove_links=tuple(mount.remove_links),
                                   hand_path=mount.hand_urdf.resolve(spec_path, "mount.hand_urdf"),
                                   mount_link=mount.parent_link, mount_xyz=tuple(mount.xyz),
-                                  mount_rpy=tuple(mount.rpy), name=spec.name, cache_dir=default_cache_dir())
+                                  mount_rpy=tuple(mount.rpy), name=spec.name, cache_dir=default_cache_dir(),
+                                  hand_joint_damping=mount.hand_joint_damping)
     urdf = parse_urdf(urdf_path)
     return RobotModel(spec, spec_path, urdf, np.eye(4) if T_world_base is None else T_world_base)

@@ -151,13 +151,40 @@ def test_panda_gripper_closes_on_a_box(panda_gripper):
         assert link_distance(panda_gripper, c.link, result.u, T_world_palm, c.position) < 1e-3
 
 
-def test_fingers_without_an_object_close_to_their_limit(panda_barrett):
+def finger_gap(robot, u, link_a, link_b):
+    """Smallest fcl distance (m) between the collision shapes of two hand links at u (palm at identity)."""
+    poses = robot.hand.link_transforms(u, np.eye(4))
+    names = robot.hand.link_names
+
+    def objects(link):
+        return [fcl.CollisionObject(fcl_geometry(s), fcl_transform(poses[names.index(link)] @ s.T_link_shape))
+                for s in robot.collision_shapes if s.link == link]
+
+    return min(fcl.distance(a, b, fcl.DistanceRequest(), fcl.DistanceResult())
+               for a in objects(link_a) for b in objects(link_b))
+
+
+def test_fingers_without_an_object_close_until_they_meet(panda_barrett):
+    """Nothing to grasp: the fingers close until they meet the palm or one another, never through them."""
     hand = panda_barrett.hand
     far = pose([1.0, 1.0, 1.0])
     result = hand.close_until_contact(np.eye(4), hand.preshapes["open"], trimesh.creation.icosphere(radius=0.05), far)
     assert result.contacts == () and result.finger_stopped_by_contact == (False, False, False)
-    np.testing.assert_allclose(result.u[1:], hand.u_upper[1:])
     assert result.u[0] == hand.preshapes["open"][0]
+    assert np.all(result.u[1:] > 1.0) and np.all(result.u[1:] < hand.u_upper[1:])  # well closed, short of the limit
+    others = {f"bh_f{k}_dist": ["bh_palm"] + [f"bh_f{j}_{part}" for j in (1, 2, 3) if j != k for part in ("prox", "dist")]
+              for k in (1, 2, 3)}
+    # each distal link ends touching the palm or another finger, not inside it
+    for link, obstacles in others.items():
+        assert 0.0 <= min(finger_gap(panda_barrett, result.u, link, other) for other in obstacles) < 1e-3
+    # the closing motion starts at the pre-shape, ends at u and never lets a finger overlap them
+    np.testing.assert_array_equal(result.path[0], hand.preshapes["open"])
+    np.testing.assert_array_equal(result.path[-1], result.u)
+    for a, b in zip(result.path[:-1], result.path[1:]):
+        for f in np.linspace(0.0, 1.0, 11):
+            u = a + f * (b - a)
+            for link, obstacles in others.items():
+                assert min(finger_gap(panda_barrett, u, link, other) for other in obstacles) >= 0.0
 
 
 def test_finger_touching_at_the_preshape_does_not_move(panda_barrett):
@@ -167,7 +194,7 @@ def test_finger_touching_at_the_preshape_does_not_move(panda_barrett):
     result = hand.close_until_contact(np.eye(4), hand.preshapes["open"], trimesh.creation.icosphere(radius=0.012),
                                       T_world_obj)
     assert result.finger_stopped_by_contact == (False, False, True)
-    assert result.u[3] == 0.0 and result.u[1] == pytest.approx(hand.u_upper[1])
+    assert result.u[3] == 0.0 and result.u[1] > 1.0  # finger 3 stays, finger 1 closes (until it meets finger 2)
     (contact,) = result.contacts
     assert contact.link == "bh_f3_prox"
     assert np.linalg.norm(contact.position - T_world_obj[:3, 3]) == pytest.approx(0.012, abs=1e-3)
@@ -187,7 +214,7 @@ def test_allegro_power_grasp_of_a_ball_at_the_tcp():
 
     robot = load_robot("panda_allegro")
     hand = robot.hand
-    radius = 0.03
+    radius = 0.035  # the four fingers' inner edges span 6.2 cm: a smaller ball slips between index and ring
     ball = trimesh.creation.icosphere(radius=radius, subdivisions=3)
     T_world_palm = pose([0.2, 0.1, 0.4], [0.3, 0.2, -0.5])
     T_world_obj = T_world_palm @ hand.T_palm_tcp
@@ -231,3 +258,111 @@ def test_closing_rejects_bad_input(panda_barrett):
         hand.close_until_contact(np.eye(4), hand.preshapes["open"], ball, 2.0 * np.eye(4))
     with pytest.raises(RobotError, match="obj_mesh: expected a non-empty trimesh.Trimesh"):
         hand.close_until_contact(np.eye(4), hand.preshapes["open"], ball.vertices, np.eye(4))
+
+
+TABLE = fcl.CollisionObject(fcl.Box(0.6, 0.6, 0.04), fcl.Transform(np.array([0.0, 0.0, -0.02])))  # top at z = 0
+
+
+def table_gap(robot, u, T_world_palm):
+    """Smallest fcl distance (m) between the hand's collision shapes and TABLE (< 0: overlapping)."""
+    hand = robot.hand
+    poses = hand.link_transforms(u, T_world_palm)
+    return min(fcl.distance(fcl.CollisionObject(fcl_geometry(s), fcl_transform(poses[hand.link_names.index(s.link)]
+                                                                              @ s.T_link_shape)),
+                            TABLE, fcl.DistanceRequest(), fcl.DistanceResult())
+               for s in robot.collision_shapes if s.link in hand.link_names)
+
+
+def standing(kind):
+    """A cylinder (radius 3 cm) or a box (5 x 6 cm), 12 cm tall, standing on TABLE at the origin:
+    (mesh, T_world_obj)."""
+    height = 0.12
+    if kind == "cylinder":
+        mesh = trimesh.creation.cylinder(radius=0.03, height=height, sections=64)
+    else:
+        mesh = trimesh.creation.box(extents=[0.05, 0.06, height])
+    return mesh, pose([0.0, 0.0, height / 2])
+
+
+def surface_distance_and_normals(mesh, T_world_obj, p_world):
+    """(distance (m) of a world point to the posed mesh's surface, world inward normals (k, 3) of
+    the faces within 1 mm of the point: one on a face, more at an edge)."""
+    p_obj = np.linalg.inv(T_world_obj)[:3] @ np.r_[p_world, 1.0]
+    _, distance, _ = trimesh.proximity.closest_point(mesh, p_obj[None])
+    on = trimesh.triangles.closest_point(mesh.triangles, np.repeat(p_obj[None], len(mesh.faces), axis=0))
+    near = np.linalg.norm(on - p_obj, axis=1) <= 1e-3
+    return float(distance[0]), -(T_world_obj[:3, :3] @ mesh.face_normals[near].T).T
+
+
+# Allegro from the side (palm normal along world +x, its y axis down), the tcp 2 cm above the
+# object's centre; the Salisbury hand from above, palm face 2.5 cm above the top (knuckles 3.5 cm).
+SIDE_GRASPS = {
+    "panda_allegro": ("power", np.column_stack([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]), [0.0, 0.0, 0.02]),
+    "panda_salisbury": ("wide", np.diag([1.0, -1.0, -1.0]), None),
+}
+
+
+@pytest.mark.parametrize("kind", ["cylinder", "box"])
+@pytest.mark.parametrize("name", ["panda_allegro", "panda_salisbury"])
+def test_multi_finger_hands_close_on_objects_standing_on_a_table(name, kind):
+    """Closing from a pre-shape gives contacts of at least three fingers on the object's surface
+    (within 1 mm, touching the finger), in force closure at mu 0.5, and no finger in the table,
+    neither at the end nor anywhere on the closing motion."""
+    from graspplan.robot import load_robot
+
+    robot = load_robot(name)
+    hand = robot.hand
+    mesh, T_world_obj = standing(kind)
+    preshape, R_world_palm, tcp_offset = SIDE_GRASPS[name]
+    T_world_palm = np.eye(4)
+    T_world_palm[:3, :3] = R_world_palm
+    if tcp_offset is None:  # from above: the palm frame 0.145 m above the table (knuckles 3.5 cm over the top)
+        T_world_palm[:3, 3] = [0.0, 0.0, 0.145]
+    else:
+        T_world_palm[:3, 3] = T_world_obj[:3, 3] + tcp_offset - (T_world_palm @ hand.T_palm_tcp)[:3, 3]
+    assert table_gap(robot, hand.preshapes[preshape], T_world_palm) > 0.0
+    result = hand.close_until_contact(T_world_palm, hand.preshapes[preshape], mesh, T_world_obj, obstacles=[TABLE])
+    assert len({c.finger for c in result.contacts}) >= 3
+    for c in result.contacts:
+        distance, inward = surface_distance_and_normals(mesh, T_world_obj, c.position)
+        assert distance < 1e-3
+        assert link_distance(robot, c.link, result.u, T_world_palm, c.position) < 1e-3
+        assert np.max(inward @ c.normal) > 0.99  # the inward normal of a face it lies on
+    grasp = analyze([c.to_grasp_contact(friction=0.5) for c in result.contacts], center_of_mass=T_world_obj[:3, 3])
+    assert grasp.force_closure
+    for a, b in zip(result.path[:-1], result.path[1:]):
+        for f in np.linspace(0.0, 1.0, 6):
+            assert table_gap(robot, a + f * (b - a), T_world_palm) >= 0.0
+
+
+def test_a_finger_stops_at_an_obstacle_it_would_pass_through(panda_allegro):
+    """A plate across the index finger's curl stops it there (no contact), where without the plate
+    it curls through the plate's place; the other fingers close as before."""
+    hand = panda_allegro.hand
+    ball = trimesh.creation.icosphere(radius=0.01)
+    far = pose([1.0, 1.0, 1.0])
+    plate = fcl.Box(0.06, 0.03, 0.01)  # across the index finger's curl (palm y = 0.05), in front of it
+    T_plate = pose([0.08, 0.05, 0.09])
+    free = hand.close_until_contact(np.eye(4), hand.preshapes["power"], ball, far)
+    blocked = hand.close_until_contact(np.eye(4), hand.preshapes["power"], ball, far,
+                                       obstacles=[fcl.CollisionObject(plate, fcl_transform(T_plate))])
+
+    def plate_gap(u, links):
+        poses = hand.link_transforms(u, np.eye(4))
+        obstacle = fcl.CollisionObject(plate, fcl_transform(T_plate))
+        return min(fcl.distance(fcl.CollisionObject(fcl_geometry(s), fcl_transform(poses[hand.link_names.index(s.link)]
+                                                                                   @ s.T_link_shape)),
+                                obstacle, fcl.DistanceRequest(), fcl.DistanceResult())
+                   for s in panda_allegro.collision_shapes if s.link in links)
+
+    index = hand.fingers[0].link_names
+    assert blocked.contacts == () and free.contacts == ()
+    # unobstructed, the index finger curls through the plate's place
+    assert min(plate_gap(a + f * (b - a), index) for a, b in zip(free.path[:-1], free.path[1:])
+               for f in np.linspace(0.0, 1.0, 11)) < 0.0
+    assert 0.0 <= plate_gap(blocked.u, index) <= 1e-3  # obstructed, it stops at it
+    for a, b in zip(blocked.path[:-1], blocked.path[1:]):
+        for f in np.linspace(0.0, 1.0, 11):
+            assert plate_gap(a + f * (b - a), index) >= 0.0
+    ring = [hand.actuated_names.index(f"ring_flex{k}") for k in (1, 2, 3)]
+    np.testing.assert_allclose(blocked.u[ring], free.u[ring])
