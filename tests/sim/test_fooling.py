@@ -26,11 +26,14 @@ CYLINDER_SCENE = Path(__file__).with_name("cylinder_on_table.yaml")
 
 @pytest.fixture(scope="module")
 def real_plan():
-    """(scene, timed trajectory) of configs/tabletop_barrett.yaml, seed 0."""
+    """(scene, timed trajectory) of configs/tabletop_barrett.yaml, seed 0, planned without Grasp-RRT's
+    grasp prior: the hand-made edits below are built for that plan's side approach of the mug."""
     from graspplan.experiment.config import load_config
     from graspplan.experiment.pipeline import prepare, run_planner
 
-    prepared = prepare(load_config(REPO / "configs" / "tabletop_barrett.yaml"))
+    config = load_config(REPO / "configs" / "tabletop_barrett.yaml")
+    rrt = config.planner.grasp_rrt.model_copy(update={"p_prior": 0.0})
+    prepared = prepare(config.model_copy(update={"planner": config.planner.model_copy(update={"grasp_rrt": rrt})}))
     result = run_planner(prepared, seed=0)
     assert result.solved, result.message
     return prepared.scene, result.trajectory
