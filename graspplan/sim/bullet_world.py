@@ -40,7 +40,7 @@ import numpy as np
 import pybullet as pb
 from scipy.spatial.transform import Rotation
 
-from graspplan.errors import InputError, RobotError, SceneError
+from graspplan.errors import InputError, RobotError
 from graspplan.geometry import convex_parts
 from graspplan.sim.world import Penetration, PhysicsWorld, WorldParams, actuator_effort_limits
 from graspplan.tolerances import TOL
@@ -127,11 +127,7 @@ class BulletWorld(PhysicsWorld):
     """
 
     def __init__(self, robot, target, obstacles=(), *, params: WorldParams = WorldParams()):
-        if not target.mass > 0.0:
-            raise SceneError(f"the target needs a positive mass to be simulated, got {target.mass}", field=target.name)
-        self.robot = robot
-        self.params = params
-        self.time_step_s = params.time_step_s
+        super().__init__(robot, target, params)
         self.client = pb.connect(pb.DIRECT)
         try:
             self._configure()

@@ -75,11 +75,7 @@ class MujocoWorld(PhysicsWorld):
     """
 
     def __init__(self, robot, target, obstacles=(), *, params: WorldParams = WorldParams()):
-        if not target.mass > 0.0:
-            raise SceneError(f"the target needs a positive mass to be simulated, got {target.mass}", field=target.name)
-        self.robot = robot
-        self.params = params
-        self.time_step_s = params.time_step_s
+        super().__init__(robot, target, params)
         scene = build_mjcf(robot, target, obstacles, params)
         try:
             self.model = mujoco.MjModel.from_xml_string(scene.xml)

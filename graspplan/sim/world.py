@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from graspplan.errors import InputError
+from graspplan.errors import InputError, SceneError
 
 
 @dataclass(frozen=True)
@@ -87,6 +87,15 @@ class PhysicsWorld(abc.ABC):
 
     robot: object
     time_step_s: float
+
+    def __init__(self, robot, target, params: WorldParams) -> None:
+        """The part of every engine's constructor that is not the engine's: the target must have
+        a mass to be simulated (SceneError otherwise); robot, params and time step as given."""
+        if not target.mass > 0.0:
+            raise SceneError(f"the target needs a positive mass to be simulated, got {target.mass}", field=target.name)
+        self.robot = robot
+        self.params = params
+        self.time_step_s = params.time_step_s
 
     # -- lifetime ---------------------------------------------------------------------------------
     @abc.abstractmethod
