@@ -35,7 +35,8 @@ from graspplan.experiment.config import ExperimentConfig, OracleConfig
 
 log = logging.getLogger(__name__)
 
-ORACLE_VERSION = 1  # part of the cache key: raise it when the search changes
+ORACLE_VERSION = 2  # part of the cache key: raise it when the search changes (2: scenes load their targets
+# as the simulated geometry on a support; the grasp set's and the decomposition's versions are keyed too)
 ORACLE_PLANNER = "ranked_rrtconnect"
 
 
@@ -87,9 +88,12 @@ def feasibility_key(scene_file: str | os.PathLike, robot: str | None, config: Ex
     robot (its description as the grasp-set cache fingerprints it, home configuration and base),
     the experiment settings the search uses (the baseline's parameters, the pre-shape, ranking,
     timing, lift; the config's own grasp set is replaced by the oracle's), the oracle's parameters,
-    and the physics verdict's code (the sources of :mod:`graspplan.sim`, which has no version
-    number of its own: a changed verdict asks again)."""
+    the versions of grasp synthesis and of the convex decomposition (the grasp set searched and
+    the target's geometry), and the physics verdict's code (the sources of :mod:`graspplan.sim`,
+    which has no version number of its own: a changed verdict asks again)."""
+    from graspplan.geometry.decomposition import DECOMPOSITION_VERSION
     from graspplan.grasps.cache import hand_fingerprint
+    from graspplan.grasps.synthesis import SYNTHESIS_VERSION
     from graspplan.robot import load_robot
     from graspplan.scene.objects import resolve_mesh_path, transform_from_pose
     from graspplan.scene.schema import SceneSpec
@@ -112,6 +116,8 @@ def feasibility_key(scene_file: str | os.PathLike, robot: str | None, config: Ex
     }
     payload = {
         "oracle_version": ORACLE_VERSION,
+        "synthesis_version": SYNTHESIS_VERSION,
+        "decomposition_version": DECOMPOSITION_VERSION,
         "scene": data,
         "robot": {**hand_fingerprint(model), "q_home": np.asarray(model.q_home, float).round(12).tolist()},
         "settings": settings,

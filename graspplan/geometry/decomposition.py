@@ -17,6 +17,10 @@ which keeps its hollows within ``threshold`` (CoACD's concavity bound, a fractio
 size). CoACD is slow (minutes for a mug on a loaded 2-core machine), so decompositions are cached
 on disk by content (the mesh's vertices and faces and the parameters) under
 ``$GRASPPLAN_CACHE/decompositions`` and in memory for the life of the mesh.
+
+:func:`simulated_mesh` gives the same parts as one mesh (each part a closed shell of its own), the
+geometry planning and grasp analysis use for a target so that they see what physics simulates: its
+:func:`convex_parts` are those parts again.
 """
 
 from __future__ import annotations
@@ -88,6 +92,27 @@ def convex_parts(mesh: trimesh.Trimesh, params: DecompositionParams | None = Non
     else:
         result = (mesh.convex_hull,)
     _MEMORY[mesh] = ((hash(mesh), params), result)
+    return result
+
+
+def simulated_mesh(mesh: trimesh.Trimesh, params: DecompositionParams | None = None, *,
+                   cache_dir: str | os.PathLike | None = None) -> trimesh.Trimesh:
+    """The convex parts of ``mesh`` (:func:`convex_parts`) as one mesh in the mesh's frame: every part
+    a closed convex shell, no vertex shared between parts (so the mesh splits back into exactly
+    these parts, and :func:`convex_parts` of it gives them again), watertight, its volume the sum
+    of the parts'. A mesh whose parts are one hull is that hull. Where parts overlap (CoACD's hulls
+    of neighbouring pieces may, slightly), a shell lies inside another part: a point outside the
+    union is nearest a point of the union's boundary, so distances and closest points from outside
+    are those of the simulated solid."""
+    params = params or DecompositionParams()
+    parts = convex_parts(mesh, params, cache_dir=cache_dir)
+    if len(parts) == 1:
+        result = parts[0]
+    else:
+        offsets = np.cumsum([0] + [len(p.vertices) for p in parts])
+        result = trimesh.Trimesh(np.concatenate([p.vertices for p in parts]),
+                                 np.concatenate([p.faces + offsets[k] for k, p in enumerate(parts)]), process=False)
+    _MEMORY[result] = ((hash(result), params), parts)  # its parts are these: no split, no new hulls
     return result
 
 

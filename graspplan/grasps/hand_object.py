@@ -3,7 +3,9 @@
 Grasp synthesis needs three geometric questions answered many times per hypothesis: how far is
 the hand (at a pre-shape and pose) from the object, does it touch it, and does it hit itself. The
 hand's collision shapes come from the robot model (``graspplan.robot.geometry.fcl_geometry`` is the
-one place that turns them into fcl geometry); the object is a BVH over its mesh.
+one place that turns them into fcl geometry); the object is a BVH over its mesh. An object resting on
+a support (a :class:`~graspplan.geometry.SupportPlane`) also has the support, as a large box whose top
+face is the plane, for the hand to keep out of.
 """
 
 from __future__ import annotations
@@ -14,7 +16,12 @@ import fcl
 import numpy as np
 import trimesh
 
+from graspplan.geometry.plane import SupportPlane
 from graspplan.scene.geometry import bvh_from_mesh, fcl_transform
+
+# Half the side [m] of the box standing for a support: far beyond any hand pose synthesis tries
+# (a few object sizes plus the hand's reach from the object), so its edges are never in reach.
+SUPPORT_HALF_SIZE_M = 5.0
 
 
 class HandObjectChecker:
@@ -24,9 +31,10 @@ class HandObjectChecker:
         robot: a :class:`graspplan.robot.RobotModel`; only ``robot.hand`` and the collision shapes of
             its links are used.
         mesh: the object, object frame [m], watertight.
+        support: the plane the object rests on (object frame), or None.
     """
 
-    def __init__(self, robot, mesh: trimesh.Trimesh):
+    def __init__(self, robot, mesh: trimesh.Trimesh, support: SupportPlane | None = None):
         from graspplan.robot.geometry import fcl_geometry
 
         self.hand = robot.hand
@@ -45,6 +53,7 @@ class HandObjectChecker:
         self._hull = fcl.CollisionObject(
             fcl.Convex(np.asarray(hull.vertices, float), len(hull.faces), faces), fcl.Transform()
         )
+        self.support_obstacles = () if support is None else (support_box(support),)
         finger_links = {name for f in self.hand.fingers for name in f.link_names}
         self.is_finger_shape = np.array([s.link in finger_links for s in shapes])
         self.finger_shapes = {f.name: np.array([s.link in f.link_names for s in shapes]) for f in self.hand.fingers}
@@ -143,6 +152,16 @@ class HandObjectChecker:
                 return True
         return False
 
+    def support_distance(self) -> float:
+        """Smallest distance [m] between the placed hand and the support (inf without one; 0 touching)."""
+        request = fcl.DistanceRequest()
+        return float(min((max(fcl.distance(obj, box, request, fcl.DistanceResult()), 0.0)
+                          for box in self.support_obstacles for obj in self._shapes), default=np.inf))
+
+    def touching_support(self) -> bool:
+        """Whether any placed hand shape reaches into the support (below its plane)."""
+        return any(self._collide(obj, box) for box in self.support_obstacles for obj in self._shapes)
+
     def self_collision(self) -> bool:
         """Whether two placed hand shapes that may not touch do."""
         return any(self._collide(self._shapes[i], self._shapes[j]) for i, j in self._self_pairs)
@@ -150,3 +169,17 @@ class HandObjectChecker:
     @staticmethod
     def _collide(a: fcl.CollisionObject, b: fcl.CollisionObject) -> bool:
         return fcl.collide(a, b, fcl.CollisionRequest(), fcl.CollisionResult()) > 0
+
+
+def support_box(support: SupportPlane) -> fcl.CollisionObject:
+    """The support as an fcl box (side 2 x SUPPORT_HALF_SIZE_M) whose top face lies in the plane,
+    centred under the plane's point nearest the origin, in the plane's frame."""
+    z = support.normal
+    helper = np.eye(3)[int(np.argmin(np.abs(z)))]
+    x = helper - (helper @ z) * z
+    x /= np.linalg.norm(x)
+    T = np.eye(4)
+    T[:3, :3] = np.column_stack([x, np.cross(z, x), z])
+    T[:3, 3] = support.point - SUPPORT_HALF_SIZE_M * z
+    side = 2.0 * SUPPORT_HALF_SIZE_M
+    return fcl.CollisionObject(fcl.Box(side, side, side), fcl_transform(T))

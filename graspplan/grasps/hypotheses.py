@@ -12,6 +12,9 @@ OpenRAVE's grasp database:
 * ``"transfer"``: a grasp of a similar object carried over from the grasp database
   (:mod:`graspplan.db.transfer`).
 
+An object resting on a support is touched there by the support, not by any finger: rays aimed at
+points on the support plane are dropped (:func:`off_support`).
+
 Everything is in the object frame. The only randomness, the surface samples (and the subsample
 synthesis may take), comes from the Generator passed in.
 """
@@ -25,6 +28,8 @@ import numpy as np
 import trimesh
 
 from graspplan.errors import InputError
+from graspplan.geometry.plane import SupportPlane
+from graspplan.tolerances import TOL
 
 SOURCES = ("normal", "box", "transfer")
 
@@ -137,6 +142,14 @@ def sample_rays(
         np.concatenate([p.approach_obj for p in parts]),
         np.concatenate([p.source for p in parts]),
     )
+
+
+def off_support(rays: ApproachRays, support: SupportPlane | None, tol: float = TOL.surface_m) -> ApproachRays:
+    """The rays whose aimed point lies more than ``tol`` [m] above the support plane (all without one)."""
+    if support is None:
+        return rays
+    keep = support.height(rays.p_obj) > tol
+    return ApproachRays(rays.p_obj[keep], rays.approach_obj[keep], rays.source[keep])
 
 
 def expand(

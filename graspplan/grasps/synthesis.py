@@ -3,19 +3,28 @@
 For each hypothesis (see :mod:`graspplan.grasps.hypotheses`), in the object frame:
 
 1. place the hand in its pre-shape well behind the aimed-at surface point and move it along the
-   approach direction until it touches the object (conservative advancement: a translation no
-   longer than the current distance cannot penetrate; the distance to the object's convex hull,
-   a cheap lower bound, drives the steps until the hull is reached), then back off by the standoff;
+   approach direction until it touches the object or its support (conservative advancement: a
+   translation no longer than the current distance cannot penetrate; the distance to the object's
+   convex hull, a cheap lower bound, drives the steps until the hull is reached), then back off by
+   the standoff;
 2. close every finger until contact (``Hand.close_until_contact``); a coupled parallel-jaw hand is
    first centred on the object like a compliant wrist, and a finger that touched nothing is left at
-   its pre-shape;
-3. reject the grasp if the palm touches the object, if the hand hits itself, or if opening the
-   fingers by ``relax`` does not clear the object (the fingers penetrate rather than touch);
+   its pre-shape; fingers stop short of the support;
+3. reject the grasp if the palm touches the object, if the hand hits itself or reaches into the
+   support, or if opening the fingers by ``relax`` does not clear the object (the fingers penetrate
+   rather than touch);
 4. turn the contacts into grasp-analysis contacts with the object's friction and evaluate them
    (force closure, epsilon_l1, volume, smallest singular value, isotropy), one torque scale for
    the whole set. Contact normals come from the separation of the slightly opened finger and the
    object, so edge and vertex contacts get the normal a finger can push along; two-finger hands
    use soft-finger contacts at the centroid of each pad's contact patch (:mod:`.pads`).
+
+An object resting on a support (``ObjectModel.support``: a scene's table, bin floor or shelf board,
+:mod:`graspplan.scene.support`) can only be grasped from above it: rays aimed at points on the
+support are not sampled, a hypothesis whose hand starts its approach inside the support (it would
+come from under the table) is rejected before it is evaluated, the approach stops at the support as
+at the object, the fingers stop short of it, and a closed hand that reaches into it is rejected.
+The support is part of the set's cache key.
 
 Everything is geometric (python-fcl), no physics. Hypotheses are generated once in the calling
 process from the seed; workers only evaluate them, in chunks whose results are reassembled in
@@ -39,7 +48,8 @@ from graspplan.errors import InputError
 from graspplan.grasps.cache import CachedGraspSet, content_key, hand_fingerprint, load_or_build
 from graspplan.grasps.grasp_set import GraspSet
 from graspplan.grasps.hand_object import HandObjectChecker
-from graspplan.grasps.hypotheses import Hypotheses, expand, frames_from_approach, sample_rays
+from graspplan.geometry.plane import SupportPlane
+from graspplan.grasps.hypotheses import Hypotheses, expand, frames_from_approach, off_support, sample_rays
 from graspplan.grasps.pads import PadPatches
 from graspplan.grasps.params import SynthesisParams
 from graspplan.signals import worker_pool
@@ -52,7 +62,7 @@ DEFAULT_TORSIONAL_FRICTION = 0.005  # [m], a soft pad's contact patch radius tim
 MAX_WORKERS = 2
 # Part of the cache key: bump it whenever a change here changes the grasps a set would hold,
 # so stale cached sets are rebuilt rather than served.
-SYNTHESIS_VERSION = 2  # 2: fingers stop at one another and the palm; pre-shape synergies
+SYNTHESIS_VERSION = 3  # 2: fingers stop at one another and the palm; pre-shape synergies; 3: the support
 # Conservative advancement stops after this many steps (grazing approaches converge slowly).
 _MAX_ADVANCE_STEPS = 60
 _GJK_TOL = 1e-6  # [m] accuracy of fcl distances (GJK)
@@ -63,30 +73,33 @@ ProgressCallback = Callable[[int, int], None]
 @dataclass(frozen=True)
 class ObjectModel:
     """What synthesis needs of an object: mesh (object frame [m]), friction (unit-free), torsional
-    friction [m], centre of mass (3,) object frame [m]."""
+    friction [m], centre of mass (3,) object frame [m], and the plane it rests on (object frame;
+    None for an object in free space)."""
 
     mesh: trimesh.Trimesh
     friction: float
     torsional_friction: float
     center_of_mass: np.ndarray
+    support: SupportPlane | None = None
 
     @classmethod
     def from_mesh(
         cls, mesh: trimesh.Trimesh, friction: float = DEFAULT_FRICTION,
-        torsional_friction: float = DEFAULT_TORSIONAL_FRICTION,
+        torsional_friction: float = DEFAULT_TORSIONAL_FRICTION, support: SupportPlane | None = None,
     ) -> ObjectModel:
         """A mesh of uniform density (centre of mass from the mesh) with the given friction."""
-        return cls(check_mesh(mesh), friction, torsional_friction, np.asarray(mesh.center_mass, float))
+        return cls(check_mesh(mesh), friction, torsional_friction, np.asarray(mesh.center_mass, float), support)
 
     @classmethod
     def from_scene_object(cls, obj) -> ObjectModel:
-        """From a :class:`graspplan.scene.SceneObject` (its friction and centre of mass).
+        """From a :class:`graspplan.scene.SceneObject` (its geometry, friction, centre of mass and
+        support plane: a scene's target has the geometry physics simulates and the plane it rests on).
 
         Scenes default the torsional friction to 0, which would make every pad a hard point
         contact; an object that leaves it at 0 gets :data:`DEFAULT_TORSIONAL_FRICTION`.
         """
         torsion = obj.torsional_friction if obj.torsional_friction > 0 else DEFAULT_TORSIONAL_FRICTION
-        return cls(obj.mesh, obj.friction, torsion, np.asarray(obj.center_of_mass, float))
+        return cls(obj.mesh, obj.friction, torsion, np.asarray(obj.center_of_mass, float), obj.support)
 
 
 def check_mesh(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
@@ -109,11 +122,13 @@ def torque_scale_of(obj: ObjectModel) -> float:
     return float(np.max(np.linalg.norm(obj.mesh.vertices - obj.center_of_mass, axis=1)))
 
 
-def make_hypotheses(mesh: trimesh.Trimesh, hand, params: SynthesisParams) -> Hypotheses:
-    """The hypotheses ``params`` describes for ``mesh`` and ``hand``, drawn from ``params.seed``."""
+def make_hypotheses(mesh: trimesh.Trimesh, hand, params: SynthesisParams,
+                    support: SupportPlane | None = None) -> Hypotheses:
+    """The hypotheses ``params`` describes for ``mesh`` and ``hand``, drawn from ``params.seed``;
+    with a ``support`` (object frame), none aimed at a point on it."""
     names = _preshape_names(hand, params)
     rng = np.random.default_rng(params.seed)
-    rays = sample_rays(mesh, params.n_normal, params.box_step, rng)
+    rays = off_support(sample_rays(mesh, params.n_normal, params.box_step, rng), support)
     hyps = expand(rays, params.n_rolls, params.standoffs, names)
     if params.max_hypotheses is not None and len(hyps) > params.max_hypotheses:
         keep = np.sort(rng.choice(len(hyps), size=params.max_hypotheses, replace=False))
@@ -163,7 +178,7 @@ class HypothesisEvaluator:
         self.hand = robot.hand
         self.obj = obj
         self.params = params
-        self.checker = HandObjectChecker(robot, obj.mesh)
+        self.checker = HandObjectChecker(robot, obj.mesh, obj.support)
         self.model = contact_model_for(self.hand, params)
         self.pads = PadPatches(robot, obj.mesh) if self.model == "soft_finger" else None
         self.T_tcp_palm = np.linalg.inv(np.asarray(self.hand.T_palm_tcp, float))
@@ -198,6 +213,10 @@ class HypothesisEvaluator:
         T_obj_tcp = np.eye(4)
         T_obj_tcp[:3, :3] = R_obj_tcp
         T_obj_tcp[:3, 3] = hyps.p_obj[i] - self.start_back * approach
+        if self.checker.support_obstacles:
+            self.checker.place(u0, T_obj_tcp @ self.T_tcp_palm)
+            if self.checker.touching_support():
+                return _Outcome("below_support")  # it would come in from under the support
         travel = self._advance(u0, T_obj_tcp, approach)
         if travel is None:
             return _Outcome("approach_missed")
@@ -218,6 +237,8 @@ class HypothesisEvaluator:
             return _Outcome("palm_penetration")
         if self.checker.self_collision():
             return _Outcome("self_collision")
+        if self.checker.touching_support():
+            return _Outcome("support_collision")
         relaxed = np.clip(u + self.opening, self.hand.u_lower, self.hand.u_upper)
         self.checker.place(relaxed, T_obj_palm)
         if self.checker.touching():
@@ -250,7 +271,8 @@ class HypothesisEvaluator:
         hand closes again, up to ``centring_steps`` times.
         """
         closing = self.hand.close_until_contact(
-            T_obj_palm, u0, self.obj.mesh, np.eye(4), max_steps=self.params.closing_steps, synergy=synergy
+            T_obj_palm, u0, self.obj.mesh, np.eye(4), obstacles=self.checker.support_obstacles,
+            max_steps=self.params.closing_steps, synergy=synergy
         )
         if not self.coupled:
             return closing
@@ -263,7 +285,8 @@ class HypothesisEvaluator:
             gap = self.checker.distance(self.checker.finger_shapes[finger.name])
             T_obj_palm[:3, 3] += 0.5 * gap * self._finger_motion(finger, closing.u, T_obj_palm)
             closing = self.hand.close_until_contact(
-                T_obj_palm, u0, self.obj.mesh, np.eye(4), max_steps=self.params.closing_steps, synergy=synergy
+                T_obj_palm, u0, self.obj.mesh, np.eye(4), obstacles=self.checker.support_obstacles,
+                max_steps=self.params.closing_steps, synergy=synergy
             )
         return closing
 
@@ -276,7 +299,8 @@ class HypothesisEvaluator:
         return (b - a) / max(np.linalg.norm(b - a), TOL.zero)
 
     def _advance(self, u0: np.ndarray, T_obj_tcp: np.ndarray, approach: np.ndarray) -> float | None:
-        """Distance the hand can move along ``approach`` before touching, None if it never does."""
+        """Distance the hand can move along ``approach`` before touching the object or its support,
+        None if it never does."""
         limit = self.start_back + float(np.max(self.obj.mesh.extents))
         travel = 0.0
         T = T_obj_tcp.copy()
@@ -286,6 +310,7 @@ class HypothesisEvaluator:
             d = self.checker.distance_lower_bound()  # safe step while the convex hull is far
             if d < self.params.approach_tol:
                 d = self.checker.distance()
+            d = min(d, self.checker.support_distance())
             if d < self.params.approach_tol:
                 return travel
             travel += d - _GJK_TOL  # the distances hold to the GJK tolerance: never overshoot
@@ -419,7 +444,7 @@ def build_grasp_set(
     check_mesh(obj.mesh)
     obj = _with_param_friction(obj, params)
     hand = robot.hand
-    hyps = make_hypotheses(obj.mesh, hand, params)
+    hyps = make_hypotheses(obj.mesh, hand, params, obj.support)
     log.info("evaluating %d grasp hypotheses for hand '%s' on %d workers", len(hyps), hand.name, workers)
     outcomes = evaluate_hypotheses(robot, obj, hyps, params, workers=workers, progress=progress)
     return assemble_grasp_set(robot, obj, params, hyps, outcomes, key)
@@ -431,6 +456,7 @@ def _with_param_friction(obj: ObjectModel, params: SynthesisParams) -> ObjectMod
         obj.friction if params.friction is None else params.friction,
         obj.torsional_friction if params.torsional_friction is None else params.torsional_friction,
         obj.center_of_mass,
+        obj.support,
     )
 
 
@@ -504,8 +530,8 @@ def get_grasp_set(
 ) -> CachedGraspSet:
     """The grasp set from the cache if (mesh, hand, parameters) are unchanged, else built and cached.
 
-    Friction and centre of mass are part of the key through the parameters and the mesh, so a set
-    built for one friction is never served for another.
+    Friction, centre of mass and the support plane are part of the key, so a set built for one
+    friction or support is never served for another.
     """
     params = SynthesisParams() if params is None else params
     obj = obj if isinstance(obj, ObjectModel) else ObjectModel.from_mesh(obj)
@@ -517,6 +543,7 @@ def get_grasp_set(
         "friction": resolved.friction,
         "torsional_friction": resolved.torsional_friction,
         "center_of_mass": np.asarray(resolved.center_of_mass, float).round(12).tolist(),
+        "support": None if resolved.support is None else resolved.support.key(),
     }
     key = content_key(obj.mesh, hand_fingerprint(robot), key_params)
     return load_or_build(

@@ -22,6 +22,7 @@ import numpy as np
 import trimesh
 
 from graspplan.errors import SceneError
+from graspplan.geometry.plane import SupportPlane
 from graspplan.ranges import MAX_SIZE_M, MIN_SIZE_M
 from graspplan.robot.geometry import primitive_mesh
 from graspplan.schema import check_named_file
@@ -71,6 +72,8 @@ class SceneObject:
         source: where the geometry came from: "<mesh path> scale <s>" or "primitive <kind> <params>".
         primitive: the exact primitive when the object is one (fcl and pybullet then use it
             directly), else None.
+        support: the plane the object rests on, in the object frame (a scene's target: the table,
+            bin floor or board under it, see :mod:`graspplan.scene.support`), else None.
     """
 
     name: str
@@ -82,6 +85,7 @@ class SceneObject:
     center_of_mass: np.ndarray
     source: str
     primitive: Primitive | None = None
+    support: SupportPlane | None = None
 
     @property
     def mesh_world(self) -> trimesh.Trimesh:

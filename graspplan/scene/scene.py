@@ -1,10 +1,16 @@
-"""A scene: the robot with its hand, the target object, the obstacles and their collision world."""
+"""A scene: the robot with its hand, the target object, the obstacles and their collision world.
+
+The target is given the geometry physics simulates it as (:func:`graspplan.geometry.simulated_mesh`:
+a mesh target as its convex parts, a concave one decomposed), so that planning, grasp analysis and
+physics work on one geometry, and the plane it rests on (:func:`graspplan.scene.support.support_plane`).
+Its centre of mass stays the file's mesh's (uniform density).
+"""
 
 from __future__ import annotations
 
 import logging
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -97,6 +103,7 @@ def load_scene(path: str | os.PathLike, robot: str | None = None) -> Scene:
         for i, o in enumerate(spec.obstacles)
     ]
     _check_target_free(target, obstacles, path)
+    target = _as_simulated(target, obstacles)
     robot_name = spec.robot if robot is None else robot
     try:
         robot_model = load_robot(robot_name, T_world_base=transform_from_pose(spec.base))
@@ -118,6 +125,16 @@ def load_scene(path: str | os.PathLike, robot: str | None = None) -> Scene:
         collision=world,
         q_start=q_start,
     )
+
+
+def _as_simulated(target: SceneObject, obstacles: list[SceneObject]) -> SceneObject:
+    """The target with the geometry physics simulates (a primitive is itself) and its support plane."""
+    from graspplan.geometry import simulated_mesh
+    from graspplan.scene.support import support_plane
+
+    if target.primitive is None:
+        target = replace(target, mesh=simulated_mesh(target.mesh))
+    return replace(target, support=support_plane(target, obstacles))
 
 
 def _check_q_start(q_start, robot, source) -> np.ndarray:

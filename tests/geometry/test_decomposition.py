@@ -95,3 +95,31 @@ def test_mujoco_geoms_are_the_shared_parts(u_parts):
 def test_params_are_validated(field, value):
     with pytest.raises(ValueError, match=field):
         DecompositionParams(**{field: value})
+
+
+def test_the_simulated_mesh_is_the_parts_and_gives_them_back(u_parts, no_coacd):
+    from graspplan.geometry import simulated_mesh
+
+    mesh, parts, cache = u_parts
+    simulated = simulated_mesh(u_mesh(), cache_dir=cache)
+    assert simulated.is_watertight and not simulated.is_convex
+    assert simulated.volume == pytest.approx(sum(p.volume for p in parts))
+    pieces = simulated.split(only_watertight=False)  # as a physics world would take it apart
+    assert sorted(p.volume for p in pieces) == pytest.approx(sorted(p.volume for p in parts))
+    again = convex_parts(simulated, cache_dir=cache)
+    assert sorted(p.volume for p in again) == pytest.approx(sorted(p.volume for p in parts))
+    # a point outside is as far from the simulated mesh as from the nearest part's solid
+    rng = np.random.default_rng(1)
+    points = rng.uniform(mesh.bounds[0] - 0.02, mesh.bounds[1] + 0.02, size=(300, 3))
+    points = points[~inside_any(parts, points, tol=1e-9)]
+    _, d_mesh, _ = trimesh.proximity.closest_point(simulated, points)
+    d_parts = np.min([trimesh.proximity.closest_point(p, points)[1] for p in parts], axis=0)
+    assert np.allclose(d_mesh, d_parts, atol=1e-9)
+
+
+def test_the_simulated_mesh_of_a_convex_mesh_is_its_hull(no_coacd, tmp_path):
+    from graspplan.geometry import simulated_mesh
+
+    box = trimesh.creation.box([0.05, 0.03, 0.02])
+    simulated = simulated_mesh(box, cache_dir=tmp_path)
+    assert simulated.is_convex and simulated.volume == pytest.approx(box.volume)

@@ -1,0 +1,72 @@
+"""The support plane of a resting object: the table top, bin floor or shelf board under it.
+
+An object resting on a support can only be grasped from the support's free side: no hand can
+reach under a table. :class:`SupportPlane` holds that plane in one frame (usually the object's):
+the points ``x`` with ``normal . x = offset``, the support filling the side ``normal . x < offset``
+(the normal points away from the support, up for a table).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from graspplan.errors import InputError
+from graspplan.tolerances import TOL
+
+# Digits a plane is rounded to in cache keys: 1e-9 m and 1e-9 in the normal, far below any
+# geometric tolerance, so equal planes computed along different paths share a key.
+_KEY_DIGITS = 9
+
+
+@dataclass(frozen=True)
+class SupportPlane:
+    """A plane with a side that is solid: {x : normal . x = offset}, solid where normal . x < offset.
+
+    Attributes:
+        normal: (3,) unit normal, pointing away from the support (out of the solid side).
+        offset: [m] the plane's signed distance from the frame's origin along ``normal``.
+    """
+
+    normal: np.ndarray
+    offset: float
+
+    def __post_init__(self) -> None:
+        n = np.asarray(self.normal, dtype=float)
+        if n.shape != (3,) or not np.all(np.isfinite(n)) or not np.isfinite(self.offset):
+            raise InputError(f"expected a finite (3,) normal and offset, got {n.tolist()}, {self.offset}",
+                             field="support")
+        norm = float(np.linalg.norm(n))
+        if abs(norm - 1.0) > TOL.unit_normal:
+            if norm < TOL.zero:
+                raise InputError("the support plane's normal is zero", field="support")
+            n = n / norm
+        object.__setattr__(self, "normal", n)
+        object.__setattr__(self, "offset", float(self.offset))
+
+    @classmethod
+    def from_point_and_normal(cls, point, normal) -> SupportPlane:
+        """The plane through ``point`` (3,) [m] with ``normal`` (3,), pointing away from the support."""
+        n = np.asarray(normal, dtype=float)
+        n = n / max(float(np.linalg.norm(n)), TOL.zero)
+        return cls(n, float(n @ np.asarray(point, dtype=float)))
+
+    def height(self, points: np.ndarray) -> np.ndarray:
+        """Signed distance [m] of points (m, 3) above the plane (negative: inside the support), (m,)."""
+        return np.asarray(points, dtype=float).reshape(-1, 3) @ self.normal - self.offset
+
+    def transformed(self, T_b_a: np.ndarray) -> SupportPlane:
+        """This plane (given in frame a) in frame b, for the rigid transform T_b_a (4, 4)."""
+        T = np.asarray(T_b_a, dtype=float)
+        n_b = T[:3, :3] @ self.normal
+        return SupportPlane(n_b, self.offset + float(n_b @ T[:3, 3]))
+
+    @property
+    def point(self) -> np.ndarray:
+        """(3,) the point of the plane nearest the frame's origin [m]."""
+        return self.offset * self.normal
+
+    def key(self) -> list[float]:
+        """[n_x, n_y, n_z, offset], rounded: the plane as cache keys hold it."""
+        return [round(float(v), _KEY_DIGITS) + 0.0 for v in (*self.normal, self.offset)]
