@@ -62,6 +62,15 @@ class SupportPlane:
         n_b = T[:3, :3] @ self.normal
         return SupportPlane(n_b, self.offset + float(n_b @ T[:3, 3]))
 
+    def rotation(self) -> np.ndarray:
+        """(3, 3) a rotation whose z axis is the normal (its x axis: the coordinate axis least
+        aligned with the normal, made perpendicular): a frame standing on the plane."""
+        z = self.normal
+        helper = np.eye(3)[int(np.argmin(np.abs(z)))]
+        x = helper - (helper @ z) * z
+        x /= np.linalg.norm(x)
+        return np.column_stack([x, np.cross(z, x), z])
+
     @property
     def point(self) -> np.ndarray:
         """(3,) the point of the plane nearest the frame's origin [m]."""

@@ -174,12 +174,8 @@ class HandObjectChecker:
 def support_box(support: SupportPlane) -> fcl.CollisionObject:
     """The support as an fcl box (side 2 x SUPPORT_HALF_SIZE_M) whose top face lies in the plane,
     centred under the plane's point nearest the origin, in the plane's frame."""
-    z = support.normal
-    helper = np.eye(3)[int(np.argmin(np.abs(z)))]
-    x = helper - (helper @ z) * z
-    x /= np.linalg.norm(x)
     T = np.eye(4)
-    T[:3, :3] = np.column_stack([x, np.cross(z, x), z])
-    T[:3, 3] = support.point - SUPPORT_HALF_SIZE_M * z
+    T[:3, :3] = support.rotation()
+    T[:3, 3] = support.point - SUPPORT_HALF_SIZE_M * support.normal
     side = 2.0 * SUPPORT_HALF_SIZE_M
     return fcl.CollisionObject(fcl.Box(side, side, side), fcl_transform(T))

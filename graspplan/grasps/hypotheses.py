@@ -7,7 +7,7 @@ OpenRAVE's grasp database:
 
 * ``"normal"``: surface points sampled uniformly by area, approached against their outward normal;
 * ``"box"``: a regular grid on every face of the object's (slightly enlarged) bounding box, cast
-  inward; the first hit on the mesh gives the point, and the approach runs against the outward
+  inward (for an object on a support, the box standing on the support, approached along the rays); the first hit on the mesh gives the point, and the approach runs against the outward
   normal there (OpenRAVE's ``computeBoxApproachRays``);
 * ``"transfer"``: a grasp of a similar object carried over from the grasp database
   (:mod:`graspplan.db.transfer`).
@@ -98,15 +98,20 @@ def normal_rays(mesh: trimesh.Trimesh, count: int, rng: np.random.Generator) -> 
     return ApproachRays(p_obj, -mesh.face_normals[faces], np.zeros(count, dtype=np.int64))
 
 
-def box_rays(mesh: trimesh.Trimesh, step: float, margin: float = 0.01) -> ApproachRays:
-    """Rays from a grid of spacing ``step`` [m] on each face of the enlarged bounding box.
+def box_rays(mesh: trimesh.Trimesh, step: float, margin: float = 0.01,
+             R_obj_box: np.ndarray | None = None, along_ray: bool = False) -> ApproachRays:
+    """Rays from a grid of spacing ``step`` [m] on each face of the enlarged bounding box, the box
+    aligned with the axes of ``R_obj_box`` (3, 3) (default: the object frame's).
 
     Rays that miss the mesh are dropped; each hit gives the first surface point along the ray and
-    the approach direction against the outward normal there. Deterministic (no randomness).
+    the approach direction: against the outward normal there, or with ``along_ray`` the ray's own
+    direction (the box's inward face normal). Deterministic (no randomness).
     """
     if step <= 0:
         raise InputError(f"must be > 0 (got {step})", field="box_step")
-    lo, hi = mesh.bounds[0] - margin, mesh.bounds[1] + margin
+    R = np.eye(3) if R_obj_box is None else np.asarray(R_obj_box, dtype=float)
+    p_box = mesh.vertices @ R  # vertices in the box frame
+    lo, hi = p_box.min(axis=0) - margin, p_box.max(axis=0) + margin
     origins, directions = [], []
     for axis, sign in itertools.product(range(3), (-1.0, 1.0)):
         u, v = [a for a in range(3) if a != axis]
@@ -120,23 +125,32 @@ def box_rays(mesh: trimesh.Trimesh, step: float, margin: float = 0.01) -> Approa
         direction[:, axis] = -sign
         origins.append(origin)
         directions.append(direction)
-    origins, directions = np.concatenate(origins), np.concatenate(directions)
+    origins, directions = np.concatenate(origins) @ R.T, np.concatenate(directions) @ R.T
     locations, ray_index, tri_index = mesh.ray.intersects_location(origins, directions, multiple_hits=False)
     if len(ray_index) == 0:
         return _empty_rays()
     # The intersector does not promise an order: sort by ray so the result is reproducible.
     order = np.argsort(ray_index, kind="stable")
     locations, tri_index = locations[order], tri_index[order]
-    return ApproachRays(locations, -mesh.face_normals[tri_index], np.ones(len(order), dtype=np.int64))
+    approach = directions[ray_index[order]] if along_ray else -mesh.face_normals[tri_index]
+    return ApproachRays(locations, approach, np.ones(len(order), dtype=np.int64))
 
 
 def sample_rays(
-    mesh: trimesh.Trimesh, n_normal: int, box_step: float | None, rng: np.random.Generator
+    mesh: trimesh.Trimesh, n_normal: int, box_step: float | None, rng: np.random.Generator,
+    support: SupportPlane | None = None,
 ) -> ApproachRays:
-    """Normal-sampled rays followed by bounding-box rays (none when ``box_step`` is None)."""
+    """Normal-sampled rays followed by bounding-box rays (none when ``box_step`` is None). With a
+    ``support``, the box stands on it (its axes those of :meth:`SupportPlane.rotation`) and its rays
+    approach along their own direction: a resting object is then approached straight down from
+    above and level from its sides, the approaches that the support and walls around it leave free,
+    whatever the slope of its surface where they aim."""
     parts = [normal_rays(mesh, n_normal, rng)]
     if box_step is not None:
-        parts.append(box_rays(mesh, box_step))
+        if support is None:
+            parts.append(box_rays(mesh, box_step))
+        else:
+            parts.append(box_rays(mesh, box_step, R_obj_box=support.rotation(), along_ray=True))
     return ApproachRays(
         np.concatenate([p.p_obj for p in parts]),
         np.concatenate([p.approach_obj for p in parts]),

@@ -20,10 +20,10 @@ For each hypothesis (see :mod:`graspplan.grasps.hypotheses`), in the object fram
    use soft-finger contacts at the centroid of each pad's contact patch (:mod:`.pads`).
 
 An object resting on a support (``ObjectModel.support``: a scene's table, bin floor or shelf board,
-:mod:`graspplan.scene.support`) can only be grasped from above it: rays aimed at points on the
-support are not sampled, a hypothesis whose hand starts its approach inside the support (it would
-come from under the table) is rejected before it is evaluated, the approach stops at the support as
-at the object, the fingers stop short of it, and a closed hand that reaches into it is rejected.
+:mod:`graspplan.scene.support`) can only be grasped from above it: the bounding-box rays come from a box standing on the support
+(straight down from above, level from the sides), rays aimed at points on the support are not sampled, a hypothesis whose hand starts its approach inside the support (it would
+come from under the table) is rejected before it is evaluated, the approach stops 2 mm above the
+support (or at the object, whichever comes first), the fingers stop short of it, and a closed hand that reaches into it is rejected.
 The support is part of the set's cache key.
 
 Everything is geometric (python-fcl), no physics. Hypotheses are generated once in the calling
@@ -66,6 +66,9 @@ SYNTHESIS_VERSION = 3  # 2: fingers stop at one another and the palm; pre-shape 
 # Conservative advancement stops after this many steps (grazing approaches converge slowly).
 _MAX_ADVANCE_STEPS = 60
 _GJK_TOL = 1e-6  # [m] accuracy of fcl distances (GJK)
+# The approach stops this far [m] above the support: closing stops a finger that comes within 1 mm
+# of an obstacle (Hand.close_until_contact's clearance), so a hand stopped closer could not close.
+SUPPORT_CLEARANCE_M = 2e-3
 
 ProgressCallback = Callable[[int, int], None]
 
@@ -128,7 +131,7 @@ def make_hypotheses(mesh: trimesh.Trimesh, hand, params: SynthesisParams,
     with a ``support`` (object frame), none aimed at a point on it."""
     names = _preshape_names(hand, params)
     rng = np.random.default_rng(params.seed)
-    rays = off_support(sample_rays(mesh, params.n_normal, params.box_step, rng), support)
+    rays = off_support(sample_rays(mesh, params.n_normal, params.box_step, rng, support), support)
     hyps = expand(rays, params.n_rolls, params.standoffs, names)
     if params.max_hypotheses is not None and len(hyps) > params.max_hypotheses:
         keep = np.sort(rng.choice(len(hyps), size=params.max_hypotheses, replace=False))
@@ -310,7 +313,7 @@ class HypothesisEvaluator:
             d = self.checker.distance_lower_bound()  # safe step while the convex hull is far
             if d < self.params.approach_tol:
                 d = self.checker.distance()
-            d = min(d, self.checker.support_distance())
+            d = min(d, self.checker.support_distance() - SUPPORT_CLEARANCE_M)
             if d < self.params.approach_tol:
                 return travel
             travel += d - _GJK_TOL  # the distances hold to the GJK tolerance: never overshoot

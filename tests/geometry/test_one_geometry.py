@@ -1,24 +1,28 @@
 """One geometry for planning, analysis and physics: a concave target's planned contacts lie on the
 convex parts the physics world simulates it as (pybullet measures, not fcl)."""
 
+from pathlib import Path
+
 import numpy as np
 import pybullet as pb
 import pytest
 import yaml
 
 import graspplan
+from graspplan.geometry import convex_parts
 from graspplan.sim.bullet_world import BulletWorld
 
 from .test_decomposition import u_mesh
 
-CONFIGS = __import__("pathlib").Path(__file__).resolve().parents[2] / "configs"
+ROOT = Path(__file__).resolve().parents[2]
+CONFIGS, SCENES = ROOT / "configs", ROOT / "envs" / "scenes"
 ON_SURFACE_M = 1e-3  # the brief's bound: contacts within 1 mm of the simulated geometry
 
 
 @pytest.fixture(scope="module")
 def u_scene(tmp_path_factory):
     """A U-shaped block (a slot 4 cm wide between two 2 cm walls, in one concave piece, so physics
-    decomposes it) standing on a table, and a config planning it with a small grasp set."""
+    decomposes it) standing on a table."""
     root = tmp_path_factory.mktemp("one_geometry")
     u_mesh().export(root / "u.obj")
     scene = {
@@ -29,14 +33,22 @@ def u_scene(tmp_path_factory):
                        "pose": {"xyz": [0.6, 0.0, -0.02]}}],
     }
     (root / "scene.yaml").write_text(yaml.safe_dump(scene))
-    config = {
-        "extends": str(CONFIGS / "base.yaml"), "scene": str(root / "scene.yaml"), "robot": "panda_gripper",
-        "planner": {"name": "ranked_rrtconnect", "preshape": "open"}, "time_limit": 20.0,
-        "synthesis": {"n_normal": 32, "box_step": 0.02, "n_rolls": 4, "max_hypotheses": 300},
-        "outputs": {"replay": False, "validate": False},
-    }
-    (root / "config.yaml").write_text(yaml.safe_dump(config))
     return root
+
+
+def _offsets_from_body(world, scene, points_world: np.ndarray) -> np.ndarray:
+    """(m,) distance [m] of each world point from the surface of the target's pybullet body, less
+    Bullet's collision margin (its convex shapes answer distances to the shape grown by a margin):
+    the margin is measured on the vertices of the convex parts the target is simulated as, which
+    all lie on that surface."""
+    T = scene.target.T_world_obj
+    vertices = np.concatenate([p.vertices for p in convex_parts(scene.target.mesh)]) @ T[:3, :3].T + T[:3, 3]
+    rng = np.random.default_rng(0)
+    vertices = vertices[rng.choice(len(vertices), size=min(len(vertices), 60), replace=False)]
+    on_surface = _distance_to_body(world.client, world.object_id, vertices)
+    margin = float(np.median(on_surface))
+    assert np.allclose(on_surface, margin, atol=1e-4)  # pybullet's body is these parts
+    return _distance_to_body(world.client, world.object_id, points_world) - margin
 
 
 def _distance_to_body(client: int, body: int, points: np.ndarray) -> np.ndarray:
@@ -53,27 +65,32 @@ def _distance_to_body(client: int, body: int, points: np.ndarray) -> np.ndarray:
     return np.array(out)
 
 
-def test_planned_contacts_lie_on_the_geometry_physics_simulates(u_scene):
-    scene = graspplan.load_scene(u_scene / "scene.yaml")
-    assert len(scene.target.mesh.split(only_watertight=False)) >= 2  # decomposed: the slot is kept
-    result = graspplan.plan(str(u_scene / "config.yaml"), seed=0)
+def test_planned_contacts_lie_on_the_geometry_physics_simulates(tmp_path):
+    # the shipped mug (its file is a decomposition in six pieces, simulated as their hulls), planned
+    # as a user runs it
+    config = {"extends": str(CONFIGS / "tabletop_gripper.yaml"), "scene": str(SCENES / "tabletop_clutter.yaml"),
+              "planner": {"name": "ranked_rrtconnect"}, "outputs": {"replay": False, "validate": False}}
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump(config))
+    result = graspplan.plan(str(tmp_path / "config.yaml"), seed=0)
     assert result.solved, result.message
     points = result.grasp.contact_points
     assert points is not None and len(points) >= 2
+    scene = graspplan.load_scene(SCENES / "tabletop_clutter.yaml", robot="panda_gripper")
     with BulletWorld(scene.robot, scene.target, scene.obstacles) as world:
-        d = _distance_to_body(world.client, world.object_id, points)
+        d = _offsets_from_body(world, scene, points)
     assert np.all(np.abs(d) <= ON_SURFACE_M), d
 
 
-def test_synthesised_contacts_lie_on_the_geometry_physics_simulates(u_scene):
+def test_synthesised_contacts_on_a_decomposed_target_lie_on_the_geometry_physics_simulates(u_scene):
     from graspplan.grasps import ObjectModel, SynthesisParams, build_grasp_set
 
     scene = graspplan.load_scene(u_scene / "scene.yaml")
-    params = SynthesisParams(n_normal=32, box_step=0.02, n_rolls=4, max_hypotheses=300)
+    assert len(scene.target.mesh.split(only_watertight=False)) >= 2  # decomposed: the slot is kept
+    params = SynthesisParams(n_normal=32, box_step=0.02, n_rolls=4, max_hypotheses=800)
     grasp_set = build_grasp_set(scene.robot, ObjectModel.from_scene_object(scene.target), params)
     assert len(grasp_set) > 0
     T = scene.target.T_world_obj
     points = grasp_set.contact_p_obj @ T[:3, :3].T + T[:3, 3]
     with BulletWorld(scene.robot, scene.target, scene.obstacles) as world:
-        d = _distance_to_body(world.client, world.object_id, points)
+        d = _offsets_from_body(world, scene, points)
     assert np.all(np.abs(d) <= ON_SURFACE_M), np.abs(d).max()
