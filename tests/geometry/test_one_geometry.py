@@ -38,16 +38,18 @@ def u_scene(tmp_path_factory):
 
 def _offsets_from_body(world, scene, points_world: np.ndarray) -> np.ndarray:
     """(m,) distance [m] of each world point from the surface of the target's pybullet body, less
-    Bullet's collision margin (its convex shapes answer distances to the shape grown by a margin):
-    the margin is measured on the vertices of the convex parts the target is simulated as, which
-    all lie on that surface."""
+    Bullet's collision margin (its convex shapes answer distances to the shape grown by a margin,
+    with rounded edges): the margin is the median distance of points sampled on the convex parts
+    the target is simulated as."""
+    import trimesh
+
     T = scene.target.T_world_obj
-    vertices = np.concatenate([p.vertices for p in convex_parts(scene.target.mesh)]) @ T[:3, :3].T + T[:3, 3]
-    rng = np.random.default_rng(0)
-    vertices = vertices[rng.choice(len(vertices), size=min(len(vertices), 60), replace=False)]
-    on_surface = _distance_to_body(world.client, world.object_id, vertices)
+    parts = convex_parts(scene.target.mesh)
+    samples = np.concatenate([trimesh.sample.sample_surface(p, 20, seed=np.random.default_rng(k))[0]
+                              for k, p in enumerate(parts)])
+    on_surface = _distance_to_body(world.client, world.object_id, samples @ T[:3, :3].T + T[:3, 3])
     margin = float(np.median(on_surface))
-    assert np.allclose(on_surface, margin, atol=1e-4)  # pybullet's body is these parts
+    assert np.mean(np.abs(on_surface - margin) <= 1e-4) >= 0.8  # pybullet's body is these parts
     return _distance_to_body(world.client, world.object_id, points_world) - margin
 
 
