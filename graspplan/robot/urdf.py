@@ -111,7 +111,9 @@ def transform_from_xyz_rpy(xyz: np.ndarray, rpy: np.ndarray) -> np.ndarray:
     return T
 
 
-def _floats(text: str | None, n: int, source: Path, field: str, default: str | None = None) -> np.ndarray:
+def parse_floats(text: str | None, n: int, source: Path, field: str, default: str | None = None) -> np.ndarray:
+    """The ``n`` finite numbers of a whitespace-separated URDF/MJCF attribute, shape (n,); a missing
+    attribute takes ``default`` or is a RobotError naming ``source`` and ``field``."""
     if text is None:
         if default is None:
             raise RobotError(f"missing attribute (expected {n} numbers)", source=source, field=field)
@@ -125,11 +127,12 @@ def _floats(text: str | None, n: int, source: Path, field: str, default: str | N
     return values
 
 
-def _origin(elem: ET.Element | None, source: Path, field: str) -> np.ndarray:
+def parse_origin(elem: ET.Element | None, source: Path, field: str) -> np.ndarray:
+    """The (4, 4) transform of an ``<origin xyz rpy>`` element (identity when absent)."""
     if elem is None:
         return np.eye(4)
-    xyz = _floats(elem.get("xyz"), 3, source, f"{field}.origin.xyz", default="0 0 0")
-    rpy = _floats(elem.get("rpy"), 3, source, f"{field}.origin.rpy", default="0 0 0")
+    xyz = parse_floats(elem.get("xyz"), 3, source, f"{field}.origin.xyz", default="0 0 0")
+    rpy = parse_floats(elem.get("rpy"), 3, source, f"{field}.origin.rpy", default="0 0 0")
     return transform_from_xyz_rpy(xyz, rpy)
 
 
@@ -154,12 +157,12 @@ def _materials(root: ET.Element, source: Path) -> dict[str, np.ndarray]:
     for mat in root.findall("material"):
         color = mat.find("color")
         if mat.get("name") and color is not None:
-            out[mat.get("name")] = _floats(color.get("rgba"), 4, source, f"material[{mat.get('name')}].rgba")
+            out[mat.get("name")] = parse_floats(color.get("rgba"), 4, source, f"material[{mat.get('name')}].rgba")
     return out
 
 
 def _geometry(elem: ET.Element, source: Path, field: str, materials: dict[str, np.ndarray]) -> UrdfGeometry:
-    T_link_geom = _origin(elem.find("origin"), source, field)
+    T_link_geom = parse_origin(elem.find("origin"), source, field)
     geom = elem.find("geometry")
     if geom is None or len(geom) == 0:
         raise RobotError("missing <geometry>", source=source, field=field)
@@ -167,12 +170,12 @@ def _geometry(elem: ET.Element, source: Path, field: str, materials: dict[str, n
     scale = np.ones(3)
     mesh_path = None
     if shape.tag == "box":
-        params = tuple(_floats(shape.get("size"), 3, source, f"{field}.box.size"))
+        params = tuple(parse_floats(shape.get("size"), 3, source, f"{field}.box.size"))
     elif shape.tag == "sphere":
-        params = tuple(_floats(shape.get("radius"), 1, source, f"{field}.sphere.radius"))
+        params = tuple(parse_floats(shape.get("radius"), 1, source, f"{field}.sphere.radius"))
     elif shape.tag in ("cylinder", "capsule"):
-        r = _floats(shape.get("radius"), 1, source, f"{field}.{shape.tag}.radius")[0]
-        length = _floats(shape.get("length"), 1, source, f"{field}.{shape.tag}.length")[0]
+        r = parse_floats(shape.get("radius"), 1, source, f"{field}.{shape.tag}.radius")[0]
+        length = parse_floats(shape.get("length"), 1, source, f"{field}.{shape.tag}.length")[0]
         params = (float(r), float(length))
     elif shape.tag == "mesh":
         filename = shape.get("filename")
@@ -182,7 +185,7 @@ def _geometry(elem: ET.Element, source: Path, field: str, materials: dict[str, n
         if mesh_path is None:
             raise RobotError(f"mesh file not found: {filename}", source=source, field=f"{field}.mesh.filename")
         if shape.get("scale") is not None:
-            scale = _floats(shape.get("scale"), 3, source, f"{field}.mesh.scale")
+            scale = parse_floats(shape.get("scale"), 3, source, f"{field}.mesh.scale")
         params = ()
     else:
         raise RobotError(f"unsupported geometry <{shape.tag}>; expected one of box, sphere, cylinder, capsule, mesh",
@@ -194,7 +197,7 @@ def _geometry(elem: ET.Element, source: Path, field: str, materials: dict[str, n
     if mat is not None:
         color = mat.find("color")
         if color is not None:
-            rgba = _floats(color.get("rgba"), 4, source, f"{field}.material.color.rgba")
+            rgba = parse_floats(color.get("rgba"), 4, source, f"{field}.material.color.rgba")
         else:
             rgba = materials.get(mat.get("name", ""))
     kind = "mesh" if shape.tag == "mesh" else shape.tag
@@ -206,8 +209,8 @@ def _mimic(elem: ET.Element | None, source: Path, field: str) -> UrdfMimic | Non
         return None
     if not elem.get("joint"):
         raise RobotError("<mimic> without a joint", source=source, field=f"{field}.mimic.joint")
-    multiplier = _floats(elem.get("multiplier"), 1, source, f"{field}.mimic.multiplier", default="1")[0]
-    offset = _floats(elem.get("offset"), 1, source, f"{field}.mimic.offset", default="0")[0]
+    multiplier = parse_floats(elem.get("multiplier"), 1, source, f"{field}.mimic.multiplier", default="1")[0]
+    offset = parse_floats(elem.get("offset"), 1, source, f"{field}.mimic.offset", default="0")[0]
     return UrdfMimic(elem.get("joint"), float(multiplier), float(offset))
 
 
@@ -252,7 +255,7 @@ def parse_urdf(path: str | os.PathLike) -> UrdfRobot:
         for role, link_name in (("parent", parent_name), ("child", child_name)):
             if link_name not in link_names:
                 raise RobotError(f"unknown {role} link {link_name!r}", source=path, field=f"{field}.{role}")
-        axis = _floats((elem.find("axis").get("xyz") if elem.find("axis") is not None else None), 3,
+        axis = parse_floats((elem.find("axis").get("xyz") if elem.find("axis") is not None else None), 3,
                        path, f"{field}.axis.xyz", default="1 0 0")
         lower, upper, velocity, effort = -np.inf, np.inf, np.inf, np.inf
         if kind in MOVABLE_JOINT_TYPES:
@@ -264,17 +267,17 @@ def parse_urdf(path: str | os.PathLike) -> UrdfRobot:
             if kind != "continuous":
                 if limit is None:
                     raise RobotError("revolute/prismatic joint without <limit>", source=path, field=f"{field}.limit")
-                lower = float(_floats(limit.get("lower"), 1, path, f"{field}.limit.lower", default="0")[0])
-                upper = float(_floats(limit.get("upper"), 1, path, f"{field}.limit.upper", default="0")[0])
+                lower = float(parse_floats(limit.get("lower"), 1, path, f"{field}.limit.lower", default="0")[0])
+                upper = float(parse_floats(limit.get("upper"), 1, path, f"{field}.limit.upper", default="0")[0])
                 if lower > upper:
                     raise RobotError(f"lower {lower} > upper {upper}", source=path, field=f"{field}.limit")
             if limit is not None:
                 # an absent bound is no bound (many URDFs give only the position range)
                 if limit.get("velocity") is not None:
-                    velocity = float(_floats(limit.get("velocity"), 1, path, f"{field}.limit.velocity")[0])
+                    velocity = float(parse_floats(limit.get("velocity"), 1, path, f"{field}.limit.velocity")[0])
                 if limit.get("effort") is not None:
-                    effort = float(_floats(limit.get("effort"), 1, path, f"{field}.limit.effort")[0])
-        joints.append(UrdfJoint(name, kind, parent_name, child_name, _origin(elem.find("origin"), path, field),
+                    effort = float(parse_floats(limit.get("effort"), 1, path, f"{field}.limit.effort")[0])
+        joints.append(UrdfJoint(name, kind, parent_name, child_name, parse_origin(elem.find("origin"), path, field),
                                 axis, lower, upper, velocity, effort, _mimic(elem.find("mimic"), path, field)))
     movable = {j.name for j in joints if j.kind in MOVABLE_JOINT_TYPES}
     for joint in joints:

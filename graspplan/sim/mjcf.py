@@ -51,7 +51,7 @@ import trimesh
 
 from graspplan.errors import RobotError
 from graspplan.geometry import convex_parts
-from graspplan.robot.urdf import _floats, _origin, parse_urdf
+from graspplan.robot.urdf import parse_floats, parse_origin, parse_urdf
 from graspplan.sim.bullet_world import GEAR_ERP, GEAR_MAX_FORCE
 from graspplan.sim.world import actuator_effort_limits
 from graspplan.tolerances import TOL
@@ -171,15 +171,15 @@ def urdf_link_dynamics(path: str | Path) -> dict[str, LinkDynamics]:
         inertial = link.find("inertial")
         mass, T, inertia = 0.0, np.eye(4), np.zeros((3, 3))
         if inertial is not None:
-            T = _origin(inertial.find("origin"), path, f"{field}.inertial")
+            T = parse_origin(inertial.find("origin"), path, f"{field}.inertial")
             mass_elem = inertial.find("mass")
-            mass = float(_floats(None if mass_elem is None else mass_elem.get("value"), 1, path,
-                                 f"{field}.inertial.mass.value")[0])
+            mass = float(parse_floats(None if mass_elem is None else mass_elem.get("value"), 1, path,
+                                      f"{field}.inertial.mass.value")[0])
             if mass < 0.0:
                 raise RobotError(f"negative mass {mass}", source=path, field=f"{field}.inertial.mass.value")
             tensor = inertial.find("inertia")
-            i = {key: float(_floats(None if tensor is None else tensor.get(key), 1, path,
-                                    f"{field}.inertial.inertia.{key}", default="0")[0])
+            i = {key: float(parse_floats(None if tensor is None else tensor.get(key), 1, path,
+                                         f"{field}.inertial.inertia.{key}", default="0")[0])
                  for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
             inertia = np.array([[i["ixx"], i["ixy"], i["ixz"]], [i["ixy"], i["iyy"], i["iyz"]],
                                 [i["ixz"], i["iyz"], i["izz"]]])
@@ -188,7 +188,7 @@ def urdf_link_dynamics(path: str | Path) -> dict[str, LinkDynamics]:
         for tag in ("lateral_friction", "spinning_friction"):
             elem = None if contact is None else contact.find(tag)
             coefficients.append(None if elem is None else
-                                float(_floats(elem.get("value"), 1, path, f"{field}.contact.{tag}.value")[0]))
+                                float(parse_floats(elem.get("value"), 1, path, f"{field}.contact.{tag}.value")[0]))
         out[name] = LinkDynamics(mass, T, inertia, *coefficients)
     return out
 

@@ -29,6 +29,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.plan_edits import set_at
+
 REPO = Path(__file__).resolve().parents[2]
 BOX_CONFIG = REPO / "tests" / "experiment" / "box_barrett.yaml"
 BOX_SCENE = REPO / "tests" / "experiment" / "box_on_table.yaml"
@@ -240,17 +242,6 @@ def plan_copy(concurrent: dict, tmp: Path, edit: Callable[[dict], None] | None =
     path = run / "plan.json"
     path.write_text(json.dumps(data, indent=1))
     return path
-
-
-def set_at(*keys_and_value):
-    *keys, value = keys_and_value
-
-    def edit(data):
-        node = data
-        for key in keys[:-1]:
-            node = node[key]
-        node[keys[-1]] = value
-    return edit
 
 
 # -- the cases ---------------------------------------------------------------------------------------
@@ -566,26 +557,26 @@ def _(tmp, shared):
 
 @case("validate: NaN in a segment's waypoints")
 def _(tmp, shared):
-    plan = plan_copy(shared, tmp, set_at("segments", 0, "waypoints", 1, 2, float("nan")))
+    plan = plan_copy(shared, tmp, set_at(("segments", 0, "waypoints", 1, 2), float("nan")))
     return Case(["validate", plan], names=(plan, "segments[0].waypoints[1][2]"), says="finite number", watch=plan)
 
 
 @case("validate: NaN in grasp.q_grasp")
 def _(tmp, shared):
-    plan = plan_copy(shared, tmp, set_at("grasp", "q_grasp", 3, float("nan")))
+    plan = plan_copy(shared, tmp, set_at(("grasp", "q_grasp", 3), float("nan")))
     return Case(["validate", plan], names=(plan, "grasp.q_grasp[3]"), says="finite number", watch=plan)
 
 
 @case("validate: the plan's scene changed to another scene")
 def _(tmp, shared):
-    plan = plan_copy(shared, tmp, set_at("scene", str(REPO / "envs" / "scenes" / "tabletop_clutter.yaml")))
+    plan = plan_copy(shared, tmp, set_at(("scene",), str(REPO / "envs" / "scenes" / "tabletop_clutter.yaml")))
     return Case(["validate", plan], names=(plan, "scene_sha256"), says="is not the one this plan was made in",
                 watch=plan)
 
 
 @case("replay: the plan's scene changed to another scene")
 def _(tmp, shared):
-    plan = plan_copy(shared, tmp, set_at("scene", str(REPO / "envs" / "scenes" / "shelf.yaml")))
+    plan = plan_copy(shared, tmp, set_at(("scene",), str(REPO / "envs" / "scenes" / "shelf.yaml")))
     return Case(["replay", plan, "--out", tmp / "page.html"], names=(plan, "scene_sha256"),
                 says="is not the one this plan was made in", watch=tmp / "page.html", after="absent")
 
@@ -593,27 +584,27 @@ def _(tmp, shared):
 @case("replay: the plan's scene file was edited")
 def _(tmp, shared):
     scene = scene_file(tmp, replace=((TABLE_POSE, "pose: {xyz: [0.56, 0.0, -0.02]}"),))
-    plan = plan_copy(shared, tmp, set_at("scene", str(scene)))
+    plan = plan_copy(shared, tmp, set_at(("scene",), str(scene)))
     return Case(["replay", plan, "--out", tmp / "page.html"], names=(plan, "scene_sha256"),
                 says="is not the one this plan was made in", watch=tmp / "page.html", after="absent")
 
 
 @case("validate: 1e308 in q")
 def _(tmp, shared):
-    plan = plan_copy(shared, tmp, set_at("trajectory", "q", 5, 1, 1e308))
+    plan = plan_copy(shared, tmp, set_at(("trajectory", "q", 5, 1), 1e308))
     return Case(["validate", plan], names=(plan, "trajectory.q[5][1]"), says="less than or equal to", watch=plan)
 
 
 @case("validate: a joint value outside its limits")
 def _(tmp, shared):
-    plan = plan_copy(shared, tmp, set_at("segments", 0, "waypoints", 1, 1, 3.0))
+    plan = plan_copy(shared, tmp, set_at(("segments", 0, "waypoints", 1, 1), 3.0))
     return Case(["validate", plan], names=(plan, "segments[0].waypoints[1][1]"),
                 says="is outside the limits [-1.8326, 1.8326] of joint panda_joint2", watch=plan)
 
 
 @case("replay: a string in q")
 def _(tmp, shared):
-    plan = plan_copy(shared, tmp, set_at("grasp", "q_grasp", 1, "0.1"))
+    plan = plan_copy(shared, tmp, set_at(("grasp", "q_grasp", 1), "0.1"))
     return Case(["replay", plan, "--out", tmp / "page.html"], names=(plan, "grasp.q_grasp[1]"),
                 says="valid number (got '0.1')", watch=tmp / "page.html", after="absent")
 

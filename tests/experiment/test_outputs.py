@@ -16,6 +16,7 @@ from graspplan.experiment.outputs import (
     write_plan,
 )
 from graspplan.planning.result import PlanResult
+from tests.plan_edits import set_at
 
 
 def test_plan_json_reads_back_exactly(tmp_path, box_prepared, box_result):
@@ -92,15 +93,6 @@ def edited_plan(tmp_path, box_prepared, box_result, edit):
     path = tmp_path / "plan.json"
     path.write_text(json.dumps(data))
     return path
-
-
-def set_at(keys, value):
-    def edit(data):
-        node = data
-        for key in keys[:-1]:
-            node = node[key]
-        node[keys[-1]] = value
-    return edit
 
 
 @pytest.mark.parametrize("keys, value, field, message", [
