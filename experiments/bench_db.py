@@ -2,12 +2,17 @@
 
 1. Build: the same development-split objects of the generated benchmark's pools
    (:mod:`graspplan.scene.pools`: random_urdfs 000-499 and the primitives, alternating, at the
-   database's scale rule :func:`graspplan.db.sources.pool_width`) are built into two fresh
-   databases, on the local process pool and on Ray (a new local cluster), with ``--workers`` CPUs
-   each, ``--repeats`` times per engine in ABBA order: the median objects (object-hand jobs) per
-   minute, from the first submission to the last result (workers' start-up included; Ray's cluster
-   start is not, it is ``ray_connect_s``), and the median time of one task as each engine ran it.
-   Every database must hold the same grasps (``build_same_grasps``).
+   database's scale rule :func:`graspplan.db.sources.pool_width`) with the same hypotheses are built
+   into fresh databases, on the local process pool and on Ray (a new local cluster), with
+   ``--workers`` CPUs each, ``--repeats`` times per engine, interleaved (pool, ray, pool, ray).
+   Both engines run long-lived workers that load the robots once and are all up before the first
+   task (:mod:`graspplan.distributed`), so the figures come both ways: objects (object-hand jobs)
+   per minute of the tasks alone (``build_objects_per_min``) and of the whole build, Ray's cluster
+   start and the workers' start included (``build_objects_per_min_with_startup``); beside them the
+   start-up itself, and the median wall and CPU time of one task as each engine ran it (the CPU
+   time is the same work on either engine: its ratio is the engines' overhead per task, while the
+   wall time also shows how much of the shared machine each engine's workers got). Every database
+   must hold the same grasps, grasp for grasp (``build_same_grasps``).
 2. Query: evaluation-split objects (random_urdfs 500-999 and the named meshes, never in the
    database), each at a graspable width drawn (seeded) from the scene generator's range of the
    hand's widest aperture, are queried (k nearest objects, their best grasps transferred and
@@ -114,32 +119,49 @@ def evaluation_objects(n: int, hand: str, rng: np.random.Generator) -> list[tupl
     return out
 
 
+def stored_grasps(path: Path) -> tuple[dict, list]:
+    """Every grasp set of a database by (source, hand), and its failures (sorted)."""
+    with GraspStore(path, readonly=True) as store:
+        sets = {(source, hand): store.best_grasps(object_id, hand) for object_id, source, hand in store.grasp_sets()}
+        return sets, sorted(store.failures())
+
+
+def same_grasps(a: Path, b: Path) -> bool:
+    """True if both databases hold the same grasp sets, grasp for grasp, and the same failures."""
+    (sets_a, failed_a), (sets_b, failed_b) = stored_grasps(a), stored_grasps(b)
+    return failed_a == failed_b and sets_a.keys() == sets_b.keys() and all(sets_a[k].equals(sets_b[k]) for k in sets_a)
+
+
 def build_throughput(sources, hands, params, workers: int, folder: Path, repeats: int) -> dict:
-    """Build the same objects on the pool and on Ray, ``repeats`` times each in ABBA order (pool,
-    ray, ray, pool, ...: a load that drifts during the run weighs on both alike): per engine the
-    median objects per minute, the median task time and each run's summary."""
-    order = [("pool", "ray") if r % 2 == 0 else ("ray", "pool") for r in range(repeats)]
+    """Build the same objects into fresh databases on the pool and on Ray, ``repeats`` times each,
+    interleaved (pool, ray, pool, ray, ...: a background load that drifts weighs on both alike).
+    Per engine the medians over its runs of: objects per minute of the tasks alone (every worker up
+    and set up) and of the whole build (Ray's cluster start, the workers' start and set-up
+    included), the start-up itself, and each task's wall and CPU time (the task's process, all its
+    threads: the same work on either engine, so a ratio of CPU times shows an engine's overhead
+    per task and a ratio of wall times the machine's load as each engine's workers met it)."""
     runs: dict[str, list[dict]] = {"pool": [], "ray": []}
-    for r, engines in enumerate(order):
-        for engine in engines:
+    for r in range(repeats):
+        for engine in ("pool", "ray"):
             path = folder / f"{engine}_{r}.db"
             summary = build_database(path, sources, hands, params, engine=engine, workers=workers)
             if summary.errors:
                 raise RuntimeError(f"{engine} build: {summary.errors[0]}")
-            with GraspStore(path, readonly=True) as store:
-                counts = store.counts()
-            with contextlib.closing(sqlite3.connect(f"file:{path}?mode=ro", uri=True)) as conn:
-                task_s = [row[0] for row in conn.execute("SELECT build_s FROM grasp_sets")]
-            runs[engine].append({"path": str(path), "jobs": summary.jobs, "built": summary.built,
-                                 "failed": summary.failed, "grasps": summary.grasps, "wall_s": summary.wall_s,
-                                 "connect_s": summary.connect_s, "objects_per_min": summary.objects_per_min,
-                                 "task_median_s": median(task_s), "counts": dataclasses.asdict(counts)})
-    out = {engine: {"objects_per_min": median(x["objects_per_min"] for x in rs),
-                    "task_median_s": median(x["task_median_s"] for x in rs),
-                    "connect_s": median(x["connect_s"] for x in rs), "jobs": rs[0]["jobs"], "runs": rs}
-           for engine, rs in runs.items()}
-    counts = [x["counts"] for rs in runs.values() for x in rs]
-    out["same_grasps"] = all(c == counts[0] for c in counts)
+            runs[engine].append({
+                "path": str(path), "jobs": summary.jobs, "built": summary.built, "failed": summary.failed,
+                "grasps": summary.grasps, "workers": summary.workers, "wall_s": summary.wall_s,
+                "connect_s": summary.connect_s, "startup_s": summary.startup_s,
+                "objects_per_min": summary.objects_per_min,
+                "objects_per_min_with_startup": summary.objects_per_min_with_startup,
+                "task_median_s": median(w for w, _ in summary.task_s),
+                "task_cpu_median_s": median(c for _, c in summary.task_s),
+                "task_cpu_s": sum(c for _, c in summary.task_s)})
+    keys = ("objects_per_min", "objects_per_min_with_startup", "task_median_s", "task_cpu_median_s", "task_cpu_s",
+            "connect_s", "startup_s")
+    out: dict = {engine: {**{k: median(x[k] for x in rs) for k in keys}, "jobs": rs[0]["jobs"], "runs": rs}
+                 for engine, rs in runs.items()}
+    first, *others = [Path(x["path"]) for rs in runs.values() for x in rs]
+    out["same_grasps"] = all(same_grasps(first, other) for other in others)
     return out
 
 
@@ -289,7 +311,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--objects", type=int, help="development objects in the database (default 6 / 24)")
     parser.add_argument("--queries", type=int, help="evaluation objects queried per hand (default 3 / 12)")
     parser.add_argument("--workers", type=int, default=2, help="CPUs of each build engine (default 2)")
-    parser.add_argument("--repeats", type=int, help="builds per engine, ABBA order (default 1 / 2)")
+    parser.add_argument("--repeats", type=int, help="builds per engine, interleaved (default 1 / 2)")
     parser.add_argument("--k", type=int, default=5, help="neighbours per query (default 5)")
     parser.add_argument("--per-object", type=int, default=4, help="grasps taken from each neighbour (default 4)")
     args = parser.parse_args(argv)
@@ -336,13 +358,23 @@ def main(argv: list[str] | None = None) -> int:
     }
     if args.db is None:
         b = report["build"]
-        out["build_objects_per_min"] = {"ray": b["ray"]["objects_per_min"], "pool": b["pool"]["objects_per_min"]}
+
+        def both(key):
+            return {engine: b[engine][key] for engine in ("ray", "pool")}
+
+        out["build_objects_per_min"] = both("objects_per_min")
         out["build_ray_over_pool"] = b["ray"]["objects_per_min"] / b["pool"]["objects_per_min"]
-        out["build_task_median_s"] = {"ray": b["ray"]["task_median_s"], "pool": b["pool"]["task_median_s"]}
+        out["build_objects_per_min_with_startup"] = both("objects_per_min_with_startup")
+        out["build_ray_over_pool_with_startup"] = (b["ray"]["objects_per_min_with_startup"]
+                                                   / b["pool"]["objects_per_min_with_startup"])
+        out["build_startup_s"] = {e: b[e]["connect_s"] + b[e]["startup_s"] for e in ("ray", "pool")}
+        out["ray_connect_s"] = b["ray"]["connect_s"]
+        out["build_task_median_s"] = both("task_median_s")
+        out["build_task_cpu_median_s"] = both("task_cpu_median_s")
+        out["build_task_cpu_ray_over_pool"] = b["ray"]["task_cpu_s"] / b["pool"]["task_cpu_s"]
         out["build_jobs"] = b["ray"]["jobs"]
         out["build_repeats"] = len(b["ray"]["runs"])
         out["build_same_grasps"] = b["same_grasps"]
-        out["ray_connect_s"] = b["ray"]["connect_s"]
         out["transfer"] = transfer_summary(rows)
     out["wall_s"] = time.perf_counter() - t_start
     report["summary"] = out

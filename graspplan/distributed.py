@@ -2,26 +2,33 @@
 
 The grasp-database build and the bench sweep both map one function over many inputs and want each
 result as soon as it exists (one writer stores it, a progress bar moves). :func:`task_runner`
-gives them one interface for two engines:
+gives them one interface for two engines, and both engines the same shape: long-lived workers,
+each set up once by an initializer (robots loaded, configs read) and then running one task after
+the other, all of them started and set up before the first task is handed out, so that a build's
+task time is comparable between engines and their start-up is measured apart (``startup_s``).
 
 - ``"ray"``: Ray (``ray`` on PyPI). Without an address a new local cluster is started on this
   machine (``ray.init(address="local")``, never somebody else's cluster found by autodetection);
   ``address`` or the ``RAY_ADDRESS`` environment variable joins an existing cluster, so the same
   command scales from a laptop to a cluster. An address that does not answer is an
   :class:`~graspplan.errors.InputError` within :data:`CONNECT_TIMEOUT_S` (Ray itself would retry
-  for minutes). Tasks are submitted in a window of at most ``max_in_flight`` and collected with a
-  ``ray.wait`` loop; Ray's object store is kept small (results are small).
+  for minutes). The workers are actors, one per CPU of the cluster, each holding its CPU; calls
+  are queued on them and collected with a ``ray.wait`` loop; Ray's object store is kept small
+  (results are small).
 - ``"pool"``: a local :class:`concurrent.futures.ProcessPoolExecutor` (spawned workers: no forked
-  OMPL, pybullet or thread state), collected as they complete; with one worker, the calling
-  process runs the tasks itself, one after the other.
+  OMPL, pybullet or thread state), its workers limited to one BLAS/OpenMP thread each as Ray's
+  are; with one worker, the calling process runs the tasks itself, one after the other.
 
 Either way, ``run(fn, items)`` yields ``(index, result)`` pairs in completion order; an exception
 raised by ``fn`` (or a worker that died) is yielded as the result, so the caller decides what a
-failed task means. ``fn`` must be a module-level function of an importable module.
+failed task means. ``fn`` and the initializer must be module-level functions of an importable
+module. Leaving the block stops the workers; when it is left by an exception (an interruption
+included) they are stopped at once, mid-task: the caller is the only writer of any result.
 """
 
 from __future__ import annotations
 
+import abc
 import concurrent.futures
 import contextlib
 import logging
@@ -43,11 +50,13 @@ ADDRESS_ENV = "RAY_ADDRESS"
 CONNECT_TIMEOUT_S = 30.0  # a cluster address that has not answered by then is refused
 _PROBE_TIMEOUT_S = 5.0
 OBJECT_STORE_BYTES = 128 * 1024**2  # a local cluster's object store: results are small
-# Environment variables a Ray worker must see as the driver does (the graspplan cache: assembled
-# URDFs, collision matrices, grasp sets).
+# Environment variables a joined cluster's workers must see as the driver does (the graspplan
+# cache: assembled URDFs, collision matrices, grasp sets).
 _FORWARDED_ENV = ("GRASPPLAN_CACHE",)
 
-Runner = Callable[[Callable[[Any], Any], Sequence[Any]], Iterator[tuple[int, Any]]]
+# What BLAS and OpenMP read for their thread count (see _thread_limits).
+_THREAD_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+_CALLS_PER_ACTOR = 2  # queued on each Ray actor: the next call is there when one ends
 
 
 def check_engine(engine: str, field: str = "engine") -> str:
@@ -129,18 +138,19 @@ def ray_session(address: str | None = None, *, num_cpus: int | None = None,
         yield ray.get_runtime_context().gcs_address
         return
     address = address or os.environ.get(ADDRESS_ENV) or None
-    env = {k: os.environ[k] for k in _FORWARDED_ENV if k in os.environ}
-    kwargs: dict[str, Any] = dict(include_dashboard=False, log_to_driver=log_to_driver, configure_logging=False,
-                                  runtime_env={"env_vars": env} if env else None)
+    kwargs: dict[str, Any] = dict(include_dashboard=False, log_to_driver=log_to_driver, configure_logging=False)
     if address is None:
         # Ray starts its workers at niceness 15 by default, so on a shared machine its tasks yield
         # the CPU to everything else while a process pool's workers do not: a local cluster's
         # workers run at the caller's priority, like the pool's (Ray's own job runner does the same).
+        # They inherit this process's environment (the raylet is its child), so they need no
+        # runtime environment, which would keep them off the workers Ray starts with the cluster.
         kwargs.update(address="local", num_cpus=num_cpus, object_store_memory=object_store_memory,
                       _system_config={"worker_niceness": 0})
     else:
         _probe(address, CONNECT_TIMEOUT_S)
-        kwargs.update(address=address)
+        env = {k: os.environ[k] for k in _FORWARDED_ENV if k in os.environ}
+        kwargs.update(address=address, runtime_env={"env_vars": env} if env else None)
     t0 = time.monotonic()
     try:
         context = ray.init(**kwargs)
@@ -156,44 +166,39 @@ def ray_session(address: str | None = None, *, num_cpus: int | None = None,
         ray.shutdown()
 
 
-def ray_runner(max_in_flight: int | None = None, num_cpus: float = 1.0) -> Runner:
-    """A runner for the connected Ray cluster: each item one task of ``num_cpus`` CPUs; at most
-    ``max_in_flight`` submitted at once (default twice the cluster's CPUs)."""
-    import ray
+class Runner(abc.ABC):
+    """Workers started and set up for a :func:`task_runner` block; ``run(fn, items)`` maps ``fn``
+    over ``items`` on them, yielding ``(index, result)`` pairs in completion order, as often as the
+    block likes (the workers, and whatever their initializer loaded, stay up between calls).
 
-    def run(fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[tuple[int, Any]]:
-        remote = ray.remote(num_cpus=num_cpus, max_retries=0)(fn)
-        window = max_in_flight or max(2, 2 * int(ray.cluster_resources().get("CPU", 1)))
-        pending: dict[Any, int] = {}
-        following = iter(range(len(items)))
-        try:
-            for i in following:
-                pending[remote.remote(items[i])] = i
-                if len(pending) >= window:
-                    break
-            while pending:
-                ready, _ = ray.wait(list(pending), num_returns=1)
-                ref = ready[0]
-                i = pending.pop(ref)
-                try:
-                    result = ray.get(ref)
-                except Exception as exc:  # the task raised, or its worker died
-                    result = getattr(exc, "cause", None) or exc
-                next_i = next(following, None)
-                if next_i is not None:
-                    pending[remote.remote(items[next_i])] = next_i
-                yield i, result
-        finally:
-            for ref in pending:
-                ray.cancel(ref, force=True)
+    Attributes:
+        engine: "ray" or "pool".
+        workers: worker processes (Ray actors, pool processes; 1 for the calling process alone).
+        connect_s: seconds to connect to (or start) the Ray cluster; 0 for the pool.
+        startup_s: seconds to start the workers and run their initializer in each.
+    """
 
-    return run
+    engine: str = ""
+    workers: int = 1
+    connect_s: float = 0.0
+    startup_s: float = 0.0
+
+    @abc.abstractmethod
+    def __call__(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[tuple[int, Any]]:
+        """Run ``fn(item)`` for every item on the workers; yields (index, result or exception)."""
 
 
-def pool_runner(workers: int) -> Runner:
-    """A runner on ``workers`` local processes (spawned); with one worker, in this process."""
+class _SerialRunner(Runner):
+    """The calling process alone, one task after the other (the initializer run in it)."""
 
-    def serial(fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[tuple[int, Any]]:
+    def __init__(self, initializer: Callable[..., None] | None, initargs: tuple):
+        self.engine = "pool"
+        t0 = time.perf_counter()
+        if initializer is not None:
+            initializer(*initargs)
+        self.startup_s = time.perf_counter() - t0
+
+    def __call__(self, fn, items):
         for i, item in enumerate(items):
             try:
                 result = fn(item)
@@ -201,31 +206,201 @@ def pool_runner(workers: int) -> Runner:
                 result = exc
             yield i, result
 
-    def run(fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[tuple[int, Any]]:
-        context = multiprocessing.get_context("spawn")
-        with concurrent.futures.ProcessPoolExecutor(workers, mp_context=context) as pool:
-            futures = {pool.submit(fn, item): i for i, item in enumerate(items)}
-            try:
-                for future in concurrent.futures.as_completed(futures):
-                    try:
-                        result = future.result()
-                    except Exception as exc:  # the task raised, or the pool broke
-                        result = exc
-                    yield futures[future], result
-            finally:  # stopped early (an error, an interrupt): drop what has not started
-                pool.shutdown(wait=False, cancel_futures=True)
 
-    return serial if workers <= 1 else run
+_started: Any = None  # a pool worker's start-up barrier (set by _start_pool_worker)
+
+
+def _start_pool_worker(barrier: Any, initializer: Callable[..., None] | None, initargs: tuple) -> None:
+    global _started
+    _started = barrier
+    if initializer is not None:
+        initializer(*initargs)
+
+
+def _all_started() -> None:
+    """Wait in a pool worker until every worker has been set up: while it waits it takes no other
+    call, so ``workers`` of these calls start ``workers`` distinct processes."""
+    _started.wait()
 
 
 @contextlib.contextmanager
-def task_runner(engine: str, *, address: str | None = None, workers: int = 2,
+def _thread_limits() -> Iterator[None]:
+    """The variables BLAS and OpenMP read for their thread count set to 1 (where the user has not
+    set them) for the block, so that processes started in it use one thread each, as Ray's workers
+    do (Ray sets OMP_NUM_THREADS to a task's CPUs): N processes on N CPUs, no oversubscription."""
+    added = [name for name in _THREAD_ENV if name not in os.environ]
+    os.environ.update({name: "1" for name in added})
+    try:
+        yield
+    finally:
+        for name in added:
+            os.environ.pop(name, None)
+
+
+class _PoolRunner(Runner):
+    """``workers`` local processes (spawned: no forked OMPL, pybullet or thread state), every one
+    started and set up before the first task: ``startup_s`` covers the same work as Ray's actors'."""
+
+    def __init__(self, workers: int, initializer: Callable[..., None] | None, initargs: tuple):
+        self.engine, self.workers = "pool", workers
+        context = multiprocessing.get_context("spawn")
+        t0 = time.perf_counter()
+        with _thread_limits():
+            self._pool = concurrent.futures.ProcessPoolExecutor(
+                workers, mp_context=context, initializer=_start_pool_worker,
+                initargs=(context.Barrier(workers), initializer, initargs))
+            try:
+                for future in [self._pool.submit(_all_started) for _ in range(workers)]:
+                    future.result()  # a worker that could not be set up: its error
+            except BaseException:
+                self.close(stop=True)
+                raise
+        self.startup_s = time.perf_counter() - t0
+
+    def __call__(self, fn, items):
+        futures = {self._pool.submit(fn, item): i for i, item in enumerate(items)}
+        try:
+            for future in concurrent.futures.as_completed(futures):
+                try:
+                    result = future.result()
+                except Exception as exc:  # the task raised, or the pool broke
+                    result = exc
+                yield futures[future], result
+        finally:  # stopped early (an error, an interrupt): drop what has not started
+            for future in futures:
+                future.cancel()
+
+    def close(self, *, stop: bool = False) -> None:
+        """Shut the pool down; ``stop``: terminate the workers rather than let them finish their task."""
+        processes = list((getattr(self._pool, "_processes", None) or {}).values())
+        self._pool.shutdown(wait=not stop, cancel_futures=True)
+        if stop:
+            for process in processes:
+                process.terminate()
+            for process in processes:
+                process.join()
+
+
+class _TaskActor:
+    """A Ray actor holding one worker's state: the initializer runs once as it starts, then it
+    runs one call after the other, like a pool worker."""
+
+    def __init__(self, initializer: Callable[..., None] | None, initargs: tuple):
+        if initializer is not None:
+            initializer(*initargs)
+
+    def ready(self) -> str:
+        return worker_identity()
+
+    def call(self, fn: Callable[[Any], Any], item: Any) -> Any:
+        return fn(item)
+
+
+class _RayRunner(Runner):
+    """One actor (:class:`_TaskActor`, one CPU held for its lifetime) per CPU of the connected
+    cluster, at most ``limit``, all set up before the first task; each actor has
+    :data:`_CALLS_PER_ACTOR` calls queued so that it never waits for the driver. An actor whose
+    process dies is replaced by a new one (its queued calls come back as errors)."""
+
+    def __init__(self, limit: int | None, initializer: Callable[..., None] | None, initargs: tuple,
+                 connect_s: float):
+        import ray
+
+        self.engine, self.connect_s = "ray", connect_s
+        cpus = max(1, int(ray.cluster_resources().get("CPU", 1)))
+        self.workers = min(cpus, limit) if limit else cpus
+        self._actor_class = ray.remote(num_cpus=1, max_restarts=0, max_task_retries=0)(_TaskActor)
+        self._init = (initializer, initargs)
+        t0 = time.perf_counter()
+        self._actors = [self._actor_class.remote(*self._init) for _ in range(self.workers)]
+        try:
+            ray.get([actor.ready.remote() for actor in self._actors])
+        except ray.exceptions.RayActorError as exc:  # the initializer raised
+            self.close()
+            raise (getattr(exc, "cause", None) or exc) from None
+        except BaseException:
+            self.close()
+            raise
+        self.startup_s = time.perf_counter() - t0
+
+    def __call__(self, fn, items):
+        import ray
+
+        following = iter(range(len(items)))
+        pending: dict[Any, tuple[int, Any]] = {}
+
+        def submit(actor: Any) -> None:
+            i = next(following, None)
+            if i is not None:
+                pending[actor.call.remote(fn, items[i])] = (i, actor)
+
+        for actor in self._actors:
+            for _ in range(_CALLS_PER_ACTOR):
+                submit(actor)
+        try:
+            while pending:
+                [ref], _ = ray.wait(list(pending), num_returns=1)
+                i, actor = pending.pop(ref)
+                try:
+                    result = ray.get(ref)
+                except ray.exceptions.RayActorError as exc:  # its process died
+                    result = exc
+                    if actor in self._actors:
+                        log.warning("ray: a worker died (%s); starting another", str(exc).splitlines()[0])
+                        self._actors[self._actors.index(actor)] = actor = self._actor_class.remote(*self._init)
+                except Exception as exc:  # the task raised
+                    result = getattr(exc, "cause", None) or exc
+                submit(actor)
+                yield i, result
+        finally:
+            for ref in pending:
+                ray.cancel(ref)
+
+    def close(self) -> None:
+        import ray
+
+        for actor in self._actors:
+            ray.kill(actor)  # at once, mid-task if need be: the driver is the only writer
+        self._actors = []
+
+
+@contextlib.contextmanager
+def task_runner(engine: str, *, address: str | None = None, workers: int = 2, limit: int | None = None,
+                initializer: Callable[..., None] | None = None, initargs: tuple = (),
                 log_to_driver: bool = False) -> Iterator[Runner]:
-    """The runner of ``engine`` for the block ("ray": a session joined or started with ``workers``
-    CPUs when local; "pool": ``workers`` processes)."""
+    """The :class:`Runner` of ``engine`` for the block, its workers started and set up.
+
+    Args:
+        engine: "ray" (a session joined at ``address`` / ``$RAY_ADDRESS``, or a new local cluster
+            of ``workers`` CPUs) or "pool" (``workers`` processes; 1: this process).
+        workers: CPUs of a local Ray cluster, or pool processes.
+        limit: at most this many workers (e.g. the number of tasks; a joined cluster gets one actor
+            per CPU otherwise).
+        initializer, initargs: run once in every worker before its first task (what a task would
+            otherwise load each time: robots, configs); must be importable module-level functions.
+        log_to_driver: Ray workers' output on the driver's stderr.
+
+    Leaving the block stops the workers (at once when it is left by an exception, an interruption
+    included) and, for a cluster started here, the cluster.
+    """
     check_engine(engine)
     if engine == "pool":
-        yield pool_runner(workers)
+        n = min(workers, limit) if limit else workers
+        if n <= 1:
+            yield _SerialRunner(initializer, initargs)
+            return
+        runner = _PoolRunner(n, initializer, initargs)
+        try:
+            yield runner
+        except BaseException:
+            runner.close(stop=True)
+            raise
+        runner.close()
         return
+    t0 = time.perf_counter()
     with ray_session(address, num_cpus=workers, log_to_driver=log_to_driver):
-        yield ray_runner()
+        ray_runner = _RayRunner(limit, initializer, initargs, time.perf_counter() - t0)
+        try:
+            yield ray_runner
+        finally:
+            ray_runner.close()

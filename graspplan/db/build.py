@@ -3,7 +3,8 @@
 The driver (the process calling :func:`build_database`) makes one job per (object, hand), skips
 the jobs the database already holds (finished or recorded as failed: a rerun resumes), and hands
 the rest to a task runner (:mod:`graspplan.distributed`: Ray by default, or the local process
-pool). Each task loads its object's mesh, measures it (content hash, shape descriptor, principal
+pool), whose workers load the build's robots once as they start (:func:`load_build_robots`), on
+either engine. Each task loads its object's mesh, measures it (content hash, shape descriptor, principal
 frame, mass properties) and synthesises its grasp set (:func:`graspplan.grasps.build_grasp_set`,
 one process per task). Results stream back to the driver, the database's only writer, which
 stores each object with all of its grasps in one transaction as it arrives.
@@ -63,6 +64,7 @@ class BuildResult:
         grasp_set: its grasp set (None on failure).
         reason: why the job failed ("" when it did not).
         build_s: the task's wall time [s].
+        cpu_s: the CPU time of the task's process during it [s] (all its threads).
         worker: where it ran (:func:`graspplan.distributed.worker_identity`).
     """
 
@@ -71,6 +73,7 @@ class BuildResult:
     grasp_set: object | None
     reason: str
     build_s: float
+    cpu_s: float
     worker: str
 
 
@@ -96,9 +99,13 @@ class BuildSummary:
         built: stored now; failed: recorded as failed now (reasons in ``failures``).
         errors: messages of tasks that raised unexpectedly (not recorded: a rerun retries them).
         grasps: grasps stored now.
-        wall_s: seconds from the first submission to the last result (workers' start included,
-            connecting to Ray not).
+        wall_s: seconds from the first submission to the last result, the workers up and set up.
         connect_s: seconds to connect to (or start) the Ray cluster, 0 for the pool.
+        startup_s: seconds to start the workers and load the robots in each (before the first
+            submission).
+        workers: worker processes the tasks ran on.
+        task_s: (wall, CPU) seconds of each task that came back (built or failed), in completion
+            order (:class:`BuildResult`).
         failures: (source, hand, reason) of the jobs that failed now.
     """
 
@@ -112,12 +119,21 @@ class BuildSummary:
     grasps: int
     wall_s: float
     connect_s: float
+    startup_s: float
+    workers: int
+    task_s: tuple[tuple[float, float], ...]
     failures: tuple[tuple[str, str, str], ...]
 
     @property
     def objects_per_min(self) -> float:
-        """Jobs finished now (built or failed) per minute of ``wall_s``."""
+        """Jobs finished now (built or failed) per minute of ``wall_s`` (start-up not counted)."""
         return 60.0 * (self.built + self.failed) / self.wall_s if self.wall_s > 0 else 0.0
+
+    @property
+    def objects_per_min_with_startup(self) -> float:
+        """Jobs finished now per minute of the whole build: connecting, starting the workers, the tasks."""
+        total = self.connect_s + self.startup_s + self.wall_s
+        return 60.0 * (self.built + self.failed) / total if total > 0 else 0.0
 
 
 def job_key(source: ObjectSource, robot, params: SynthesisParams) -> str:
@@ -154,6 +170,15 @@ def object_record(source: ObjectSource, mesh: trimesh.Trimesh):
         descriptor=descriptor.vector(), descriptor_version=DESCRIPTOR_VERSION)
 
 
+def load_build_robots(robots: Sequence[str]) -> None:
+    """A build worker's set-up: load its robots once (:func:`graspplan.robot.load_robot` keeps
+    them for the process), so that no task pays for parsing meshes and starting pybullet."""
+    from graspplan.robot import load_robot
+
+    for name in robots:
+        load_robot(name)
+
+
 def build_one(job: BuildJob) -> BuildResult:
     """The task: load, measure and synthesise one object for one hand (in whatever process runs it).
     A mesh that cannot be used comes back as a failure with its reason, not as an exception."""
@@ -161,15 +186,19 @@ def build_one(job: BuildJob) -> BuildResult:
     from graspplan.grasps.synthesis import ObjectModel, build_grasp_set
     from graspplan.robot import load_robot
 
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     try:
         mesh = job.source.load()
         obj = ObjectModel.from_mesh(mesh)  # watertight, with volume
         record = object_record(job.source, obj.mesh)
         grasp_set = build_grasp_set(load_robot(job.robot), obj, job.params, key=job.key)
     except GraspPlanError as exc:
-        return BuildResult(job, None, None, str(exc), time.perf_counter() - t0, worker_identity())
-    return BuildResult(job, record, grasp_set, "", time.perf_counter() - t0, worker_identity())
+        record = grasp_set = None
+        reason = str(exc)
+    else:
+        reason = ""
+    return BuildResult(job, record, grasp_set, reason, time.perf_counter() - t0, time.process_time() - cpu0,
+                       worker_identity())
 
 
 def plan_jobs(sources: Sequence[ObjectSource], robots: Sequence[str], params: SynthesisParams) -> list[BuildJob]:
@@ -235,11 +264,18 @@ def build_database(
         built = failed = grasps = 0
         errors: list[str] = []
         failures: list[tuple[str, str, str]] = []
-        t_connect = time.perf_counter()
-        wall = connect = 0.0
+        task_s: list[tuple[float, float]] = []
+        wall = connect = startup = 0.0
+        n_workers = 0
         if todo:
-            with task_runner(engine, address=address, workers=workers) as run:
-                connect = time.perf_counter() - t_connect if engine == "ray" else 0.0
+            hands = sorted({j.robot for j in todo})
+            with task_runner(engine, address=address, workers=workers, limit=len(todo),
+                             initializer=load_build_robots, initargs=(hands,)) as run:
+                connect, startup, n_workers = run.connect_s, run.startup_s, run.workers
+                log.info("db build: %d workers on %s up in %.1f s (+ %.1f s to connect)", n_workers, engine,
+                         startup, connect)
+                if progress:
+                    progress(BuildProgress(0, len(todo), 0, 0.0))
                 t0 = time.perf_counter()
                 for n, (i, result) in enumerate(run(build_one, todo), start=1):
                     job = todo[i]
@@ -255,8 +291,10 @@ def build_database(
                                             SetInfo(job.key, job.robot, result.build_s, result.worker))
                         built += 1
                         grasps += len(result.grasp_set)
+                    if not isinstance(result, BaseException):
+                        task_s.append((result.build_s, result.cpu_s))
                     if progress:
                         progress(BuildProgress(n, len(todo), grasps, time.perf_counter() - t0))
                 wall = time.perf_counter() - t0
     return BuildSummary(Path(db_path), engine, len(jobs), len(jobs) - len(todo), built, failed, tuple(errors), grasps,
-                        wall, connect, tuple(failures))
+                        wall, connect, startup, n_workers, tuple(task_s), tuple(failures))

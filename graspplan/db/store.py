@@ -445,6 +445,13 @@ class GraspStore:
                 out.setdefault(source, []).append(int(object_id))
         return out
 
+    def grasp_sets(self) -> list[tuple[int, str, str]]:
+        """(object row id, object source, hand) of every grasp set, in the order they were stored."""
+        with self._reading() as conn:
+            return [(int(i), source, hand) for i, source, hand in conn.execute(
+                "SELECT s.object_id, o.source, s.hand FROM grasp_sets s JOIN objects o ON o.id = s.object_id "
+                "ORDER BY s.id")]
+
     def best_grasps(self, object_id: int, hand: str, limit: int | None = None) -> GraspSet:
         """The grasps of object ``object_id`` by ``hand``, highest epsilon_l1 first (ties by row), at
         most ``limit``; as a :class:`GraspSet` in the object frame (its set's metadata; for an object

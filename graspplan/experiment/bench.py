@@ -12,8 +12,8 @@ database for Planner Arena.
 Every scene of the sweep is loaded and checked in the calling process before the first run (bad
 input fails in seconds); each worker process then loads a scene and builds its problem once and
 reuses it for every seed and planner. With ``bench: {engine: ray}`` the runs are Ray tasks (a new
-local cluster, or the cluster ``$RAY_ADDRESS`` names; see :mod:`graspplan.distributed`), each
-worker set up once per config in the same way.
+local cluster, or the cluster ``$RAY_ADDRESS`` names; see :mod:`graspplan.distributed`), on
+actors set up once by the same initializer as the pool's workers.
 
 Generated entries (``{generate: FAMILY, split, count, robot}``) are expanded first: scenes are
 generated seed after seed and kept when the feasibility oracle (:mod:`graspplan.experiment.oracle`)
@@ -479,15 +479,6 @@ class BenchOutcome:
     expand_s: float = 0.0
 
 
-def _run_case_on_ray(job: tuple[ExperimentConfig, Any, BenchCase]) -> BenchRun:
-    """One query as a Ray task: (config, cache_dir, case). A Ray worker runs many tasks; it is set up
-    for a config the first time it sees it."""
-    config, cache_dir, case = job
-    if _worker_config != config or _worker_cache.get("cache_dir") != cache_dir:
-        _init_worker(config, cache_dir)
-    return run_case(case)
-
-
 def run_bench(config: ExperimentConfig, *, workers: int | None = None, progress: ProgressCallback | None = None,
               cache_dir: str | os.PathLike | None = None, scenes_dir: str | os.PathLike | None = None,
               oracle_progress: ProgressCallback | None = None) -> BenchOutcome:
@@ -519,8 +510,10 @@ def run_bench(config: ExperimentConfig, *, workers: int | None = None, progress:
         from graspplan.distributed import task_runner
 
         del prepared  # Ray workers build their own, as pool workers do
-        with task_runner("ray", workers=workers) as run:
-            for i, result in run(_run_case_on_ray, [(config, cache_dir, case) for case in cases]):
+        initargs = (config, cache_dir, logging.getLogger().getEffectiveLevel())
+        with task_runner("ray", workers=workers, limit=len(cases), initializer=_init_worker,
+                         initargs=initargs) as run:
+            for i, result in run(run_case, cases):
                 if isinstance(result, BaseException):
                     raise result
                 runs[i] = result

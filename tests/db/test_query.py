@@ -89,3 +89,41 @@ def test_bad_queries_are_refused(small_db):
         open_mesh.update_faces(np.arange(len(open_mesh.faces)) > 0)  # one triangle missing: not watertight
         with pytest.raises(InputError, match="watertight"):
             db.query(open_mesh, HAND)
+
+
+def test_a_database_being_built_by_another_process_is_queried_read_only(small_db, tmp_path):
+    # the coordinator's case: query timings on a database a long build is still writing (WAL readers)
+    import shutil
+    import subprocess
+    import sys
+
+    from graspplan.db import GraspStore
+
+    db = tmp_path / "growing.db"
+    shutil.copyfile(small_db, db)  # checkpointed: one file
+    folder = tmp_path / "more"
+    folder.mkdir()
+    for i, scale in enumerate((0.8, 0.85, 0.9, 0.95, 1.05, 1.1)):
+        mesh = test_meshes()["cyl_b" if i % 2 else "caps_b"].copy()
+        mesh.apply_scale(scale)
+        mesh.export(folder / f"more_{i}.stl")
+    with GraspStore(db, readonly=True) as store:
+        before = store.counts().objects
+    writer = subprocess.Popen([sys.executable, "-m", "graspplan.cli", "db", "build", "--pool", str(folder), "--hands",
+                               HAND, "--db", str(db), "--engine", "pool", "--workers", "1", "--hypotheses", "4",
+                               "--no-progress"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    seen = []
+    try:
+        while writer.poll() is None or not seen:
+            with GraspDatabase(db) as reader:  # opened afresh each time, as the CLI and bench_db --db do
+                result = reader.query(test_meshes()["cone"], HAND, k=3, grasps_per_object=2)
+                seen.append(reader.store.counts().objects)
+            assert len(result.neighbours) == 3
+    finally:
+        _, stderr = writer.communicate(timeout=900)
+    assert writer.returncode == 0, stderr
+    with GraspStore(db, readonly=True) as store:
+        after = store.counts().objects
+    assert after == before + 6
+    assert seen == sorted(seen) and before <= seen[0] and seen[-1] <= after
+    assert any(before < n < after for n in seen), seen  # read while the build was writing

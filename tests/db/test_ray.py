@@ -1,18 +1,22 @@
-"""The build on Ray: a two-node local cluster builds a database, every object arriving once; an
-address that does not answer is refused within 30 s."""
+"""The build on Ray: a two-node local cluster builds a database, every object arriving once; Ray
+and the process pool build the same grasps, on workers set up once; an address that does not
+answer is refused within 30 s."""
 
 from __future__ import annotations
 
+import os
 import socket
 import time
 
 import pytest
 
 from graspplan.db import GraspStore, build_database, folder_sources
+from graspplan.db.build import load_build_robots
 from graspplan.distributed import CONNECT_TIMEOUT_S, task_runner
 from graspplan.errors import InputError
+from graspplan.robot.registry import _load_robot
 
-from .conftest import FAST, HAND, test_meshes
+from .conftest import FAST, HAND, test_meshes, write_meshes
 
 SMALL_STORE = 80 * 1024**2  # bytes of object store per node: results are small
 
@@ -61,6 +65,52 @@ def test_a_two_node_cluster_builds_every_object_once(tmp_path, ten_meshes):
     assert {w.removeprefix("ray:") for w in workers} == nodes  # built on both nodes
 
 
+def _by_source(path) -> dict:
+    """source -> (its grasp set for HAND, times it was built)."""
+    with GraspStore(path, readonly=True) as store:
+        sets = store.grasp_sets()
+        return {source: (store.best_grasps(object_id, hand), sum(s[1] == source for s in sets))
+                for object_id, source, hand in sets}
+
+
+def test_ray_and_the_pool_build_the_same_grasps_every_object_once(tmp_path):
+    folder = tmp_path / "meshes"
+    write_meshes(folder, {"cyl_a", "cyl_b", "caps_a", "box_b", "cone"})
+    sources = folder_sources(folder)
+    params = FAST.model_copy(update={"max_hypotheses": 4})
+    summaries = {engine: build_database(tmp_path / f"{engine}.db", sources, [HAND], params, engine=engine, workers=2)
+                 for engine in ("pool", "ray")}
+    for engine, summary in summaries.items():
+        assert (summary.built + summary.failed, summary.errors, summary.workers) == (5, (), 2), engine
+        assert len(summary.task_s) == 5 and all(w > 0 and c > 0 for w, c in summary.task_s)
+    assert summaries["ray"].connect_s > 0 and summaries["pool"].connect_s == 0
+    pool, ray_ = _by_source(tmp_path / "pool.db"), _by_source(tmp_path / "ray.db")
+    assert pool.keys() == ray_.keys() == {s.source for s in sources} - {f for f, _, _ in summaries["pool"].failures}
+    for source in pool:
+        assert pool[source][1] == ray_[source][1] == 1  # every object once
+        assert pool[source][0].equals(ray_[source][0])  # grasp for grasp
+    with GraspStore(tmp_path / "ray.db", readonly=True) as store:
+        workers = {row[0] for row in store._conn.execute("SELECT worker FROM grasp_sets")}
+    assert all(w.startswith("ray:") for w in workers)
+
+
+def _robot_loads(_item) -> tuple[int, int]:
+    """(this process, robots loaded in it so far): a pool task (importable, pickled by reference)."""
+    return os.getpid(), _load_robot.cache_info().misses
+
+
+@pytest.mark.parametrize("engine", ["pool", "ray"])
+def test_workers_load_the_robots_once_before_any_task(engine):
+    # on Ray a lambda (pickled by value: this test module is not importable in Ray's workers)
+    fn = _robot_loads if engine == "pool" else (lambda _item: (os.getpid(), _load_robot.cache_info().misses))
+    with task_runner(engine, workers=2, initializer=load_build_robots, initargs=([HAND],)) as run:
+        assert run.workers == 2 and run.startup_s > 0
+        first = [result for _, result in run(fn, range(6))]
+        again = [result for _, result in run(fn, range(4))]  # the same workers, still set up
+    assert len({pid for pid, _ in first + again}) == 2 and os.getpid() not in {pid for pid, _ in first}
+    assert {loads for _, loads in first + again} == {1}  # loaded by the initializer, never by a task
+
+
 def _closed_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -96,8 +146,6 @@ def test_a_malformed_address_is_refused():
 
 
 def test_a_local_clusters_tasks_run_at_the_callers_priority():
-    import os
-
     # Ray's default worker niceness (15) would let every other process on a shared machine go first
     with task_runner("ray", workers=1) as run:
         [(index, niceness)] = list(run(lambda _: os.nice(0), [None]))
