@@ -34,6 +34,7 @@ import contextlib
 import logging
 import multiprocessing
 import os
+import signal
 import socket
 import threading
 import time
@@ -122,6 +123,23 @@ def _probe(address: str, timeout: float) -> None:
 
 
 @contextlib.contextmanager
+def _keeping_signal_handlers() -> Iterator[None]:
+    """SIGINT's and SIGTERM's handlers as they were before the block: ``ray.init`` installs a C++
+    handler for SIGTERM that prints a stack trace and aborts the process, which would take the
+    place of the command's clean stop (:mod:`graspplan.signals`)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {signum: signal.getsignal(signum) for signum in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            if handler is not None:  # None: set outside Python, nothing to restore
+                signal.signal(signum, handler)
+
+
+@contextlib.contextmanager
 def ray_session(address: str | None = None, *, num_cpus: int | None = None,
                 object_store_memory: int = OBJECT_STORE_BYTES, log_to_driver: bool = False) -> Iterator[str]:
     """Connect to Ray for the block: join ``address`` (or ``$RAY_ADDRESS``), else start a local
@@ -153,7 +171,8 @@ def ray_session(address: str | None = None, *, num_cpus: int | None = None,
         kwargs.update(address=address, runtime_env={"env_vars": env} if env else None)
     t0 = time.monotonic()
     try:
-        context = ray.init(**kwargs)
+        with _keeping_signal_handlers():
+            context = ray.init(**kwargs)
     except (ConnectionError, RuntimeError, ValueError) as exc:
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise InputError(f"cannot connect to Ray at {address or 'a new local cluster'}: {first}",
