@@ -36,6 +36,8 @@ import multiprocessing
 import os
 import signal
 import socket
+import subprocess
+import sys
 import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -48,8 +50,12 @@ log = logging.getLogger(__name__)
 
 ENGINES = ("ray", "pool")
 ADDRESS_ENV = "RAY_ADDRESS"
-CONNECT_TIMEOUT_S = 30.0  # a cluster address that has not answered by then is refused
+# A cluster address that has not answered by then is refused: 20 s, so that the refusal comes
+# within 30 s of the command's start (its imports, on a loaded machine, included); a GCS that is
+# up answers in well under a second.
+CONNECT_TIMEOUT_S = 20.0
 _PROBE_TIMEOUT_S = 5.0
+_GCS_PROBE = "import sys\nfrom ray._raylet import GcsClient\nGcsClient(address=sys.argv[1]).cluster_id\n"
 OBJECT_STORE_BYTES = 128 * 1024**2  # a local cluster's object store: results are small
 # Environment variables a joined cluster's workers must see as the driver does (the graspplan
 # cache: assembled URDFs, collision matrices, grasp sets).
@@ -78,12 +84,26 @@ def worker_identity() -> str:
     return f"{socket.gethostname()}:{os.getpid()}"
 
 
+def check_address(address: str | None = None) -> str | None:
+    """The Ray cluster address a runner would join (``address``, else ``$RAY_ADDRESS``, else None:
+    a new local cluster), probed now so that one that does not answer is refused before any other
+    work (:func:`_probe`).
+
+    Raises:
+        InputError: an address that is malformed or does not answer within CONNECT_TIMEOUT_S.
+    """
+    address = address or os.environ.get(ADDRESS_ENV) or None
+    if address is not None:
+        _probe(address, CONNECT_TIMEOUT_S)
+    return address
+
+
 def _probe(address: str, timeout: float) -> None:
     """InputError unless a Ray cluster answers at ``address`` within ``timeout`` s: something must
     accept a TCP connection at its host and port and, for a GCS address (not ray://), Ray's GCS
-    client must get the cluster's id from it. The GCS check runs in a daemon thread, because Ray's
-    client blocks in C++ for about 35 s per attempt at an address that accepts connections but does
-    not answer; ray.init itself must then run in the main thread (it breaks when run elsewhere)."""
+    client must get the cluster's id from it. The GCS check runs in a child process: Ray's client
+    blocks in C++ for about 35 s per attempt at an address that accepts connections but does not
+    answer, and logs to stderr meanwhile; a child can be killed at the deadline and its log dropped."""
     parts = urlsplit(address if "://" in address else f"//{address}")
     try:
         host, port = parts.hostname, parts.port
@@ -101,25 +121,17 @@ def _probe(address: str, timeout: float) -> None:
                          field="--address") from None
     if parts.scheme == "ray":
         return
-    from ray._raylet import GcsClient
-
-    box: dict[str, Any] = {}
-
-    def ask() -> None:
-        try:
-            box["cluster_id"] = GcsClient(address=f"{host}:{port}").cluster_id
-        except Exception as exc:  # handed to the caller
-            box["error"] = exc
-
-    thread = threading.Thread(target=ask, name="ray-gcs-probe", daemon=True)
-    thread.start()
-    thread.join(max(timeout - (time.monotonic() - t0), 1.0))
-    if thread.is_alive():
+    try:
+        answer = subprocess.run([sys.executable, "-c", _GCS_PROBE, f"{host}:{port}"], stdin=subprocess.DEVNULL,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                                timeout=max(timeout - (time.monotonic() - t0), 1.0))
+    except subprocess.TimeoutExpired:
         raise InputError(f"Ray cluster at {address} did not answer within {timeout:.0f} s (something listens "
-                         "there, but not a Ray head node)", field="--address")
-    if "error" in box:
-        first = str(box["error"]).splitlines()[0] if str(box["error"]) else type(box["error"]).__name__
-        raise InputError(f"Ray cluster at {address} does not answer ({first})", field="--address")
+                         "there, but not a Ray head node)", field="--address") from None
+    if answer.returncode != 0:
+        lines = [line for line in answer.stderr.splitlines() if line.strip() and not line.startswith((" ", "["))]
+        raise InputError(f"Ray cluster at {address} does not answer ({lines[-1] if lines else 'no cluster id'})",
+                         field="--address")
 
 
 @contextlib.contextmanager
@@ -155,7 +167,7 @@ def ray_session(address: str | None = None, *, num_cpus: int | None = None,
     if ray.is_initialized():
         yield ray.get_runtime_context().gcs_address
         return
-    address = address or os.environ.get(ADDRESS_ENV) or None
+    address = check_address(address)
     kwargs: dict[str, Any] = dict(include_dashboard=False, log_to_driver=log_to_driver, configure_logging=False)
     if address is None:
         # Ray starts its workers at niceness 15 by default, so on a shared machine its tasks yield
@@ -166,7 +178,6 @@ def ray_session(address: str | None = None, *, num_cpus: int | None = None,
         kwargs.update(address="local", num_cpus=num_cpus, object_store_memory=object_store_memory,
                       _system_config={"worker_niceness": 0})
     else:
-        _probe(address, CONNECT_TIMEOUT_S)
         env = {k: os.environ[k] for k in _FORWARDED_ENV if k in os.environ}
         kwargs.update(address=address, runtime_env={"env_vars": env} if env else None)
     t0 = time.monotonic()

@@ -252,9 +252,11 @@ def build_database(
             address that does not answer.
     """
     from graspplan.db.store import GraspStore, SetInfo
-    from graspplan.distributed import check_engine, task_runner
+    from graspplan.distributed import check_address, check_engine, task_runner
 
     check_engine(engine, "--engine")
+    if engine == "ray":
+        check_address(address)  # one that does not answer: refused before the robots are loaded
     jobs = plan_jobs(sources, robots, params)
     with GraspStore(db_path, create=True) as store:
         done_keys = store.done_jobs()

@@ -127,16 +127,34 @@ def test_an_address_nobody_listens_at_is_refused_at_once():
 
 
 @pytest.mark.slow
-def test_an_address_that_accepts_but_is_not_ray_is_refused_within_30_s():
+def test_an_address_that_accepts_but_is_not_ray_is_refused_in_time():
     with socket.socket() as server:
         server.bind(("127.0.0.1", 0))
         server.listen(8)
         t0 = time.monotonic()
-        with pytest.raises(InputError, match="did not answer within 30 s"):
+        with pytest.raises(InputError, match=f"did not answer within {CONNECT_TIMEOUT_S:.0f} s"):
             with task_runner("ray", address=f"127.0.0.1:{server.getsockname()[1]}"):
                 pass
         # a bound on the wait, not a speed claim: Ray on its own blocks here for minutes
         assert time.monotonic() - t0 < 2 * CONNECT_TIMEOUT_S
+
+
+def test_the_cli_refuses_an_address_that_is_not_ray_in_one_line(tmp_path, mesh_folder):
+    import subprocess
+    import sys
+
+    with socket.socket() as server:
+        server.bind(("127.0.0.1", 0))
+        server.listen(8)
+        address = f"127.0.0.1:{server.getsockname()[1]}"
+        result = subprocess.run([sys.executable, "-m", "graspplan.cli", "db", "build", "--pool", str(mesh_folder),
+                                 "--hands", HAND, "--db", str(tmp_path / "g.db"), "--address", address],
+                                capture_output=True, text=True, timeout=300)
+    assert result.returncode == 2
+    assert result.stderr.splitlines() == [f"graspplan db: error: --address: Ray cluster at {address} did not answer "
+                                          f"within {CONNECT_TIMEOUT_S:.0f} s (something listens there, but not a "
+                                          "Ray head node)"]  # Ray's own log of its attempts is not shown
+    assert not (tmp_path / "g.db").exists()  # refused before anything was written
 
 
 def test_a_malformed_address_is_refused():
