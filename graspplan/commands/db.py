@@ -107,7 +107,8 @@ def run_build(args: argparse.Namespace) -> int:
     console = Console(highlight=False, soft_wrap=True)
     rate = f", {summary.objects_per_min:.1f} objects/min" if summary.wall_s > 0 else ""
     start = summary.connect_s + summary.startup_s
-    start_up = f" (+ {start:.1f} s to start {summary.workers} workers)" if summary.workers else ""
+    workers = f"{summary.workers} worker{'s' if summary.workers != 1 else ''}"
+    start_up = f" (+ {start:.1f} s to start {workers})" if summary.workers else ""
     console.print(f"{args.db}: {summary.built} object/hand grasp sets built ({summary.grasps} grasps), "
                   f"{summary.failed} failed, {summary.skipped} already there; {summary.wall_s:.1f} s on "
                   f"{summary.engine}{start_up}{rate}")
