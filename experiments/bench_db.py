@@ -24,7 +24,8 @@
    CLI does (``query_median_1000_s``): the two parts of a query that grow with the database, the
    descriptor load and the nearest-neighbour pass, run over 1,000 rows; the replicas are exact
    copies, so the neighbours and the refinement are the small database's. ``--db FILE`` times the
-   queries on an existing database instead (the one the full build made; no build, no scratch).
+   queries on an existing database instead (the one the full build made; no build, no scratch),
+   opened read-only: a database that a build is still writing can be timed (SQLite WAL readers).
 3. Transfer against synthesis from scratch, on the same query objects in the same run. The query's
    time to its first force-closure grasp (descriptor, search, transfer and refinement included) is
    set against synthesising on the object from scratch with the database's synthesis parameters,
