@@ -358,6 +358,7 @@ class _RayRunner(Runner):
 
         following = iter(range(len(items)))
         pending: dict[Any, tuple[int, Any]] = {}
+        replaced: dict[Any, Any] = {}  # a dead actor -> the one started in its place
 
         def submit(actor: Any) -> None:
             i = next(following, None)
@@ -375,9 +376,11 @@ class _RayRunner(Runner):
                     result = ray.get(ref)
                 except ray.exceptions.RayActorError as exc:  # its process died
                     result = exc
-                    if actor in self._actors:
+                    if actor not in replaced:
                         log.warning("ray: a worker died (%s); starting another", str(exc).splitlines()[0])
-                        self._actors[self._actors.index(actor)] = actor = self._actor_class.remote(*self._init)
+                        replaced[actor] = self._actor_class.remote(*self._init)
+                        self._actors[self._actors.index(actor)] = replaced[actor]
+                    actor = replaced[actor]
                 except Exception as exc:  # the task raised
                     result = getattr(exc, "cause", None) or exc
                 submit(actor)

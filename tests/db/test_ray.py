@@ -111,6 +111,23 @@ def test_workers_load_the_robots_once_before_any_task(engine):
     assert {loads for _, loads in first + again} == {1}  # loaded by the initializer, never by a task
 
 
+def test_a_ray_worker_that_dies_is_replaced_and_the_rest_goes_on():
+    def task(item):  # a lambda-like closure: pickled by value for Ray's workers
+        if item == 1:
+            os._exit(1)  # as a crash in a C library would end the worker's process
+        return item
+
+    with task_runner("ray", workers=2) as run:
+        results = dict(run(task, range(6)))
+        again = dict(run(task, [0, 2, 3, 4]))  # on the actor that replaced the dead one, and the other
+    assert sorted(results) == list(range(6))  # every item answered once, the crash among them
+    assert isinstance(results[1], Exception)
+    lost = [i for i, r in results.items() if isinstance(r, Exception)]
+    assert len(lost) <= 1 + 1  # the crashed call, and at most the one queued behind it on that actor
+    assert all(results[i] == i for i in results if i not in lost)
+    assert again == {0: 0, 1: 2, 2: 3, 3: 4}  # (index, result)
+
+
 def _closed_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
