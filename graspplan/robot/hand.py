@@ -327,6 +327,10 @@ class Hand:
             i = tree.parent_link[i]
         return J
 
+    def moved_links(self, k: int) -> frozenset[str]:
+        """The links (with collision geometry) actuator k moves."""
+        return frozenset(shape.link for shape, moved in zip(self._shapes, self._moved_by[:, k]) if moved)
+
     # ---- closing ----------------------------------------------------------------------------------
     def closing_directions(self, synergy: str | None = None) -> tuple[np.ndarray, ...]:
         """Each finger's closing direction (n_actuated,): its own (``synergy`` None), or the named

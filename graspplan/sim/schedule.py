@@ -24,10 +24,14 @@ the pre-shape pushes it into the others, which, held in place by their motors, m
 
 The run has the phases settle (the object comes to rest, the robot at the first sample), the
 trajectory up to the end of "close", a grip dwell (the arm waits while the fingers build up force;
-its last step is the grasp moment), then the rest of the trajectory (the lift). The hand effort is
-the squeeze effort, ramped during the close segment and the dwell from a fraction up to full at
-the grasp moment: fingers that touch first push the free-standing object only gently until the
-others arrive.
+its last step is the grasp moment), then the rest of the trajectory (the lift). The bound on each
+hand motor (:meth:`ReplaySchedule.hand_effort`) follows what a hand controller does: until "close"
+the fingers hold the pre-shape under position control at the motors' effort limits (a motor bounded
+by a plan's holding effort, a few per cent of its limit on a fully actuated hand, lets the fingers
+sag and swing while the arm accelerates, so they reach the object elsewhere than planned); from the
+start of "close" the bound is the squeeze effort, ramped during the close segment and the dwell
+from a fraction up to full at the grasp moment: fingers that touch first push the free-standing
+object only gently until the others arrive.
 """
 
 from __future__ import annotations
@@ -51,7 +55,9 @@ class ReplaySchedule:
         q_arm: (m, n_arm) arm joint targets [rad].
         qd_arm: (m, n_arm) arm velocity feed-forward [rad/s]; 0 while the arm waits.
         u_hand: (m, n_actuated) hand actuator targets [rad or m] (the plan's u plus the overshoot).
-        effort_scale: (m,) factor on the squeeze effort per step (the squeeze ramp).
+        u_plan: (m, n_actuated) the plan's own actuator values [rad or m] (without the overshoot).
+        effort_scale: (m,) factor on the squeeze effort per step from ``close_step`` on (the
+            squeeze ramp; 1 before, where :meth:`hand_effort` bounds the motors by their limits).
         start_step: index of the first step after the settle phase (the robot starts moving).
         close_step: index of the first step of the "close" segment.
         closed_step: index of the first step of the grip dwell (the end of "close").
@@ -63,6 +69,7 @@ class ReplaySchedule:
     q_arm: np.ndarray
     qd_arm: np.ndarray
     u_hand: np.ndarray
+    u_plan: np.ndarray
     effort_scale: np.ndarray
     start_step: int
     close_step: int
@@ -74,26 +81,54 @@ class ReplaySchedule:
     def n_steps(self) -> int:
         return int(self.q_arm.shape[0])
 
+    def hand_effort(self, step: int, squeeze_effort: np.ndarray, effort_limits: np.ndarray) -> np.ndarray:
+        """(n_actuated,) the bound on each hand motor at ``step`` [N m or N]: the actuators'
+        ``effort_limits`` before ``close_step`` (position control holding the pre-shape), the
+        ``squeeze_effort`` times :attr:`effort_scale` from then on."""
+        if step < self.close_step:
+            return np.asarray(effort_limits, dtype=float)
+        return np.asarray(squeeze_effort, dtype=float) * self.effort_scale[step]
+
 
 class SqueezeOnContact:
-    """Which hand actuators squeeze (see the module docstring), updated step by step.
+    """Which hand actuators squeeze and which hold their finger's pose (see the module docstring),
+    updated step by step.
+
+    Each finger squeezes with one actuator, its squeezing actuator (:func:`squeezing_actuators`):
+    the closing actuator that moves most of its links (the proximal flexion of a fully actuated
+    finger; the one motor of a Barrett finger or of the gripper's jaws). The finger's other closing
+    actuators, once it meets the object, hold the plan's closed value without the overshoot, at
+    their effort limits: the finger pushes as one lever about its squeezing joint with the plan's
+    effort there, the distal joints taking the torques J^T f of the planned forces as a position
+    hold does. Every distal joint pushing on at its own planned torque instead left a finger of
+    more joints than its contact force has components without an equilibrium: it curled until its
+    joints met their limits and rolled the object off the planned contacts (the Allegro's, measured
+    in pybullet: flexions running from 0.5-0.9 rad to their 1.6 rad limits during the grip dwell,
+    the mug shifting 3 cm in the hand).
 
     Args:
         hand: the robot's hand.
         closes: (n_actuated,) bool, the actuators the plan moves closed (:attr:`ReplaySchedule.closes`).
+        effort_limits: (n_actuated,) the actuators' effort limits [N m or N]
+            (:func:`graspplan.sim.world.actuator_effort_limits`).
 
     Attributes:
-        squeezing: (n_actuated,) bool, latched: the actuator's fingers have met the object.
+        squeezing: (n_actuated,) bool, latched: the actuator squeezes (its fingers have met the object).
+        holding: (n_actuated,) bool, latched: a closing actuator of a finger that met the object,
+            not the finger's squeezing actuator: it holds the plan's closed value.
     """
 
-    def __init__(self, hand, closes: np.ndarray):
+    def __init__(self, hand, closes: np.ndarray, effort_limits: np.ndarray):
         self.directions = closing_directions(hand)
         self._closes = np.asarray(closes, dtype=bool)
+        self._effort_limits = np.asarray(effort_limits, dtype=float)
         self.limits = np.where(self.directions > 0, hand.u_upper, hand.u_lower)
         # the links each actuator closes: those of every finger whose closing direction uses it
         self._links = [frozenset(link for f in hand.fingers if f.closing_direction[k] != 0.0 for link in f.link_names)
                        for k in range(hand.n_actuated)]
+        self._squeezer = squeezing_actuators(hand)
         self.squeezing = np.zeros(hand.n_actuated, dtype=bool)
+        self.holding = np.zeros(hand.n_actuated, dtype=bool)
 
     def _touched(self, links: frozenset[str]) -> np.ndarray:
         return np.array([bool(mine & links) for mine in self._links])
@@ -106,12 +141,34 @@ class SqueezeOnContact:
 
     def touch(self, links: frozenset[str]) -> None:
         """Hand links touching the object now (every step from the end of "close"): the actuators
-        they belong to squeeze from now on, if the plan closes them."""
-        self.squeezing |= self._closes & self._touched(links)
+        they belong to squeeze, or hold, from now on, if the plan closes them."""
+        met = self._closes & self._touched(links)
+        self.squeezing |= met & self._squeezer
+        self.holding |= met & ~self._squeezer
 
-    def targets(self, u_plan: np.ndarray) -> np.ndarray:
-        """The actuator targets (n_actuated,) given the plan's (with its overshoot)."""
-        return np.where(self.squeezing, self.limits, u_plan)
+    def targets(self, u_hand: np.ndarray, u_plan: np.ndarray) -> np.ndarray:
+        """The actuator targets (n_actuated,) given the schedule's (the plan's with its overshoot,
+        :attr:`ReplaySchedule.u_hand`) and the plan's own (:attr:`ReplaySchedule.u_plan`)."""
+        return np.where(self.squeezing, self.limits, np.where(self.holding, u_plan, u_hand))
+
+    def efforts(self, hand_effort: np.ndarray) -> np.ndarray:
+        """The bound on each hand motor (n_actuated,) given the schedule's at this step
+        (:meth:`ReplaySchedule.hand_effort`): that for the actuators that close (the plan closes
+        them and they do not hold), the effort limit for those that hold a position (a joint the
+        plan does not close, such as a spread or a finger's twist, or a holding one)."""
+        pushes = self._closes & ~self.holding
+        return np.where(pushes, np.asarray(hand_effort, dtype=float), self._effort_limits)
+
+
+def squeezing_actuators(hand) -> np.ndarray:
+    """(n_actuated,) bool: each finger's squeezing actuator, the one of its closing actuators that
+    moves the most of its links (the first of them on a tie)."""
+    out = np.zeros(hand.n_actuated, dtype=bool)
+    for finger in hand.fingers:
+        candidates = np.flatnonzero(finger.closing_direction != 0.0)
+        moved = [len(hand.moved_links(int(k)) & set(finger.link_names)) for k in candidates]
+        out[candidates[int(np.argmax(moved))]] = True
+    return out
 
 
 def closing_directions(hand) -> np.ndarray:
@@ -183,5 +240,5 @@ def build_schedule(robot, trajectory, *, dt: float, settle_s: float, grip_dwell_
     effort_scale = np.ones(tau.size)
     effort_scale[close_step:grasp_step] = np.linspace(squeeze_start_fraction, 1.0, grasp_step - close_step,
                                                       endpoint=False)
-    return ReplaySchedule(q[:, arm], qd_arm, u_hand, effort_scale, start_step, close_step,
+    return ReplaySchedule(q[:, arm], qd_arm, u_hand, np.clip(u_plan, u_lower, u_upper), effort_scale, start_step, close_step,
                           n_settle + before_dwell.size, grasp_step, closes)

@@ -309,15 +309,17 @@ def _run(setup: _RunSetup, target, *, full: bool, wall: dict[str, float] | None 
             return _verdict(setup, _penetration_reason(found, "before anything moves", tol), penetration=found,
                             moments=moments[:1])
         push = (0.0, 0.0)
-        squeeze = SqueezeOnContact(robot.hand, schedule.closes)
+        limits = actuator_effort_limits(robot)
+        squeeze = SqueezeOnContact(robot.hand, schedule.closes, limits)
 
         def command(step: int) -> None:
             if step == schedule.close_step:
                 squeeze.start(world.hand_object_contacts()[1])
             if step >= schedule.closed_step:
                 squeeze.touch(world.hand_object_contacts()[1])
-            world.command(schedule.q_arm[step], schedule.qd_arm[step], squeeze.targets(schedule.u_hand[step]),
-                          setup.effort * schedule.effort_scale[step])
+            world.command(schedule.q_arm[step], schedule.qd_arm[step],
+                          squeeze.targets(schedule.u_hand[step], schedule.u_plan[step]),
+                          squeeze.efforts(schedule.hand_effort(step, setup.effort, limits)))
 
         for step in range(schedule.grasp_step + 1):
             if step == schedule.start_step:
@@ -349,8 +351,9 @@ def _run(setup: _RunSetup, target, *, full: bool, wall: dict[str, float] | None 
             return _verdict(setup, f"no lift: the palm rose {palm_lift * 1000:.1f} mm (at least "
                             f"{params.min_palm_lift_m * 1000:.0f} mm needed)", push=push, lift=lift, moments=moments,
                             simulated_s=t_lifted)
-        state = HeldState(world.save_state(), t_lifted, setup.trajectory.q[-1], squeeze.targets(schedule.u_hand[-1]),
-                          setup.effort, p_obj_com, float(target.mass))
+        state = HeldState(world.save_state(), t_lifted, setup.trajectory.q[-1],
+                          squeeze.targets(schedule.u_hand[-1], schedule.u_plan[-1]), squeeze.efforts(setup.effort),
+                          p_obj_com, float(target.mass))
         in_hand_after_lift = lift_tracker.within()
         lap("plan")
         tests = [_lift_hold(world, state, lift_tracker, params)]  # rule 7
