@@ -17,13 +17,20 @@ coupling adds these up to the generalised force (sum_j r_jk^2) e_k along u_k. Th
 holds the grasp is therefore e_k = |tau_u_k| / sum_j r_jk^2 (|tau_u_k| itself for an actuator
 driving one joint with ratio 1, as on a fully actuated hand), and a grasp that needs more than
 the hand can give (some e_k above :func:`graspplan.sim.world.actuator_effort_limits`) does not
-hold; the margin 1 - max_k e_k / limit_k says by how much it does. The fingers' own weight is not
+hold; the margin 1 - max_k e_k / limit_k says by how much it does.
+
+Minimising the largest normal force drives the least loaded contacts to the edge of their friction
+cones (every tangential force at mu times its normal force), where any difference between the plan
+and the hand that runs it (a contact a millimetre off, a little less friction) starts a slip; the
+forces are therefore solved with the contacts' friction scaled by ``friction_scale`` (< 1), so that
+each stays that far inside its true cone. The fingers' own weight is not
 counted. :func:`squeeze_effort` turns a plan's efforts into the physics verdict's per-actuator
 squeeze (:func:`graspplan.sim.validate_grasp`'s ``squeeze_effort``).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -78,7 +85,7 @@ class FingerForces:
 
 def finger_forces(hand, u: np.ndarray, T_world_palm: np.ndarray, hand_contacts: Sequence, grasp_contacts: Sequence,
                   load_wrench: np.ndarray, *, center_of_mass: np.ndarray, torque_scale: float | None = None,
-                  squeeze: float = 0.0, effort_limits: np.ndarray) -> FingerForces:
+                  squeeze: float = 0.0, effort_limits: np.ndarray, friction_scale: float = 1.0) -> FingerForces:
     """The forces and efforts with which a closed hand holds ``load_wrench``.
 
     Args:
@@ -94,9 +101,13 @@ def finger_forces(hand, u: np.ndarray, T_world_palm: np.ndarray, hand_contacts: 
         squeeze: least normal force of every contact [N] (the internal squeeze).
         effort_limits: (n_actuated,) > 0, the actuators' limits [N m or N]
             (:func:`graspplan.sim.world.actuator_effort_limits`).
+        friction_scale: in (0, 1]: the forces are solved with every contact's friction (and
+            torsional friction) times this, so each tangential force is at most ``friction_scale``
+            times the most its cone allows (a margin against slip; 1: none).
 
     Raises:
-        InputError: contact lists of different lengths or a limit that is not positive.
+        InputError: contact lists of different lengths, a limit that is not positive or a friction
+            scale outside (0, 1].
     """
     if len(hand_contacts) != len(grasp_contacts):
         raise InputError(f"{len(hand_contacts)} hand contacts but {len(grasp_contacts)} grasp contacts",
@@ -104,6 +115,11 @@ def finger_forces(hand, u: np.ndarray, T_world_palm: np.ndarray, hand_contacts: 
     limits = np.array(effort_limits, dtype=float)
     if limits.shape != (hand.n_actuated,) or not np.all(limits > 0):
         raise InputError(f"expected {hand.n_actuated} limits > 0, got {limits}", field="effort_limits")
+    if not (isinstance(friction_scale, (int, float)) and 0.0 < friction_scale <= 1.0):
+        raise InputError(f"expected a factor in (0, 1], got {friction_scale!r}", field="friction_scale")
+    grasp_contacts = [dataclasses.replace(c, friction=c.friction * friction_scale,
+                                          torsional_friction=c.torsional_friction * friction_scale)
+                      for c in grasp_contacts]
     loads = np.atleast_2d(np.asarray(load_wrench, dtype=float))
     k = len(grasp_contacts)
     positions = np.array([c.position for c in grasp_contacts], dtype=float).reshape(k, 3)

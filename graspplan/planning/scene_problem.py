@@ -142,6 +142,10 @@ class HandGraspEvaluator:
             those for the weight straight down, the actuator efforts the largest over the cases.
         squeeze: least normal force of every contact [N] (the internal force that holds the
             object against what the load factor does not cover).
+        friction_margin: in [0, 1): the forces are solved with the object's friction times
+            1 - margin, so no planned contact force lies closer than that to its friction cone's
+            edge (the default 0.3 plans at the least friction the physics verdict's perturbed
+            trials draw, 0.7 of the object's; force closure is judged with the full friction).
         effort_weight: weight of the effort margin in the combined score (>= 0).
         synergy: the hand synergy the fingers close along (``hand.synergies``; None: each
             finger's own closing direction).
@@ -156,7 +160,7 @@ class HandGraspEvaluator:
                  epsilon_ref: float = 0.1, clearance_scale: float = 0.05, weights=None,
                  centring_range: float = 0.02, centring_tolerance: float = 1e-4, load_factor: float = 2.0,
                  squeeze: float = 1.0, effort_weight: float = 1.0, load_directions: str = "gravity",
-                 synergy: str | None = None):
+                 synergy: str | None = None, friction_margin: float = 0.3):
         from graspplan.grasps.params import RankingWeights
         from graspplan.grasps.ranking import obstacle_world, reach_model
         from graspplan.sim.world import actuator_effort_limits
@@ -183,6 +187,10 @@ class HandGraspEvaluator:
                 raise InputError(f"expected a finite number >= 0, got {value!r}", source="HandGraspEvaluator",
                                  field=name)
         self.load_factor, self.squeeze, self.effort_weight = float(load_factor), float(squeeze), float(effort_weight)
+        if not (isinstance(friction_margin, (int, float)) and 0.0 <= friction_margin < 1.0):
+            raise InputError(f"expected a fraction in [0, 1), got {friction_margin!r}", source="HandGraspEvaluator",
+                             field="friction_margin")
+        self.friction_margin = float(friction_margin)
         if load_directions not in LOAD_DIRECTIONS:
             raise InputError(f"expected one of {', '.join(LOAD_DIRECTIONS)}, got {load_directions!r}",
                              source="HandGraspEvaluator", field="load_directions")
@@ -205,13 +213,14 @@ class HandGraspEvaluator:
     def finger_forces(self, contacts, grasp_contacts, u: np.ndarray, T_world_palm: np.ndarray):
         """The :class:`~graspplan.grasps.finger_forces.FingerForces` of holding ``load_factor``
         times the object's weight (in the load directions) with every normal force at least
-        ``squeeze``, hand at u and T_world_palm (4, 4); ``contacts`` the closing's HandContacts,
+        ``squeeze`` and ``friction_margin`` inside the friction cones, hand at u and T_world_palm (4, 4); ``contacts`` the closing's HandContacts,
         ``grasp_contacts`` them for analysis."""
         from graspplan.grasps.finger_forces import finger_forces
 
         return finger_forces(self.hand, u, T_world_palm, contacts, grasp_contacts,
                              self.load_factor * self._loads, center_of_mass=self._com_world,
-                             torque_scale=self._torque_scale, squeeze=self.squeeze, effort_limits=self.effort_limits)
+                             torque_scale=self._torque_scale, squeeze=self.squeeze, effort_limits=self.effort_limits,
+                             friction_scale=1.0 - self.friction_margin)
 
     def _jaw_axis(self, u0: np.ndarray) -> np.ndarray | None:
         """Unit axis (3,), palm frame, from the second jaw to the first, for a two-finger hand; else

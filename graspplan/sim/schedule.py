@@ -17,7 +17,9 @@ moves along its closing direction during "close", or the plan closes the hand (s
 moves so) and this one's fingers already touch the object when "close" begins (the plan's
 close-until-contact stopped them at once). Without that switch a finger would only push as hard
 as it takes to hold the plan's closed value, which the object reaches as soon as it settles a
-millimetre into the hand. Any other actuator only holds the plan's value (with its overshoot),
+millimetre into the hand. A finger squeezes with one of its closing actuators; its others then
+hold the plan's closed values (see :class:`SqueezeOnContact`). Any other actuator only holds the
+plan's value (with its overshoot),
 even when the object is pushed onto its fingers later: a hand closing every finger on contact
 would let a plan that never closes its fingers grasp anyway (a finger resting on the object in
 the pre-shape pushes it into the others, which, held in place by their motors, make a grasp of it).
@@ -26,9 +28,10 @@ The run has the phases settle (the object comes to rest, the robot at the first 
 trajectory up to the end of "close", a grip dwell (the arm waits while the fingers build up force;
 its last step is the grasp moment), then the rest of the trajectory (the lift). The bound on each
 hand motor (:meth:`ReplaySchedule.hand_effort`) follows what a hand controller does: until "close"
-the fingers hold the pre-shape under position control at the motors' effort limits (a motor bounded
-by a plan's holding effort, a few per cent of its limit on a fully actuated hand, lets the fingers
-sag and swing while the arm accelerates, so they reach the object elsewhere than planned); from the
+the fingers hold the pre-shape under position control at the motors' effort limits (the plan's
+squeeze effort, down to 1.4% of the limit on the Salisbury-style hand, is what holding the object
+takes, not what keeps a finger in its pre-shape while the arm accelerates or a finger brushes
+something on the approach); from the
 start of "close" the bound is the squeeze effort, ramped during the close segment and the dwell
 from a fraction up to full at the grasp moment: fingers that touch first push the free-standing
 object only gently until the others arrive.

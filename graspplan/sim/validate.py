@@ -22,12 +22,15 @@ same rules judge in pybullet (the default) and in MuJoCo. The rules, in the orde
    somewhere the plan did not compute; a grasp that then holds anyway is luck, not a plan.
 4. **The plan is what runs** (:mod:`graspplan.sim.schedule`): the arm follows the samples with
    torque-limited position control; the hand follows the plan's own actuated coordinates, one motor
-   per actuator bounded by the squeeze effort (default: ``squeeze_effort_fraction`` of
+   per actuator, holding the pre-shape at the motors' effort limits until "close" and from then on
+   bounded by the squeeze effort (default: ``squeeze_effort_fraction`` of
    :func:`~graspplan.sim.world.actuator_effort_limits`; or the efforts the caller passes, e.g. the
    torques J^T f a grasp needs), its target a bounded overshoot past the plan's closed values,
    until its fingers meet the object at or after the end of "close", if the plan closes it: from
-   then on it squeezes (closes on at its effort bound). A plan whose "close" closes no finger never
-   squeezes the object.
+   then on each finger squeezes with one actuator (closes on at its effort bound) and its other
+   closing actuators hold the plan's closed values at their limits; actuators the plan does not
+   close hold their values at their limits. A plan whose "close" closes no finger never squeezes
+   the object.
 5. **No penetration at the grasp moment** (the end of the grip dwell), as in rule 2 but for what the
    arm forces: the palm or an arm link in the object, any robot link in an obstacle, the object
    pressed into an obstacle. Those mean the plan's grasp is not where it says (the engine resolves

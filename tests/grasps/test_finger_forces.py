@@ -112,6 +112,38 @@ def test_contact_forces_balance_the_load_and_respect_friction_and_the_squeeze():
     assert np.all(tangential <= 0.5 * normal + 1e-6)
 
 
+def test_a_friction_scale_keeps_every_contact_force_inside_its_cone_by_that_margin():
+    from graspplan.sim.world import actuator_effort_limits
+
+    robot, closing, T_world_palm, T_world_obj = closed_salisbury_grasp()
+    hand, mu = robot.hand, 0.5
+    com = T_world_obj[:3, 3]
+    grasp_contacts = [c.to_grasp_contact("point_friction", friction=mu) for c in closing.contacts]
+    load = np.array([0.0, 0.0, -4.9, 0.0, 0.0, 0.0])  # 2 x the weight of a 0.25 kg object
+
+    def solve(scale):
+        forces = finger_forces(hand, closing.u, T_world_palm, closing.contacts, grasp_contacts, load,
+                               center_of_mass=com, squeeze=1.0, effort_limits=actuator_effort_limits(robot),
+                               friction_scale=scale)
+        f, n = forces.contact_forces, forces.normals
+        normal = np.sum(f * n, axis=1)
+        ratio = np.linalg.norm(f - normal[:, None] * n, axis=1) / normal
+        np.testing.assert_allclose(f.sum(axis=0) + load[:3], 0.0, atol=1e-6)  # still holds the load
+        return forces, normal, ratio
+
+    _, normal_edge, ratio_edge = solve(1.0)
+    # the least-squeeze solution leans on friction up to the cone's edge (the inscribed pyramid's
+    # edge lies between mu cos(pi/8) and mu)
+    assert ratio_edge.max() >= mu * np.cos(np.pi / 8) - 1e-6
+    forces, normal, ratio = solve(0.7)
+    assert np.all(ratio <= 0.7 * mu + 1e-6)  # 30% inside every cone
+    assert normal.sum() > normal_edge.sum()  # which takes more squeeze
+    assert forces.actuator_efforts.max() > 0.0
+    for bad in (0.0, 1.5):
+        with pytest.raises(InputError, match="friction_scale"):
+            solve(bad)
+
+
 def test_coupled_actuators_take_the_virtual_work_of_their_joints():
     """The Barrett finger: one motor, proximal ratio 1, distal 48/140. tau_u = tau_prox + r tau_dist
     (the power of the joints), and the motor effort in the sim's convention is tau_u / (1 + r^2)."""

@@ -89,3 +89,63 @@ def test_squeeze_ramp_rises_to_full_at_the_grasp_moment(box_scene, side_grasp):
     ramp = scale[schedule.close_step : schedule.grasp_step]
     assert ramp[0] == pytest.approx(0.2)
     assert np.all(np.diff(ramp) > 0.0) and ramp[-1] < 1.0
+
+
+def test_hand_motors_hold_the_preshape_at_their_limits_until_close_then_squeeze(box_scene, side_grasp):
+    from graspplan.sim.world import actuator_effort_limits
+
+    robot = box_scene.robot
+    schedule = schedule_of(robot, side_grasp, squeeze_start_fraction=0.3)
+    limits = actuator_effort_limits(robot)
+    squeeze = 0.05 * limits
+    for step in (0, schedule.start_step, schedule.close_step - 1):
+        np.testing.assert_array_equal(schedule.hand_effort(step, squeeze, limits), limits)
+    np.testing.assert_allclose(schedule.hand_effort(schedule.close_step, squeeze, limits), 0.3 * squeeze)
+    for step in (schedule.grasp_step, schedule.n_steps - 1):
+        np.testing.assert_allclose(schedule.hand_effort(step, squeeze, limits), squeeze)
+    # the plan's own u is the target without the overshoot
+    np.testing.assert_allclose(schedule.u_hand[-1] - schedule.u_plan[-1], -0.005 * 0.04, atol=1e-12)
+
+
+@pytest.mark.parametrize("name, expected", [
+    ("panda_gripper", [0]),
+    ("panda_barrett", [1, 2, 3]),                # the three flexions, not the spread
+    ("panda_allegro", [1, 5, 9, 14]),            # each finger's first flexion, the thumb's flex1
+    ("panda_salisbury", [1, 4, 7]),              # each finger's proximal joint
+])
+def test_each_finger_squeezes_with_the_closing_actuator_that_moves_most_of_it(name, expected):
+    from graspplan.sim.schedule import squeezing_actuators
+
+    hand = load_robot(name).hand
+    assert np.flatnonzero(squeezing_actuators(hand)).tolist() == expected
+
+
+def test_a_touching_finger_squeezes_at_its_knuckle_and_holds_its_other_joints():
+    from graspplan.sim.schedule import SqueezeOnContact
+    from graspplan.sim.world import actuator_effort_limits
+
+    robot = load_robot("panda_allegro")
+    hand = robot.hand
+    names = hand.actuated_names
+    closes = closing_directions(hand) != 0.0  # every flexion closes, no twist
+    limits = actuator_effort_limits(robot)
+    squeeze = SqueezeOnContact(hand, closes, limits)
+    squeeze.touch(frozenset({"link_3.0_tip"}))  # the index fingertip
+    index = [names.index(n) for n in ("index_flex1", "index_flex2", "index_flex3")]
+    assert np.flatnonzero(squeeze.squeezing).tolist() == index[:1]
+    assert np.flatnonzero(squeeze.holding).tolist() == index[1:]
+    u_hand = np.full(hand.n_actuated, 0.5)
+    u_plan = np.full(hand.n_actuated, 0.4)
+    targets = squeeze.targets(u_hand, u_plan)
+    assert targets[index[0]] == hand.u_upper[index[0]]  # closes on towards its limit
+    np.testing.assert_array_equal(targets[index[1:]], 0.4)  # holds the plan's value, no overshoot
+    others = np.setdiff1d(np.arange(hand.n_actuated), index)
+    np.testing.assert_array_equal(targets[others], 0.5)
+    effort = np.full(hand.n_actuated, 0.01)
+    efforts = squeeze.efforts(effort)
+    assert efforts[index[0]] == 0.01  # the squeeze: the plan's effort
+    np.testing.assert_array_equal(efforts[index[1:]], limits[index[1:]])  # a position hold: stiff
+    twist = names.index("index_twist")
+    assert efforts[twist] == limits[twist]  # not closed by the plan: held at its limit
+    middle = names.index("middle_flex1")
+    assert efforts[middle] == 0.01  # closing, not touching yet: still the squeeze effort

@@ -216,3 +216,33 @@ def test_moments_on_the_plans_clock(held, side_grasp):
     for test in held.tests:
         assert moments[test.name] == pytest.approx(t)
         t += test.simulated_s
+
+
+def test_the_run_holds_the_hand_at_its_limits_before_close_and_squeezes_with_the_given_effort(
+        box_scene, side_grasp, monkeypatch):
+    from graspplan.sim.bullet_world import BulletWorld
+    from graspplan.sim.schedule import build_schedule
+
+    robot = box_scene.robot
+    limits = actuator_effort_limits(robot)
+    needed_n = box_scene.target.mass * 9.81 / (2.0 * box_scene.target.friction)
+    squeeze = np.array([3.0 * needed_n])  # well below the jaw's limit
+    assert squeeze[0] < 0.5 * limits[0]
+    commanded = []
+    command = BulletWorld.command
+
+    def recording(self, q_arm, qd_arm, u_hand, u_effort):
+        commanded.append(np.array(u_effort, dtype=float))
+        command(self, q_arm, qd_arm, u_hand, u_effort)
+
+    monkeypatch.setattr(BulletWorld, "command", recording)
+    verdict = validate_grasp(box_scene, side_grasp, squeeze_effort=squeeze)
+    assert verdict.success, verdict.reason
+    params = ValidationParams()
+    schedule = build_schedule(robot, side_grasp, dt=params.world.time_step_s, settle_s=params.settle_s,
+                              grip_dwell_s=params.grip_dwell_s, overshoot_fraction=params.overshoot_fraction,
+                              squeeze_start_fraction=params.squeeze_start_fraction)
+    steps = np.array(commanded[1 : 1 + schedule.n_steps])  # the first command is reset's
+    np.testing.assert_array_equal(steps[: schedule.close_step], np.tile(limits, (schedule.close_step, 1)))
+    assert steps[schedule.close_step, 0] == pytest.approx(params.squeeze_start_fraction * squeeze[0])
+    np.testing.assert_allclose(steps[schedule.grasp_step :], squeeze[0])  # the lift: the plan's squeeze
