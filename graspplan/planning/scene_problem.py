@@ -146,6 +146,9 @@ class HandGraspEvaluator:
             1 - margin, so no planned contact force lies closer than that to its friction cone's
             edge (the default 0.3 plans at the least friction the physics verdict's perturbed
             trials draw, 0.7 of the object's; force closure is judged with the full friction).
+            When the actuators cannot apply those forces, the grasp is judged by the forces at
+            the full friction (which the 0.7 N m Allegro needs on most tabletop grasps: with the
+            margin alone it solved 1 of 5 seeds instead of 5 of 5).
         effort_weight: weight of the effort margin in the combined score (>= 0).
         synergy: the hand synergy the fingers close along (``hand.synergies``; None: each
             finger's own closing direction).
@@ -213,14 +216,21 @@ class HandGraspEvaluator:
     def finger_forces(self, contacts, grasp_contacts, u: np.ndarray, T_world_palm: np.ndarray):
         """The :class:`~graspplan.grasps.finger_forces.FingerForces` of holding ``load_factor``
         times the object's weight (in the load directions) with every normal force at least
-        ``squeeze`` and ``friction_margin`` inside the friction cones, hand at u and T_world_palm (4, 4); ``contacts`` the closing's HandContacts,
+        ``squeeze`` and ``friction_margin`` inside the friction cones (if the actuators can;
+        else at the cones' edges), hand at u and T_world_palm (4, 4); ``contacts`` the closing's HandContacts,
         ``grasp_contacts`` them for analysis."""
         from graspplan.grasps.finger_forces import finger_forces
 
-        return finger_forces(self.hand, u, T_world_palm, contacts, grasp_contacts,
-                             self.load_factor * self._loads, center_of_mass=self._com_world,
-                             torque_scale=self._torque_scale, squeeze=self.squeeze, effort_limits=self.effort_limits,
-                             friction_scale=1.0 - self.friction_margin)
+        def solve(friction_scale: float):
+            return finger_forces(self.hand, u, T_world_palm, contacts, grasp_contacts,
+                                 self.load_factor * self._loads, center_of_mass=self._com_world,
+                                 torque_scale=self._torque_scale, squeeze=self.squeeze,
+                                 effort_limits=self.effort_limits, friction_scale=friction_scale)
+
+        forces = solve(1.0 - self.friction_margin)
+        if not forces.within_limits and self.friction_margin > 0.0:
+            forces = solve(1.0)
+        return forces
 
     def _jaw_axis(self, u0: np.ndarray) -> np.ndarray | None:
         """Unit axis (3,), palm frame, from the second jaw to the first, for a two-finger hand; else

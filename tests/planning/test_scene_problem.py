@@ -299,6 +299,49 @@ def test_a_grasp_needing_more_torque_than_the_fingers_have_is_rejected():
     assert not needed.within_limits and (not needed.feasible or needed.effort_margin < 0.0)
 
 
+def test_planned_forces_keep_the_friction_margin_when_the_fingers_can_apply_them():
+    """The Salisbury hand on the box from above: the least-squeeze forces lean on friction to the
+    cones' edges; with the default margin (0.3) every contact stays within 0.7 mu; a box heavy
+    enough that the fingers cannot apply the forces with the margin is judged by those at the
+    cones' edges (the same as with no margin), which the fingers can apply."""
+    import dataclasses
+
+    from graspplan.planning.scene_problem import HandGraspEvaluator
+
+    scene = graspplan.load_scene(BOX_SCENE, robot="panda_salisbury")
+    mu = scene.target.friction
+    problem = problem_from_scene(scene, preshape="wide", lift=False)
+    x = _top_grasp(scene, problem, "wide")
+
+    def forces_of(mass, margin):
+        heavy = dataclasses.replace(scene, target=dataclasses.replace(scene.target, mass=mass))
+        evaluator = HandGraspEvaluator(heavy, problem.model, friction_margin=margin, synergy=problem.evaluator.synergy)
+        return evaluator.close_and_score(x).forces
+
+    def peak_ratio(forces):
+        f, n = forces.contact_forces, forces.normals
+        normal = np.sum(f * n, axis=1)
+        return float(np.max(np.linalg.norm(f - normal[:, None] * n, axis=1) / normal))
+
+    mass = scene.target.mass
+    edge, inside = forces_of(mass, 0.0), forces_of(mass, 0.3)
+    assert edge.within_limits and inside.within_limits
+    assert peak_ratio(edge) >= mu * np.cos(np.pi / 8) - 1e-6
+    assert peak_ratio(inside) <= 0.7 * mu + 1e-6
+    # the efforts grow with the load (the weight dominates the 1 N squeeze): between the masses at
+    # which each solution reaches the limits, only the one at the cones' edges is within them
+    peak = {name: float(np.max(f.actuator_efforts / f.effort_limits)) for name, f in (("edge", edge), ("in", inside))}
+    fell_back = False
+    for scale in np.geomspace(1.0 / peak["in"], 1.0 / peak["edge"], 6)[1:-1]:
+        at_margin = forces_of(mass * scale, 0.3)
+        if peak_ratio(at_margin) > 0.7 * mu + 1e-6:  # the margin's forces were beyond the fingers
+            fell_back = True
+            at_edge = forces_of(mass * scale, 0.0)
+            assert at_margin.within_limits
+            np.testing.assert_allclose(at_margin.contact_forces, at_edge.contact_forces, atol=1e-9)
+    assert fell_back
+
+
 def test_the_plans_grasp_carries_its_forces_and_the_close_segment_is_the_closing_motion(scene, problem):
     """Grasp-RRT on the tabletop: plan.json's grasp has the contact forces, joint torques and
     actuator efforts the evaluator found; the close segment runs through the closing's stops."""
