@@ -43,6 +43,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import trimesh
+from scipy.spatial import cKDTree
 
 from graspplan.errors import KinematicsError, PlanningError
 from graspplan.grasps.grasp_set import GraspSet
@@ -53,6 +54,14 @@ log = logging.getLogger(__name__)
 STATUSES = ("ok", "hand_in_collision", "out_of_reach", "no_ik")
 # Random configurations sampled once per robot for its reach radius and reference manipulability.
 _REACH_SAMPLES = 4000
+# The hand clearance's upper bounds (HandClearanceBounds): mesh vertices (at most) and surface
+# samples per hand collision shape, the spacing [m] of the samples on an obstacle that is not a box
+# (at most _MAX_OBSTACLE_SAMPLES of them), and the slack [m] added for fcl's own rounding of the
+# distance the bound is a bound of (it reports up to 5e-6 m more than the bound on the shipped scenes).
+_HAND_SAMPLES_PER_SHAPE = 64
+_OBSTACLE_SPACING_M = 0.002
+_MAX_OBSTACLE_SAMPLES = 20_000
+_BOUND_MARGIN_M = 1e-4
 
 
 @dataclass(frozen=True)
@@ -280,10 +289,13 @@ class LazyRanking:
     every grasp gets its quality, the reach pre-check, the hand collision checks at the grasp and
     along the approach (one batch; they decide the status but for IK, and a grasp in collision or
     out of reach ranks after every valid one) and, in "reach" mode, its reachability; an unknown
-    clearance or IK reachability counts as 1. A grasp whose bound comes first is refined in two
-    steps, each tightening its bound: the object-surface clearance, then the hand's clearance and
-    the IK. A grasp is yielded once its exact score is at least every other grasp's bound, so the
-    first grasps cost a few refinements instead of the whole set's.
+    clearance or IK reachability counts as 1. A grasp whose bound comes first is refined in steps,
+    cheap ones first, each tightening its bound: the object-surface clearance (kept per scene), an
+    upper bound of the hand's clearance to the box obstacles, then to the others
+    (:class:`HandClearanceBounds`: points of the hand against the obstacles, no fcl), then the
+    hand's clearance itself (fcl) and the IK. A grasp is yielded once its exact score is at least
+    every other grasp's bound, so the first grasps cost a few refinements instead of the whole
+    set's, and few grasps but the yielded ones need fcl's distances.
 
     Clearances are scored capped at ``clearance_scale`` (all the score uses); the hand clearance
     a yielded grasp reports is the exact distance, measured then if it exceeds the cap. In "ik"
@@ -335,6 +347,7 @@ class LazyRanking:
         self._too_far = shoulder_distance > self._reach.radius + params.reach_margin
         self._surface = _SurfaceClearance(scene, T_world_obj, self._approach_world, params)
         self._hand_world = obstacle_world(scene)
+        self._hand_bounds = hand_clearance_bounds(scene)
         t0 = time.perf_counter()
         collides = _hands_collide(grasp_set, self._hand_world, self._T_world_palm, self._approach_world, params)
         self.clearance_s += time.perf_counter() - t0
@@ -342,6 +355,7 @@ class LazyRanking:
         self._status = self._status.astype(object)
         # filled in as grasps are refined (NaN: not yet)
         self._hand_clear = np.where(collides, 0.0, np.nan)  # capped at clearance_scale until reported
+        self._hand_bound = np.full(n, np.nan)  # upper bounds of the hand clearance [m] (NaN: unknown)
         self._surface_clear = np.full(n, np.nan)
         self._reachability = np.zeros(n)
         self._manipulability = np.zeros(n)
@@ -412,7 +426,12 @@ class LazyRanking:
             if step == 0:  # at its first bound: the surface clearance
                 self._score_surface(i)
                 bound = self._combined(self._quality[i], self._clearance_bound(i), self._reach_bound[i])
-            elif step == 1:  # at its surface bound: the hand clearance, then the reachability
+            elif step in (1, 2):  # the hand clearance's bound: to the boxes, then (at that) to the others
+                self._bound_hand(i, boxes=step == 1)
+                bound = self._combined(self._quality[i], self._clearance_bound(i), self._reach_bound[i])
+                if not self._hand_bounds.has_others:  # the box bound is the whole bound
+                    step = 2
+            elif step == 3:  # at its hand bound: the hand clearance, then the reachability
                 self._score_clearance(i)
                 if self._reach_score is not None:
                     self._reachability[i] = self._reach_score[i]
@@ -474,8 +493,22 @@ class LazyRanking:
         return float(self._combined(self._quality[i], self._clearance[i], self._reachability[i]))
 
     def _clearance_bound(self, i: int) -> float:
-        """Clearance score of grasp i with its hand term unknown (1) and its surface term scored."""
-        return 0.5 * (1.0 + np.clip(self._surface_clear[i] / self._params.clearance_scale, 0.0, 1.0))
+        """Clearance score of grasp i with its surface term scored and its hand term bounded (1
+        while the hand clearance's bound is unknown)."""
+        scale = self._params.clearance_scale
+        hand = 1.0 if np.isnan(self._hand_bound[i]) else min(self._hand_bound[i] / scale, 1.0)
+        return 0.5 * (hand + np.clip(self._surface_clear[i] / scale, 0.0, 1.0))
+
+    def _bound_hand(self, i: int, *, boxes: bool) -> None:
+        """Tighten the upper bound of grasp i's hand clearance (capped) by its bound to the box
+        obstacles (``boxes``) or to the others (:class:`HandClearanceBounds`)."""
+        t0 = time.perf_counter()
+        T_pre = _pregrasp_poses(self._T_world_palm[i], self._approach_world[i], self._params)[-1]
+        U = np.array([self._grasp_set.u[i], grasp_set_preshape_u(self._grasp_set, self._hand_world.hand, i)])
+        cap = self._params.clearance_scale if np.isnan(self._hand_bound[i]) else self._hand_bound[i]
+        self._hand_bound[i] = self._hand_bounds.bound(np.array([self._T_world_palm[i], T_pre]), U, cap=cap,
+                                                      boxes=boxes)
+        self.clearance_s += time.perf_counter() - t0
 
     def _score_surface(self, i: int) -> None:
         if np.isnan(self._surface_clear[i]):
@@ -628,6 +661,82 @@ class _SurfaceSamples:
 def _surface_samples(scene, T_world_obj: bytes, n_points: int, scale: float) -> _SurfaceSamples:
     """The surface samples of ``scene``'s target at the pose T_world_obj ((4, 4) float64 as bytes)."""
     return _SurfaceSamples(scene, np.frombuffer(T_world_obj).reshape(4, 4), n_points, scale)
+
+
+class HandClearanceBounds:
+    """Upper bounds [m] of the floating hand's distance to a scene's obstacles, at a fraction of
+    the cost of the distance itself.
+
+    The distance between two sets is at most the distance between any point of one and any point
+    of the other. The hand side is a fixed set of points of the hand's collision shapes (some of
+    their mesh vertices and surface samples: on or inside each solid fcl checks); the obstacle side
+    is exact for box obstacles (point-to-box distances) and, for every other obstacle, points on or
+    inside it (its mesh vertices and surface samples, about one every ``_OBSTACLE_SPACING_M``) in a
+    k-d tree per obstacle, searched only when the obstacle's bounding sphere comes nearer the hand
+    points than the bound so far. Built once per scene and kept (:func:`hand_clearance_bounds`).
+    """
+
+    def __init__(self, scene):
+        hand = scene.robot.hand
+        self._hand = hand
+        link_row = {name: k for k, name in enumerate(hand.link_names)}
+        rng = np.random.default_rng(0)  # fixed: the same points for every ranking of this scene
+        p_link: dict[int, list[np.ndarray]] = {}
+        for shape in scene.robot.collision_shapes:
+            if shape.link not in link_row:
+                continue
+            vertices = shape.mesh.vertices
+            if len(vertices) > _HAND_SAMPLES_PER_SHAPE:
+                vertices = vertices[np.sort(rng.choice(len(vertices), _HAND_SAMPLES_PER_SHAPE, replace=False))]
+            samples, _ = trimesh.sample.sample_surface(shape.mesh, _HAND_SAMPLES_PER_SHAPE, seed=rng)
+            p_shape = np.concatenate([vertices, samples])
+            p_link.setdefault(link_row[shape.link], []).append(p_shape @ shape.T_link_shape[:3, :3].T
+                                                               + shape.T_link_shape[:3, 3])
+        # per hand link with collision shapes: its row in hand.link_names and its points (link frame)
+        self._links = tuple((row, np.concatenate(points)) for row, points in sorted(p_link.items()))
+        boxes = [o for o in scene.obstacles if o.primitive is not None and o.primitive.kind == "box"]
+        T_obj_world = np.array([np.linalg.inv(o.T_world_obj) for o in boxes]).reshape(-1, 4, 4)
+        self._box_R_obj_world, self._box_t_obj_world = T_obj_world[:, :3, :3], T_obj_world[:, :3, 3]
+        self._box_half = np.array([0.5 * np.asarray(o.primitive.params) for o in boxes]).reshape(-1, 3)
+        self._others = []  # (centre (3,), radius, k-d tree) per obstacle that is not a box
+        for o in scene.obstacles:
+            if o.primitive is not None and o.primitive.kind == "box":
+                continue
+            count = int(np.clip(o.mesh.area / _OBSTACLE_SPACING_M**2, 1, _MAX_OBSTACLE_SAMPLES))
+            samples, _ = trimesh.sample.sample_surface(o.mesh, count, seed=rng)
+            p_world = np.concatenate([o.mesh.vertices, samples]) @ o.T_world_obj[:3, :3].T + o.T_world_obj[:3, 3]
+            centre = 0.5 * (p_world.min(axis=0) + p_world.max(axis=0))
+            self._others.append((centre, float(np.linalg.norm(p_world - centre, axis=1).max()), cKDTree(p_world)))
+
+    @property
+    def has_others(self) -> bool:
+        """Whether the scene has obstacles that are not boxes."""
+        return bool(self._others)
+
+    def bound(self, T_world_palm: np.ndarray, U: np.ndarray, *, cap: float, boxes: bool = True) -> float:
+        """At least the smallest distance [m] from the hand, palm at each of T_world_palm (m, 4, 4)
+        with hand coordinates U (m, n_actuated), to a box obstacle (``boxes``) or to any other
+        obstacle (not ``boxes``), and at most ``cap`` [m] (the min of both is the bound to all)."""
+        T_links = self._hand.link_transforms_batch(U, T_world_palm)
+        p_world = np.concatenate([points @ T[:3, :3].T + T[:3, 3] for row, points in self._links
+                                  for T in T_links[:, row]])
+        best = float(cap)
+        if boxes and len(self._box_half):  # exact point-to-box distances, (boxes, points)
+            p_box = p_world @ self._box_R_obj_world.transpose(0, 2, 1) + self._box_t_obj_world[:, None]
+            excess = np.maximum(np.abs(p_box) - self._box_half[:, None], 0.0)
+            best = min(best, float(np.sqrt(np.min(np.sum(excess * excess, axis=2)))))
+        for centre, radius, tree in () if boxes else self._others:
+            near = np.linalg.norm(p_world - centre, axis=1) < radius + best
+            if near.any():
+                d, _ = tree.query(p_world[near], k=1, distance_upper_bound=best)
+                best = min(best, float(d.min()))
+        return min(best + _BOUND_MARGIN_M, float(cap))
+
+
+@functools.lru_cache(maxsize=4)
+def hand_clearance_bounds(scene) -> HandClearanceBounds:
+    """The :class:`HandClearanceBounds` of ``scene`` (built once per scene object and kept)."""
+    return HandClearanceBounds(scene)
 
 
 @dataclass(frozen=True)

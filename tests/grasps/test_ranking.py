@@ -27,6 +27,15 @@ obstacles:
     pose: {xyz: [0.5, 0.08, 0.2]}
 """
 
+MESH_OBSTACLES = """
+  - name: duck
+    mesh: {path: "pybullet_data:duck_vhacd.obj", scale: 0.045}
+    pose: {xyz: [0.5, -0.11, 0.03]}
+  - name: ball
+    primitive: {type: sphere, radius: 0.03}
+    pose: {xyz: [0.58, 0.0, 0.05]}
+"""
+
 
 def test_combined_score_is_the_weighted_mean_and_invalid_grasps_rank_last():
     quality = np.array([1.0, 0.5, 0.9, 0.2])
@@ -74,6 +83,17 @@ def wall_set(wall_scene, tmp_path_factory):
     cached = get_grasp_set(
         wall_scene.robot, ObjectModel.from_scene_object(wall_scene.target), params,
         cache_dir=tmp_path_factory.mktemp("cache"),
+    )
+    return cached.grasp_set
+
+
+@pytest.fixture(scope="module")
+def wall_set_mixed(wall_scene, tmp_path_factory):
+    """Grasps of the walled box kept whether or not they are in force closure."""
+    params = SynthesisParams(seed=1, n_normal=64, box_step=0.02, max_hypotheses=200, require_force_closure=False)
+    cached = get_grasp_set(
+        wall_scene.robot, ObjectModel.from_scene_object(wall_scene.target), params,
+        cache_dir=tmp_path_factory.mktemp("cache_mixed"),
     )
     return cached.grasp_set
 
@@ -154,7 +174,12 @@ def test_check_grasp_agrees_with_the_ranking(wall_set, wall_scene, wall_ranking)
 
 
 @pytest.mark.parametrize("mode", ["ik", "reach"])
-def test_lazy_ranking_yields_the_whole_ranking_s_prefix_scoring_less(wall_set, wall_scene, mode):
+@pytest.mark.parametrize("grasps", ["closure", "mixed"])
+def test_lazy_ranking_yields_the_whole_ranking_s_prefix_scoring_less(wall_set, wall_set_mixed, wall_scene, mode,
+                                                                     grasps):
+    wall_set = {"closure": wall_set, "mixed": wall_set_mixed}[grasps]
+    if grasps == "mixed":  # grasps in force closure and grasps not (those score quality 0)
+        assert wall_set.force_closure.any() and not wall_set.force_closure.all()
     params = RankingParams(seed=0, reachability=mode)
     whole = rank_grasps(wall_set, wall_scene, params)
     # the whole ranking is the global order of its own scores (valid first, then by combined score)
@@ -177,7 +202,45 @@ def test_lazy_ranking_yields_the_whole_ranking_s_prefix_scoring_less(wall_set, w
         assert lazy.ik_calls < whole.ik_calls
     # consumed again, then to the end, it is the whole ranking
     assert [g.index for g in lazy] == [g.index for g in whole.grasps]
+    assert [g.to_dict() for g in lazy.complete().grasps] == [g.to_dict() for g in whole.grasps]
     assert lazy.complete().ik_calls == whole.ik_calls
+    if grasps == "mixed":
+        assert all(g.quality == 0.0 for g in whole.grasps if not wall_set.force_closure[g.index])
+        assert any(g.valid and not wall_set.force_closure[g.index] for g in whole.grasps)
+
+
+@pytest.mark.parametrize("obstacles", ["boxes", "meshes"])
+def test_hand_clearance_bounds_are_at_least_fcl_s_distance_and_mostly_tight(wall_set_mixed, wall_scene, tmp_path,
+                                                                           obstacles):
+    """The bound the lazy ranking orders by, against fcl's distance (an independent computation):
+    never below it (beyond fcl's rounding, the bound's slack), at the grasp and the pre-grasp; with
+    the wall only, and with a mesh and a sphere beside the box (the points-to-points part)."""
+    from graspplan.grasps.ranking import (_BOUND_MARGIN_M, _pregrasp_poses, grasp_set_preshape_u,
+                                          hand_clearance_bounds, obstacle_world)
+    from graspplan.scene import load_scene
+
+    if obstacles == "meshes":
+        path = tmp_path / "clutter.yaml"
+        path.write_text(WALL_SCENE + MESH_OBSTACLES)
+        wall_scene = load_scene(path)
+        assert hand_clearance_bounds(wall_scene).has_others
+    params = RankingParams()
+    bounds, world = hand_clearance_bounds(wall_scene), obstacle_world(wall_scene)
+    T_world_obj = wall_scene.target.T_world_obj
+    gaps, others_nearer = [], 0
+    for i in range(len(wall_set_mixed)):
+        T_palm = T_world_obj @ wall_set_mixed.T_obj_palm[i]
+        T_pre = _pregrasp_poses(T_palm, wall_set_mixed.approach_obj[i] @ T_world_obj[:3, :3].T, params)[-1]
+        u_pre = grasp_set_preshape_u(wall_set_mixed, wall_scene.hand, i)
+        exact = max(min(world.hand_distance(T_palm, wall_set_mixed.u[i]), world.hand_distance(T_pre, u_pre)), 0.0)
+        poses, U = np.array([T_palm, T_pre]), np.array([wall_set_mixed.u[i], u_pre])
+        to_boxes, to_others = bounds.bound(poses, U, cap=np.inf), bounds.bound(poses, U, cap=np.inf, boxes=False)
+        bound = min(to_boxes, to_others)
+        assert bound >= exact, (i, bound, exact)
+        gaps.append(bound - _BOUND_MARGIN_M - exact)
+        others_nearer += to_others < to_boxes
+    assert np.median(gaps) < 2e-3  # the hand's points find the nearest obstacle to within a few mm
+    assert (others_nearer > 0) == (obstacles == "meshes")
 
 
 def test_lazy_status_counts_know_the_pre_checks_at_once_and_ik_failures_as_consumed(wall_set, wall_scene):
