@@ -14,7 +14,9 @@
    tests go: ``LazyRanking``) and in random order; the ranked order's time includes the ranking.
    For reference, the same ranked order from the whole ranking computed first (``rank_grasps``).
    Medians over scenes x seeds of the number of tests and of the CPU time (wall-clock times are
-   reported beside them; the machine may be shared).
+   reported beside them; the machine may be shared), the ranked time split into the ranking's part
+   and the tests' part, the ratio of the two medians, and the means (a random order's rare grasps
+   without an IK solution cost the most and show in the mean, not the median).
 
 Last stdout line: one JSON object with ``ranked_tests_to_first_valid``,
 ``random_tests_to_first_valid``, ``ranked_time_to_first_valid_s``,
@@ -64,13 +66,18 @@ def synthesis_rate(scene, count: int, chunk: int = 50) -> tuple[float, float]:
     return statistics.median(cpu_rates), statistics.median(wall_rates)
 
 
-def first_valid(order, grasp_set, scene, world, rng) -> tuple[int, bool]:
-    """Tests until the first valid grasp in ``order`` (an iterable; all of them if none is valid)."""
-    k = 0
+def first_valid(order, grasp_set, scene, world, rng) -> tuple[int, bool, float]:
+    """Tests until the first valid grasp in ``order`` (an iterable; all of them if none is valid):
+    their number, whether one was valid and the CPU seconds the tests themselves took (the rest of
+    the time is the order's: a lazy ranking runs as it is iterated)."""
+    k, tests_s = 0, 0.0
     for k, i in enumerate(order, start=1):
-        if check_grasp(grasp_set, int(i), scene, rng=rng, world=world).valid:
-            return k, True
-    return k, False
+        c0 = time.process_time()
+        valid = check_grasp(grasp_set, int(i), scene, rng=rng, world=world).valid
+        tests_s += time.process_time() - c0
+        if valid:
+            return k, True, tests_s
+    return k, False, tests_s
 
 
 def _timed(run) -> tuple[object, float, float]:
@@ -103,15 +110,16 @@ def compare_orders(scene, grasp_set, seeds: int) -> list[dict]:
         def random_order():
             return first_valid(rng.permutation(len(subset)), subset, scene, world, np.random.default_rng(seed))
 
-        (ranked_tests, ranked_found), ranked_cpu, ranked_wall = _timed(ranked)
-        (eager_tests, _), eager_cpu, eager_wall = _timed(ranked_eager)
-        (random_tests, random_found), random_cpu, random_wall = _timed(random_order)
+        (ranked_tests, ranked_found, ranked_tests_s), ranked_cpu, ranked_wall = _timed(ranked)
+        (eager_tests, _, _), eager_cpu, eager_wall = _timed(ranked_eager)
+        (random_tests, random_found, _), random_cpu, random_wall = _timed(random_order)
         if eager_tests != ranked_tests:
             raise AssertionError(f"lazy and whole ranking disagree ({ranked_tests} vs {eager_tests} tests)")
         rows.append({
             "scene": scene.name, "seed": seed, "grasps": len(subset),
             "ranked_tests": ranked_tests, "ranked_found": ranked_found, "ranked_s": ranked_cpu,
-            "ranked_wall_s": ranked_wall, "ranked_eager_s": eager_cpu, "ranked_eager_wall_s": eager_wall,
+            "ranked_wall_s": ranked_wall, "ranked_ranking_s": ranked_cpu - ranked_tests_s,
+            "ranked_tests_s": ranked_tests_s, "ranked_eager_s": eager_cpu, "ranked_eager_wall_s": eager_wall,
             "random_tests": random_tests, "random_found": random_found, "random_s": random_cpu,
             "random_wall_s": random_wall,
         })
@@ -191,6 +199,12 @@ def main(argv: list[str] | None = None) -> int:
         "ranked_time_to_first_valid_s": round(statistics.median(r["ranked_s"] for r in rows), 4),
         "random_time_to_first_valid_s": round(statistics.median(r["random_s"] for r in rows), 4),
         "ranked_faster_fraction": sum(r["ranked_s"] < r["random_s"] for r in rows) / len(rows),
+        "ranked_over_random_time_ratio": round(
+            statistics.median(r["ranked_s"] for r in rows) / statistics.median(r["random_s"] for r in rows), 3),
+        "ranked_ranking_part_s": round(statistics.median(r["ranked_ranking_s"] for r in rows), 4),
+        "ranked_tests_part_s": round(statistics.median(r["ranked_tests_s"] for r in rows), 4),
+        "ranked_time_to_first_valid_mean_s": round(statistics.mean(r["ranked_s"] for r in rows), 4),
+        "random_time_to_first_valid_mean_s": round(statistics.mean(r["random_s"] for r in rows), 4),
         "ranked_whole_ranking_first_time_to_first_valid_s": round(
             statistics.median(r["ranked_eager_s"] for r in rows), 4),
         "ranked_time_to_first_valid_wall_s": round(statistics.median(r["ranked_wall_s"] for r in rows), 4),

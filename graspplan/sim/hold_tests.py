@@ -19,9 +19,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from graspplan.errors import InputError, KinematicsError
+from graspplan.robot.ik import rotation_error
 from graspplan.sim.verdict import GRAVITY_6DIR, HELD, SHAKE, TRANSPORT, HoldTest
 from graspplan.sim.world import PhysicsWorld
 
@@ -68,7 +68,7 @@ def pose_change(T_ref: np.ndarray, T: np.ndarray, p_obj_com: np.ndarray) -> tupl
     T_ref to pose T (both (4, 4) of the object in one frame)."""
     p_ref = T_ref[:3, :3] @ p_obj_com + T_ref[:3, 3]
     p = T[:3, :3] @ p_obj_com + T[:3, 3]
-    angle = Rotation.from_matrix(T_ref[:3, :3].T @ T[:3, :3]).magnitude()
+    angle = np.linalg.norm(rotation_error(T[:3, :3], T_ref[:3, :3]))  # per step: no scipy Rotation (its cost)
     return float(np.linalg.norm(p - p_ref)), float(np.degrees(angle))
 
 

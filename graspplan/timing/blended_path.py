@@ -18,10 +18,10 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.interpolate import PPoly
-from toppra.interpolator import AbstractGeometricPath
 
 from graspplan.errors import InputError
 from graspplan.timing.polyline import merge_duplicates
+from graspplan.timing.toppra_import import AbstractGeometricPath
 
 _BOUNDARY_OFFSET = 1e-7
 """Gridpoints sit this fraction of a piece's length inside it, on both sides of every boundary

@@ -25,15 +25,14 @@ from functools import lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike
-from toppra.algorithm import TOPPRA
-from toppra.constants import JVEL_MAXSD
-from toppra.constraint import JointAccelerationConstraint, JointVelocityConstraint
 
 from graspplan.errors import InputError, SolverError
 from graspplan.timing.blended_path import BlendedPath
 from graspplan.timing.polyline import merge_duplicates
 from graspplan.timing.limits import limit_ratios
 from graspplan.timing.sampling import periods_to_cover, time_grid
+from graspplan.timing.toppra_import import (JVEL_MAXSD, TOPPRA, JointAccelerationConstraint,
+                                             JointVelocityConstraint)
 from graspplan.timing.trajectory import Segment, Trajectory
 from graspplan.timing.validation import check_joint_path, check_limit_vector, check_positive
 from graspplan.tolerances import TOL

@@ -12,11 +12,10 @@ from graspplan.sim.hold_tests import pose_change, tcp_path_targets
 
 def test_pose_change_measures_the_centre_of_mass_and_the_angle():
     rng = np.random.default_rng(0)
-    for _ in range(5):
+    for angle in [*rng.uniform(0.0, np.pi, size=5), 1e-9, np.pi - 1e-7]:  # up to a half turn, both ends
         T_ref = np.eye(4)
         T_ref[:3, :3] = Rotation.random(random_state=1).as_matrix()
         T_ref[:3, 3] = rng.normal(size=3)
-        angle = rng.uniform(0.0, np.pi / 2)
         axis = rng.normal(size=3)
         axis /= np.linalg.norm(axis)
         p_com = rng.normal(size=3) * 0.05
