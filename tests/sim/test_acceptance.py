@@ -41,13 +41,15 @@ def _contact(scene, p_obj, finger="f1"):
 
 def test_load_check_matches_coulomb_friction(mug):
     """Three horizontal contacts 120 deg apart hold load_factor x m g with normal forces of
-    load_factor m g / (3 mu) each (friction alone carries the weight)."""
+    load_factor m g / (3 mu') each (friction alone carries the weight), where mu' = (1 - margin) mu
+    is the friction the forces are planned with (the evaluator's friction margin)."""
     scene, evaluator = mug
     contacts = [_contact(scene, [np.cos(a) * 0.031, np.sin(a) * 0.031, 0.035], f)
                 for a, f in zip(np.radians([0.0, 120.0, 240.0]), ("f1", "f2", "f3"))]
     target = scene.target
     grasp_contacts = [c.to_grasp_contact("point_friction", friction=target.friction) for c in contacts]
-    needed = evaluator.load_factor * 9.81 * target.mass / (3 * target.friction)
+    planned_friction = (1.0 - evaluator.friction_margin) * target.friction
+    needed = evaluator.load_factor * 9.81 * target.mass / (3 * planned_friction)
     assert needed > evaluator.squeeze  # the squeeze does not decide here
     u = np.asarray(scene.hand.preshapes["spherical"], dtype=float)
     forces = evaluator.finger_forces(contacts, grasp_contacts, u, np.eye(4))
@@ -59,9 +61,10 @@ def test_load_check_matches_coulomb_friction(mug):
 
 @pytest.mark.parametrize("factor", [2.0, 0.5])
 def test_load_check_agrees_with_physics_on_a_side_grasp_of_a_box(box_scene, factor):
-    """The jaws can squeeze the box with ``factor`` times the effort that holding its weight takes
-    (the finger forces' actuator effort): the evaluator accepts the grasp exactly when pybullet
-    holds it."""
+    """The jaws can squeeze the box with ``factor`` times the effort that holding its weight with the
+    friction margin takes (the finger forces' actuator effort): the evaluator accepts the grasp
+    exactly when pybullet holds it (below the margin's effort it falls back to the full friction's
+    m g / (2 mu), which 0.5x of the margin's effort is short of)."""
     from graspplan.sim import validate_grasp
 
     from .conftest import side_grasp_trajectory
@@ -76,9 +79,10 @@ def test_load_check_agrees_with_physics_on_a_side_grasp_of_a_box(box_scene, fact
     grasp_contacts = [c.to_grasp_contact(evaluator.contact_model, friction=target.friction,
                                          torsional_friction=target.torsional_friction) for c in contacts]
     needed = evaluator.finger_forces(contacts, grasp_contacts, np.zeros(1), np.eye(4))
-    # two jaws on one actuator: the effort is a jaw's force, here m g / (2 mu) (the soft-finger LP
-    # may trade some of it for torsion)
-    assert needed.actuator_efforts[0] == pytest.approx(target.mass * 9.81 / (2 * target.friction), rel=0.1)
+    # two jaws on one actuator: the effort is a jaw's force, here m g / (2 mu') with the planned
+    # friction mu' = (1 - margin) mu (the soft-finger LP may trade some of it for torsion)
+    planned_friction = (1.0 - evaluator.friction_margin) * target.friction
+    assert needed.actuator_efforts[0] == pytest.approx(target.mass * 9.81 / (2 * planned_friction), rel=0.1)
     evaluator.effort_limits = np.array([factor * needed.actuator_efforts[0]])
     accepted = evaluator.finger_forces(contacts, grasp_contacts, np.zeros(1), np.eye(4)).within_limits
     verdict = validate_grasp(box_scene, side_grasp_trajectory(box_scene),
