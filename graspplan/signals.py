@@ -11,9 +11,12 @@ pools with :func:`worker_pool`):
   nothing, so that clean-up runs to its end (the handler stays installed: a signal set to be
   ignored would stay ignored in every process started later).
 - A library may still swallow the exception (some catch ``BaseException`` around their optional
-  imports). The signal stays recorded: :func:`check` raises :class:`Interrupted` again, the output
-  helpers call it before they land anything, and the CLI reports the interruption whatever
-  exception the command ended with.
+  imports; an exception in a ctypes callback, such as rtree's bulk loading inside trimesh, is
+  printed and dropped). The signal stays recorded: :func:`check` raises :class:`Interrupted` again,
+  the planners' loops and termination conditions stop on it, the output helpers call it before they
+  land anything, and the CLI reports the interruption whatever exception the command ended with.
+  Inside the block, an :class:`Interrupted` that Python could not raise (it reports it as
+  "unraisable") is not printed: it is the recorded signal, not an error.
 - :func:`deferred` holds both signals back during a short section that must not be cut in two
   (the renames that land outputs, the clean-up after a failure, starting a server process and
   registering its shutdown); a signal that arrives meanwhile is acted on at its end.
@@ -34,6 +37,7 @@ import multiprocessing.pool
 import os
 import pickle
 import signal
+import sys
 import threading
 from collections.abc import Callable, Iterator
 from typing import Any
@@ -101,9 +105,17 @@ def handled(*, exit_when_finished: bool = False) -> Iterator[None]:
     previous = {signum: signal.getsignal(signum) for signum in SIGNALS}
     for signum in SIGNALS:
         signal.signal(signum, _interrupt)
+    previous_unraisable = sys.unraisablehook
+
+    def unraisable(report: Any) -> None:
+        if not isinstance(report.exc_value, Interrupted):
+            previous_unraisable(report)
+
+    sys.unraisablehook = unraisable
     try:
         yield
     finally:
+        sys.unraisablehook = previous_unraisable
         if not exit_when_finished:
             for signum, handler in previous.items():
                 signal.signal(signum, handler)

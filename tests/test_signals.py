@@ -1,5 +1,6 @@
 """graspplan.signals: interruptions raise, clean-up is not cut short, landing waits, pools stop."""
 
+import ctypes
 import os
 import signal
 import subprocess
@@ -53,6 +54,44 @@ def test_after_finish_a_signal_interrupts_nothing():
         os.kill(os.getpid(), signal.SIGINT)
         time.sleep(0.05)
     assert signals.received() is None
+
+
+def swallow_a_ctrl_c() -> None:
+    """A Ctrl-C that arrives while a ctypes callback runs (as rtree's bulk loading does inside
+    trimesh): ctypes reports the callback's exception as unraisable and drops it."""
+
+    @ctypes.CFUNCTYPE(None)
+    def callback():
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(5)  # interrupted at once, inside the callback
+
+    callback()
+
+
+def test_an_interruption_a_ctypes_callback_drops_is_recorded_and_not_printed(capfd):
+    with signals.handled():
+        swallow_a_ctrl_c()  # returns: the exception went nowhere
+        assert signals.received().name == "SIGINT"
+    assert capfd.readouterr().err == ""
+
+
+def test_other_unraisable_errors_still_reach_the_previous_hook(monkeypatch):
+    reported = []
+
+    def hook(report):
+        reported.append(report.exc_value)
+
+    monkeypatch.setattr(sys, "unraisablehook", hook)
+
+    @ctypes.CFUNCTYPE(None)
+    def failing():
+        raise ValueError("a real error in a callback")
+
+    with signals.handled():
+        failing()
+        swallow_a_ctrl_c()
+    assert [str(error) for error in reported] == ["a real error in a callback"]
+    assert sys.unraisablehook is hook and signals.received() is not None  # restored after the block
 
 
 POOL = textwrap.dedent("""

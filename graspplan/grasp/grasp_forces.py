@@ -122,7 +122,7 @@ def grasp_forces_in_frame(
         b_eq=-external_wrench, bounds=bounds, method="highs",
     )
     if result.status == 2:
-        log.info("grasp forces infeasible: %s", result.message)
+        log.debug("grasp forces infeasible: %s", result.message)
         return GraspForces(feasible=False, forces=(), max_normal_force=float("nan"))
     if result.status != 0:
         raise SolverError(f"grasp-force LP failed: {result.message}")

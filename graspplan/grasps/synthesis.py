@@ -35,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 import trimesh
 
+from graspplan import signals
 from graspplan.errors import InputError
 from graspplan.grasps.cache import CachedGraspSet, content_key, hand_fingerprint, load_or_build
 from graspplan.grasps.grasp_set import GraspSet
@@ -42,7 +43,6 @@ from graspplan.grasps.hand_object import HandObjectChecker
 from graspplan.grasps.hypotheses import Hypotheses, expand, frames_from_approach, sample_rays
 from graspplan.grasps.pads import PadPatches
 from graspplan.grasps.params import SynthesisParams
-from graspplan.signals import worker_pool
 from graspplan.tolerances import TOL
 
 log = logging.getLogger(__name__)
@@ -374,12 +374,13 @@ def evaluate_hypotheses(
     if workers <= 1 or len(chunks) <= 1:
         evaluator = HypothesisEvaluator(robot, obj, params)
         for chunk in chunks:
+            signals.check()  # a Ctrl-C that trimesh's rtree callbacks swallowed (see graspplan.signals)
             outcomes.extend(evaluator.evaluate(chunk))
             done += len(chunk)
             if progress:
                 progress(done, len(hyps))
         return outcomes
-    with worker_pool(min(workers, MAX_WORKERS), _init_worker, (robot.name, obj, params)) as pool:
+    with signals.worker_pool(min(workers, MAX_WORKERS), _init_worker, (robot.name, obj, params)) as pool:
         for chunk, result in zip(chunks, pool.imap(_evaluate_in_worker, chunks)):  # in order: deterministic
             outcomes.extend(result)
             done += len(chunk)

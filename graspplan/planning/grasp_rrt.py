@@ -51,6 +51,7 @@ import numpy as np
 from ompl import base as ob
 from ompl import geometric as og
 
+from graspplan import signals
 from graspplan.planning.cartesian import (RESOLUTION_WHY, STEPS_WHY, StepLimits, cartesian_path, cartesian_step,
                                          check_direction)
 from graspplan.planning.motion import DENSE_FACTOR, simplify_path
@@ -397,6 +398,7 @@ class GraspRRT(ob.Planner):
         self._add(x0, -1)
         budget = self._params.max_iterations
         while not ptc() and (budget is None or self._iterations < budget):
+            signals.check()  # a Ctrl-C that a library swallowed on the way (see graspplan.signals)
             self._iterations += 1
             if self._rng.random() < self._params.p_grasp:
                 self._grasp_step()

@@ -17,6 +17,7 @@ import numpy as np
 from ompl import base as ob
 from ompl import geometric as og
 
+from graspplan import signals
 from graspplan.planning.ompl_setup import seed_ompl
 from graspplan.planning.result import PlanStats, PlanStatus
 from graspplan.planning.space import ConfigSpace, check_configuration
@@ -129,17 +130,16 @@ def simplify_path(cspace: ConfigSpace, waypoints: np.ndarray) -> np.ndarray:
 
 
 def _termination(time_limit: float, max_iterations: int | None) -> ob.PlannerTerminationCondition:
-    """OMPL's termination condition: the time limit [s], or that many evaluations, whichever comes first."""
+    """OMPL's termination condition: the time limit [s], that many evaluations, or a signal recorded
+    by :mod:`graspplan.signals` (one a library swallowed), whichever comes first."""
     timed = ob.timedPlannerTerminationCondition(float(time_limit))
-    if max_iterations is None:
-        return timed
     evaluations = [0]
 
-    def budget_spent() -> bool:  # refers to no OMPL object: no cycle through C++ (see ompl_setup)
+    def stop() -> bool:  # refers to no OMPL object: no cycle through C++ (see ompl_setup)
         evaluations[0] += 1
-        return evaluations[0] > max_iterations
+        return signals.received() is not None or (max_iterations is not None and evaluations[0] > max_iterations)
 
-    return ob.plannerOrTerminationCondition(timed, ob.PlannerTerminationCondition(budget_spent))
+    return ob.plannerOrTerminationCondition(timed, ob.PlannerTerminationCondition(stop))
 
 
 def _fail(status: PlanStatus, n: int, message: str, stats: PlanStats | None = None) -> MotionPlan:
@@ -210,6 +210,7 @@ def plan_motion(
     planner.setProblemDefinition(pdef)
     planner.setup()
     status = planner.solve(_termination(time_limit, max_iterations))
+    signals.check()
     data = ob.PlannerData(cspace.si)
     planner.getPlannerData(data)
     tree_size = data.numVertices()

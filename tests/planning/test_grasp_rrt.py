@@ -133,6 +133,16 @@ def test_unreachable_object_gives_no_grasp_within_the_budget():
     assert result.stats.grasp_hypotheses > 0 and result.stats.grasps_evaluated == 0
 
 
+def test_a_ctrl_c_a_library_swallowed_stops_the_search():
+    from graspplan import signals
+    from tests.test_signals import swallow_a_ctrl_c
+
+    params = GraspRRTParams(**{**PARAMS.__dict__, "min_epsilon": 1.01, "max_iterations": None})  # never done
+    with pytest.raises(signals.Interrupted), signals.handled():
+        swallow_a_ctrl_c()
+        plan_grasp_rrt(make_problem(), time_limit=NO_CLOCK, seed=0, params=params)
+
+
 def test_epsilon_threshold_above_any_toy_grasp_rejects_all():
     problem = make_problem()
     params = GraspRRTParams(**{**PARAMS.__dict__, "min_epsilon": 1.01, "max_iterations": 300})

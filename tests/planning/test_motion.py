@@ -159,6 +159,17 @@ def test_the_iteration_budget_ends_the_search():
         assert plan.status is PlanStatus.INVALID_INPUT and "max_iterations" in plan.message
 
 
+def test_a_ctrl_c_a_library_swallowed_stops_the_search():
+    from graspplan import signals
+    from tests.test_signals import swallow_a_ctrl_c
+
+    space = toy_space()
+    region = GoalConfigurations(space, [np.array([0.6, 0.0, 0.0, 1.0])])  # no valid goal: it would search on
+    with pytest.raises(signals.Interrupted), signals.handled():
+        swallow_a_ctrl_c()
+        plan_motion(space, start_config(), region, time_limit=NO_CLOCK, seed=3)
+
+
 def test_planar_arm_jacobian_matches_finite_differences():
     arm = PlanarArm()
     x = np.array([0.3, -0.4, 0.9, 0.5])
