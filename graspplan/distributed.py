@@ -2,32 +2,42 @@
 
 The grasp-database build and the bench sweep both map one function over many inputs and want each
 result as soon as it exists (one writer stores it, a progress bar moves). :func:`task_runner`
-gives them one interface for two engines:
+gives them one interface for two engines, and both engines the same shape: long-lived workers,
+each set up once by an initializer (robots loaded, configs read) and then running one task after
+the other, all of them started and set up before the first task is handed out, so that a build's
+task time is comparable between engines and their start-up is measured apart (``startup_s``).
 
 - ``"ray"``: Ray (``ray`` on PyPI). Without an address a new local cluster is started on this
   machine (``ray.init(address="local")``, never somebody else's cluster found by autodetection);
   ``address`` or the ``RAY_ADDRESS`` environment variable joins an existing cluster, so the same
   command scales from a laptop to a cluster. An address that does not answer is an
   :class:`~graspplan.errors.InputError` within :data:`CONNECT_TIMEOUT_S` (Ray itself would retry
-  for minutes). Tasks are submitted in a window of at most ``max_in_flight`` and collected with a
-  ``ray.wait`` loop; Ray's object store is kept small (results are small).
+  for minutes). The workers are actors, one per CPU of the cluster, each holding its CPU; calls
+  are queued on them and collected with a ``ray.wait`` loop; Ray's object store is kept small
+  (results are small).
 - ``"pool"``: a local :class:`concurrent.futures.ProcessPoolExecutor` (spawned workers: no forked
-  OMPL, pybullet or thread state), collected as they complete; with one worker, the calling
-  process runs the tasks itself, one after the other.
+  OMPL, pybullet or thread state), its workers limited to one BLAS/OpenMP thread each as Ray's
+  are; with one worker, the calling process runs the tasks itself, one after the other.
 
 Either way, ``run(fn, items)`` yields ``(index, result)`` pairs in completion order; an exception
 raised by ``fn`` (or a worker that died) is yielded as the result, so the caller decides what a
-failed task means. ``fn`` must be a module-level function of an importable module.
+failed task means. ``fn`` and the initializer must be module-level functions of an importable
+module. Leaving the block stops the workers; when it is left by an exception (an interruption
+included) they are stopped at once, mid-task: the caller is the only writer of any result.
 """
 
 from __future__ import annotations
 
+import abc
 import concurrent.futures
 import contextlib
 import logging
 import multiprocessing
 import os
+import signal
 import socket
+import subprocess
+import sys
 import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -40,14 +50,20 @@ log = logging.getLogger(__name__)
 
 ENGINES = ("ray", "pool")
 ADDRESS_ENV = "RAY_ADDRESS"
-CONNECT_TIMEOUT_S = 30.0  # a cluster address that has not answered by then is refused
+# A cluster address that has not answered by then is refused: 20 s, so that the refusal comes
+# within 30 s of the command's start (its imports, on a loaded machine, included); a GCS that is
+# up answers in well under a second.
+CONNECT_TIMEOUT_S = 20.0
 _PROBE_TIMEOUT_S = 5.0
+_GCS_PROBE = "import sys\nfrom ray._raylet import GcsClient\nGcsClient(address=sys.argv[1]).cluster_id\n"
 OBJECT_STORE_BYTES = 128 * 1024**2  # a local cluster's object store: results are small
-# Environment variables a Ray worker must see as the driver does (the graspplan cache: assembled
-# URDFs, collision matrices, grasp sets).
+# Environment variables a joined cluster's workers must see as the driver does (the graspplan
+# cache: assembled URDFs, collision matrices, grasp sets).
 _FORWARDED_ENV = ("GRASPPLAN_CACHE",)
 
-Runner = Callable[[Callable[[Any], Any], Sequence[Any]], Iterator[tuple[int, Any]]]
+# What BLAS and OpenMP read for their thread count (see _thread_limits).
+_THREAD_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+_CALLS_PER_ACTOR = 2  # queued on each Ray actor: the next call is there when one ends
 
 
 def check_engine(engine: str, field: str = "engine") -> str:
@@ -68,12 +84,26 @@ def worker_identity() -> str:
     return f"{socket.gethostname()}:{os.getpid()}"
 
 
+def check_address(address: str | None = None) -> str | None:
+    """The Ray cluster address a runner would join (``address``, else ``$RAY_ADDRESS``, else None:
+    a new local cluster), probed now so that one that does not answer is refused before any other
+    work (:func:`_probe`).
+
+    Raises:
+        InputError: an address that is malformed or does not answer within CONNECT_TIMEOUT_S.
+    """
+    address = address or os.environ.get(ADDRESS_ENV) or None
+    if address is not None:
+        _probe(address, CONNECT_TIMEOUT_S)
+    return address
+
+
 def _probe(address: str, timeout: float) -> None:
     """InputError unless a Ray cluster answers at ``address`` within ``timeout`` s: something must
     accept a TCP connection at its host and port and, for a GCS address (not ray://), Ray's GCS
-    client must get the cluster's id from it. The GCS check runs in a daemon thread, because Ray's
-    client blocks in C++ for about 35 s per attempt at an address that accepts connections but does
-    not answer; ray.init itself must then run in the main thread (it breaks when run elsewhere)."""
+    client must get the cluster's id from it. The GCS check runs in a child process: Ray's client
+    blocks in C++ for about 35 s per attempt at an address that accepts connections but does not
+    answer, and logs to stderr meanwhile; a child can be killed at the deadline and its log dropped."""
     parts = urlsplit(address if "://" in address else f"//{address}")
     try:
         host, port = parts.hostname, parts.port
@@ -91,25 +121,34 @@ def _probe(address: str, timeout: float) -> None:
                          field="--address") from None
     if parts.scheme == "ray":
         return
-    from ray._raylet import GcsClient
-
-    box: dict[str, Any] = {}
-
-    def ask() -> None:
-        try:
-            box["cluster_id"] = GcsClient(address=f"{host}:{port}").cluster_id
-        except Exception as exc:  # handed to the caller
-            box["error"] = exc
-
-    thread = threading.Thread(target=ask, name="ray-gcs-probe", daemon=True)
-    thread.start()
-    thread.join(max(timeout - (time.monotonic() - t0), 1.0))
-    if thread.is_alive():
+    try:
+        answer = subprocess.run([sys.executable, "-c", _GCS_PROBE, f"{host}:{port}"], stdin=subprocess.DEVNULL,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                                timeout=max(timeout - (time.monotonic() - t0), 1.0))
+    except subprocess.TimeoutExpired:
         raise InputError(f"Ray cluster at {address} did not answer within {timeout:.0f} s (something listens "
-                         "there, but not a Ray head node)", field="--address")
-    if "error" in box:
-        first = str(box["error"]).splitlines()[0] if str(box["error"]) else type(box["error"]).__name__
-        raise InputError(f"Ray cluster at {address} does not answer ({first})", field="--address")
+                         "there, but not a Ray head node)", field="--address") from None
+    if answer.returncode != 0:
+        lines = [line for line in answer.stderr.splitlines() if line.strip() and not line.startswith((" ", "["))]
+        raise InputError(f"Ray cluster at {address} does not answer ({lines[-1] if lines else 'no cluster id'})",
+                         field="--address")
+
+
+@contextlib.contextmanager
+def _keeping_signal_handlers() -> Iterator[None]:
+    """SIGINT's and SIGTERM's handlers as they were before the block: ``ray.init`` installs a C++
+    handler for SIGTERM that prints a stack trace and aborts the process, which would take the
+    place of the command's clean stop (:mod:`graspplan.signals`)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {signum: signal.getsignal(signum) for signum in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            if handler is not None:  # None: set outside Python, nothing to restore
+                signal.signal(signum, handler)
 
 
 @contextlib.contextmanager
@@ -128,22 +167,23 @@ def ray_session(address: str | None = None, *, num_cpus: int | None = None,
     if ray.is_initialized():
         yield ray.get_runtime_context().gcs_address
         return
-    address = address or os.environ.get(ADDRESS_ENV) or None
-    env = {k: os.environ[k] for k in _FORWARDED_ENV if k in os.environ}
-    kwargs: dict[str, Any] = dict(include_dashboard=False, log_to_driver=log_to_driver, configure_logging=False,
-                                  runtime_env={"env_vars": env} if env else None)
+    address = check_address(address)
+    kwargs: dict[str, Any] = dict(include_dashboard=False, log_to_driver=log_to_driver, configure_logging=False)
     if address is None:
         # Ray starts its workers at niceness 15 by default, so on a shared machine its tasks yield
         # the CPU to everything else while a process pool's workers do not: a local cluster's
         # workers run at the caller's priority, like the pool's (Ray's own job runner does the same).
+        # They inherit this process's environment (the raylet is its child), so they need no
+        # runtime environment, which would keep them off the workers Ray starts with the cluster.
         kwargs.update(address="local", num_cpus=num_cpus, object_store_memory=object_store_memory,
                       _system_config={"worker_niceness": 0})
     else:
-        _probe(address, CONNECT_TIMEOUT_S)
-        kwargs.update(address=address)
+        env = {k: os.environ[k] for k in _FORWARDED_ENV if k in os.environ}
+        kwargs.update(address=address, runtime_env={"env_vars": env} if env else None)
     t0 = time.monotonic()
     try:
-        context = ray.init(**kwargs)
+        with _keeping_signal_handlers():
+            context = ray.init(**kwargs)
     except (ConnectionError, RuntimeError, ValueError) as exc:
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise InputError(f"cannot connect to Ray at {address or 'a new local cluster'}: {first}",
@@ -156,44 +196,39 @@ def ray_session(address: str | None = None, *, num_cpus: int | None = None,
         ray.shutdown()
 
 
-def ray_runner(max_in_flight: int | None = None, num_cpus: float = 1.0) -> Runner:
-    """A runner for the connected Ray cluster: each item one task of ``num_cpus`` CPUs; at most
-    ``max_in_flight`` submitted at once (default twice the cluster's CPUs)."""
-    import ray
+class Runner(abc.ABC):
+    """Workers started and set up for a :func:`task_runner` block; ``run(fn, items)`` maps ``fn``
+    over ``items`` on them, yielding ``(index, result)`` pairs in completion order, as often as the
+    block likes (the workers, and whatever their initializer loaded, stay up between calls).
 
-    def run(fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[tuple[int, Any]]:
-        remote = ray.remote(num_cpus=num_cpus, max_retries=0)(fn)
-        window = max_in_flight or max(2, 2 * int(ray.cluster_resources().get("CPU", 1)))
-        pending: dict[Any, int] = {}
-        following = iter(range(len(items)))
-        try:
-            for i in following:
-                pending[remote.remote(items[i])] = i
-                if len(pending) >= window:
-                    break
-            while pending:
-                ready, _ = ray.wait(list(pending), num_returns=1)
-                ref = ready[0]
-                i = pending.pop(ref)
-                try:
-                    result = ray.get(ref)
-                except Exception as exc:  # the task raised, or its worker died
-                    result = getattr(exc, "cause", None) or exc
-                next_i = next(following, None)
-                if next_i is not None:
-                    pending[remote.remote(items[next_i])] = next_i
-                yield i, result
-        finally:
-            for ref in pending:
-                ray.cancel(ref, force=True)
+    Attributes:
+        engine: "ray" or "pool".
+        workers: worker processes (Ray actors, pool processes; 1 for the calling process alone).
+        connect_s: seconds to connect to (or start) the Ray cluster; 0 for the pool.
+        startup_s: seconds to start the workers and run their initializer in each.
+    """
 
-    return run
+    engine: str = ""
+    workers: int = 1
+    connect_s: float = 0.0
+    startup_s: float = 0.0
+
+    @abc.abstractmethod
+    def __call__(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[tuple[int, Any]]:
+        """Run ``fn(item)`` for every item on the workers; yields (index, result or exception)."""
 
 
-def pool_runner(workers: int) -> Runner:
-    """A runner on ``workers`` local processes (spawned); with one worker, in this process."""
+class _SerialRunner(Runner):
+    """The calling process alone, one task after the other (the initializer run in it)."""
 
-    def serial(fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[tuple[int, Any]]:
+    def __init__(self, initializer: Callable[..., None] | None, initargs: tuple):
+        self.engine = "pool"
+        t0 = time.perf_counter()
+        if initializer is not None:
+            initializer(*initargs)
+        self.startup_s = time.perf_counter() - t0
+
+    def __call__(self, fn, items):
         for i, item in enumerate(items):
             try:
                 result = fn(item)
@@ -201,31 +236,204 @@ def pool_runner(workers: int) -> Runner:
                 result = exc
             yield i, result
 
-    def run(fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[tuple[int, Any]]:
-        context = multiprocessing.get_context("spawn")
-        with concurrent.futures.ProcessPoolExecutor(workers, mp_context=context) as pool:
-            futures = {pool.submit(fn, item): i for i, item in enumerate(items)}
-            try:
-                for future in concurrent.futures.as_completed(futures):
-                    try:
-                        result = future.result()
-                    except Exception as exc:  # the task raised, or the pool broke
-                        result = exc
-                    yield futures[future], result
-            finally:  # stopped early (an error, an interrupt): drop what has not started
-                pool.shutdown(wait=False, cancel_futures=True)
 
-    return serial if workers <= 1 else run
+_started: Any = None  # a pool worker's start-up barrier (set by _start_pool_worker)
+
+
+def _start_pool_worker(barrier: Any, initializer: Callable[..., None] | None, initargs: tuple) -> None:
+    global _started
+    _started = barrier
+    if initializer is not None:
+        initializer(*initargs)
+
+
+def _all_started() -> None:
+    """Wait in a pool worker until every worker has been set up: while it waits it takes no other
+    call, so ``workers`` of these calls start ``workers`` distinct processes."""
+    _started.wait()
 
 
 @contextlib.contextmanager
-def task_runner(engine: str, *, address: str | None = None, workers: int = 2,
+def _thread_limits() -> Iterator[None]:
+    """The variables BLAS and OpenMP read for their thread count set to 1 (where the user has not
+    set them) for the block, so that processes started in it use one thread each, as Ray's workers
+    do (Ray sets OMP_NUM_THREADS to a task's CPUs): N processes on N CPUs, no oversubscription."""
+    added = [name for name in _THREAD_ENV if name not in os.environ]
+    os.environ.update({name: "1" for name in added})
+    try:
+        yield
+    finally:
+        for name in added:
+            os.environ.pop(name, None)
+
+
+class _PoolRunner(Runner):
+    """``workers`` local processes (spawned: no forked OMPL, pybullet or thread state), every one
+    started and set up before the first task: ``startup_s`` covers the same work as Ray's actors'."""
+
+    def __init__(self, workers: int, initializer: Callable[..., None] | None, initargs: tuple):
+        self.engine, self.workers = "pool", workers
+        context = multiprocessing.get_context("spawn")
+        t0 = time.perf_counter()
+        with _thread_limits():
+            self._pool = concurrent.futures.ProcessPoolExecutor(
+                workers, mp_context=context, initializer=_start_pool_worker,
+                initargs=(context.Barrier(workers), initializer, initargs))
+            try:
+                for future in [self._pool.submit(_all_started) for _ in range(workers)]:
+                    future.result()  # a worker that could not be set up: its error
+            except BaseException:
+                self.close(stop=True)
+                raise
+        self.startup_s = time.perf_counter() - t0
+
+    def __call__(self, fn, items):
+        futures = {self._pool.submit(fn, item): i for i, item in enumerate(items)}
+        try:
+            for future in concurrent.futures.as_completed(futures):
+                try:
+                    result = future.result()
+                except Exception as exc:  # the task raised, or the pool broke
+                    result = exc
+                yield futures[future], result
+        finally:  # stopped early (an error, an interrupt): drop what has not started
+            for future in futures:
+                future.cancel()
+
+    def close(self, *, stop: bool = False) -> None:
+        """Shut the pool down; ``stop``: terminate the workers rather than let them finish their task."""
+        processes = list((getattr(self._pool, "_processes", None) or {}).values())
+        self._pool.shutdown(wait=not stop, cancel_futures=True)
+        if stop:
+            for process in processes:
+                process.terminate()
+            for process in processes:
+                process.join()
+
+
+class _TaskActor:
+    """A Ray actor holding one worker's state: the initializer runs once as it starts, then it
+    runs one call after the other, like a pool worker."""
+
+    def __init__(self, initializer: Callable[..., None] | None, initargs: tuple):
+        if initializer is not None:
+            initializer(*initargs)
+
+    def ready(self) -> str:
+        return worker_identity()
+
+    def call(self, fn: Callable[[Any], Any], item: Any) -> Any:
+        return fn(item)
+
+
+class _RayRunner(Runner):
+    """One actor (:class:`_TaskActor`, one CPU held for its lifetime) per CPU of the connected
+    cluster, at most ``limit``, all set up before the first task; each actor has
+    :data:`_CALLS_PER_ACTOR` calls queued so that it never waits for the driver. An actor whose
+    process dies is replaced by a new one (its queued calls come back as errors)."""
+
+    def __init__(self, limit: int | None, initializer: Callable[..., None] | None, initargs: tuple,
+                 connect_s: float):
+        import ray
+
+        self.engine, self.connect_s = "ray", connect_s
+        cpus = max(1, int(ray.cluster_resources().get("CPU", 1)))
+        self.workers = min(cpus, limit) if limit else cpus
+        self._actor_class = ray.remote(num_cpus=1, max_restarts=0, max_task_retries=0)(_TaskActor)
+        self._init = (initializer, initargs)
+        t0 = time.perf_counter()
+        self._actors = [self._actor_class.remote(*self._init) for _ in range(self.workers)]
+        try:
+            ray.get([actor.ready.remote() for actor in self._actors])
+        except ray.exceptions.RayActorError as exc:  # the initializer raised
+            self.close()
+            raise (getattr(exc, "cause", None) or exc) from None
+        except BaseException:
+            self.close()
+            raise
+        self.startup_s = time.perf_counter() - t0
+
+    def __call__(self, fn, items):
+        import ray
+
+        following = iter(range(len(items)))
+        pending: dict[Any, tuple[int, Any]] = {}
+        replaced: dict[Any, Any] = {}  # a dead actor -> the one started in its place
+
+        def submit(actor: Any) -> None:
+            i = next(following, None)
+            if i is not None:
+                pending[actor.call.remote(fn, items[i])] = (i, actor)
+
+        for actor in self._actors:
+            for _ in range(_CALLS_PER_ACTOR):
+                submit(actor)
+        try:
+            while pending:
+                [ref], _ = ray.wait(list(pending), num_returns=1)
+                i, actor = pending.pop(ref)
+                try:
+                    result = ray.get(ref)
+                except ray.exceptions.RayActorError as exc:  # its process died
+                    result = exc
+                    if actor not in replaced:
+                        log.warning("ray: a worker died (%s); starting another", str(exc).splitlines()[0])
+                        replaced[actor] = self._actor_class.remote(*self._init)
+                        self._actors[self._actors.index(actor)] = replaced[actor]
+                    actor = replaced[actor]
+                except Exception as exc:  # the task raised
+                    result = getattr(exc, "cause", None) or exc
+                submit(actor)
+                yield i, result
+        finally:
+            for ref in pending:
+                ray.cancel(ref)
+
+    def close(self) -> None:
+        import ray
+
+        for actor in self._actors:
+            ray.kill(actor)  # at once, mid-task if need be: the driver is the only writer
+        self._actors = []
+
+
+@contextlib.contextmanager
+def task_runner(engine: str, *, address: str | None = None, workers: int = 2, limit: int | None = None,
+                initializer: Callable[..., None] | None = None, initargs: tuple = (),
                 log_to_driver: bool = False) -> Iterator[Runner]:
-    """The runner of ``engine`` for the block ("ray": a session joined or started with ``workers``
-    CPUs when local; "pool": ``workers`` processes)."""
+    """The :class:`Runner` of ``engine`` for the block, its workers started and set up.
+
+    Args:
+        engine: "ray" (a session joined at ``address`` / ``$RAY_ADDRESS``, or a new local cluster
+            of ``workers`` CPUs) or "pool" (``workers`` processes; 1: this process).
+        workers: CPUs of a local Ray cluster, or pool processes.
+        limit: at most this many workers (e.g. the number of tasks; a joined cluster gets one actor
+            per CPU otherwise).
+        initializer, initargs: run once in every worker before its first task (what a task would
+            otherwise load each time: robots, configs); must be importable module-level functions.
+        log_to_driver: Ray workers' output on the driver's stderr.
+
+    Leaving the block stops the workers (at once when it is left by an exception, an interruption
+    included) and, for a cluster started here, the cluster.
+    """
     check_engine(engine)
     if engine == "pool":
-        yield pool_runner(workers)
+        n = min(workers, limit) if limit else workers
+        if n <= 1:
+            yield _SerialRunner(initializer, initargs)
+            return
+        runner = _PoolRunner(n, initializer, initargs)
+        try:
+            yield runner
+        except BaseException:
+            runner.close(stop=True)
+            raise
+        runner.close()
         return
+    t0 = time.perf_counter()
     with ray_session(address, num_cpus=workers, log_to_driver=log_to_driver):
-        yield ray_runner()
+        ray_runner = _RayRunner(limit, initializer, initargs, time.perf_counter() - t0)
+        try:
+            yield ray_runner
+        finally:
+            ray_runner.close()

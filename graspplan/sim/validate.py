@@ -22,12 +22,15 @@ same rules judge in pybullet (the default) and in MuJoCo. The rules, in the orde
    somewhere the plan did not compute; a grasp that then holds anyway is luck, not a plan.
 4. **The plan is what runs** (:mod:`graspplan.sim.schedule`): the arm follows the samples with
    torque-limited position control; the hand follows the plan's own actuated coordinates, one motor
-   per actuator bounded by the squeeze effort (default: ``squeeze_effort_fraction`` of
+   per actuator, holding the pre-shape at the motors' effort limits until "close" and from then on
+   bounded by the squeeze effort (default: ``squeeze_effort_fraction`` of
    :func:`~graspplan.sim.world.actuator_effort_limits`; or the efforts the caller passes, e.g. the
    torques J^T f a grasp needs), its target a bounded overshoot past the plan's closed values,
    until its fingers meet the object at or after the end of "close", if the plan closes it: from
-   then on it squeezes (closes on at its effort bound). A plan whose "close" closes no finger never
-   squeezes the object.
+   then on each finger squeezes with one actuator (closes on at its effort bound) and its other
+   closing actuators hold the plan's closed values at their limits; actuators the plan does not
+   close hold their values at their limits. A plan whose "close" closes no finger never squeezes
+   the object.
 5. **No penetration at the grasp moment** (the end of the grip dwell), as in rule 2 but for what the
    arm forces: the palm or an arm link in the object, any robot link in an obstacle, the object
    pressed into an obstacle. Those mean the plan's grasp is not where it says (the engine resolves
@@ -309,15 +312,17 @@ def _run(setup: _RunSetup, target, *, full: bool, wall: dict[str, float] | None 
             return _verdict(setup, _penetration_reason(found, "before anything moves", tol), penetration=found,
                             moments=moments[:1])
         push = (0.0, 0.0)
-        squeeze = SqueezeOnContact(robot.hand, schedule.closes)
+        limits = actuator_effort_limits(robot)
+        squeeze = SqueezeOnContact(robot.hand, schedule.closes, limits)
 
         def command(step: int) -> None:
             if step == schedule.close_step:
                 squeeze.start(world.hand_object_contacts()[1])
             if step >= schedule.closed_step:
                 squeeze.touch(world.hand_object_contacts()[1])
-            world.command(schedule.q_arm[step], schedule.qd_arm[step], squeeze.targets(schedule.u_hand[step]),
-                          setup.effort * schedule.effort_scale[step])
+            world.command(schedule.q_arm[step], schedule.qd_arm[step],
+                          squeeze.targets(schedule.u_hand[step], schedule.u_plan[step]),
+                          squeeze.efforts(schedule.hand_effort(step, setup.effort, limits)))
 
         for step in range(schedule.grasp_step + 1):
             if step == schedule.start_step:
@@ -349,8 +354,9 @@ def _run(setup: _RunSetup, target, *, full: bool, wall: dict[str, float] | None 
             return _verdict(setup, f"no lift: the palm rose {palm_lift * 1000:.1f} mm (at least "
                             f"{params.min_palm_lift_m * 1000:.0f} mm needed)", push=push, lift=lift, moments=moments,
                             simulated_s=t_lifted)
-        state = HeldState(world.save_state(), t_lifted, setup.trajectory.q[-1], squeeze.targets(schedule.u_hand[-1]),
-                          setup.effort, p_obj_com, float(target.mass))
+        state = HeldState(world.save_state(), t_lifted, setup.trajectory.q[-1],
+                          squeeze.targets(schedule.u_hand[-1], schedule.u_plan[-1]), squeeze.efforts(setup.effort),
+                          p_obj_com, float(target.mass))
         in_hand_after_lift = lift_tracker.within()
         lap("plan")
         tests = [_lift_hold(world, state, lift_tracker, params)]  # rule 7
