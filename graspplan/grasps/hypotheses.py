@@ -32,6 +32,14 @@ from graspplan.geometry.plane import SupportPlane
 from graspplan.tolerances import TOL
 
 SOURCES = ("normal", "box", "transfer")
+# Rounds of drawing surface samples above a support before giving up on the rest of the count
+# (each round draws the missing ones again; only faces straddling the support's patch lose any).
+_MAX_SAMPLING_ROUNDS = 8
+# An approach within this angle [deg] of the support's normal counts as from straight above (or
+# below): its rolls are counted from the object's footprint rather than from the up direction.
+_VERTICAL_DEG = 10.0
+# Two in-plane axes closer than this [deg] to each other or to a quarter turn apart give the same rolls.
+_SAME_AXIS_DEG = 1.0
 
 
 @dataclass(frozen=True)
@@ -90,12 +98,35 @@ class Hypotheses:
         )
 
 
-def normal_rays(mesh: trimesh.Trimesh, count: int, rng: np.random.Generator) -> ApproachRays:
-    """``count`` area-weighted surface samples approached against their outward face normal."""
+def normal_rays(mesh: trimesh.Trimesh, count: int, rng: np.random.Generator,
+                support: SupportPlane | None = None) -> ApproachRays:
+    """``count`` area-weighted surface samples approached against their outward face normal.
+
+    With a ``support`` (object frame) the samples are drawn from the surface more than
+    ``TOL.surface_m`` above it, area-weighted there: the patch the support covers takes none of the
+    ``count`` (a mug's base is a fifth of its surface). Fewer come back only when that surface is
+    too small to draw them from in :data:`_MAX_SAMPLING_ROUNDS` rounds (none when there is none).
+    """
     if count <= 0:
         return _empty_rays()
-    p_obj, faces = trimesh.sample.sample_surface(mesh, count, seed=rng)
-    return ApproachRays(p_obj, -mesh.face_normals[faces], np.zeros(count, dtype=np.int64))
+    if support is None:
+        p_obj, faces = trimesh.sample.sample_surface(mesh, count, seed=rng)
+        return ApproachRays(p_obj, -mesh.face_normals[faces], np.zeros(count, dtype=np.int64))
+    above = support.height(mesh.triangles.reshape(-1, 3)).reshape(-1, 3).max(axis=1) > TOL.surface_m
+    weight = np.where(above, mesh.area_faces, 0.0)
+    points, face_index, missing = [], [], count
+    for _ in range(_MAX_SAMPLING_ROUNDS):
+        if missing == 0 or weight.sum() <= 0:
+            break
+        p_obj, faces = trimesh.sample.sample_surface(mesh, missing, face_weight=weight, seed=rng)
+        keep = support.height(p_obj) > TOL.surface_m  # faces that straddle the support's patch
+        points.append(p_obj[keep][:missing])
+        face_index.append(faces[keep][:missing])
+        missing -= len(points[-1])
+    if not points:
+        return _empty_rays()
+    p_obj, faces = np.concatenate(points), np.concatenate(face_index)
+    return ApproachRays(p_obj, -mesh.face_normals[faces], np.zeros(len(faces), dtype=np.int64))
 
 
 def box_rays(mesh: trimesh.Trimesh, step: float, margin: float = 0.01,
@@ -141,16 +172,18 @@ def sample_rays(
     support: SupportPlane | None = None,
 ) -> ApproachRays:
     """Normal-sampled rays followed by bounding-box rays (none when ``box_step`` is None). With a
-    ``support``, the box stands on it (its axes those of :meth:`SupportPlane.rotation`) and its rays
+    ``support``, the box stands on it (its sides along the object's footprint,
+    :meth:`SupportPlane.footprint_rotation`) and its rays
     approach along their own direction: a resting object is then approached straight down from
     above and level from its sides, the approaches that the support and walls around it leave free,
     whatever the slope of its surface where they aim."""
-    parts = [normal_rays(mesh, n_normal, rng)]
+    parts = [normal_rays(mesh, n_normal, rng, support)]
     if box_step is not None:
         if support is None:
             parts.append(box_rays(mesh, box_step))
         else:
-            parts.append(box_rays(mesh, box_step, R_obj_box=support.rotation(), along_ray=True))
+            parts.append(box_rays(mesh, box_step, R_obj_box=support.footprint_rotation(mesh.convex_hull.vertices),
+                                  along_ray=True))
     return ApproachRays(
         np.concatenate([p.p_obj for p in parts]),
         np.concatenate([p.approach_obj for p in parts]),
@@ -166,16 +199,49 @@ def off_support(rays: ApproachRays, support: SupportPlane | None, tol: float = T
     return ApproachRays(rays.p_obj[keep], rays.approach_obj[keep], rays.source[keep])
 
 
+def support_rolls(rays: ApproachRays, support: SupportPlane, R_obj_footprint: np.ndarray
+                  ) -> tuple[ApproachRays, np.ndarray]:
+    """The rays with the roll [rad] each is to be rolled from ((n,), for :func:`expand`): the roll
+    that turns the hand's x axis (:func:`frames_from_approach`) onto the support's up direction,
+    seen along the approach; for an approach within :data:`_VERTICAL_DEG` of the support's normal,
+    onto the support's side (:meth:`SupportPlane.rotation`'s x axis) and, as a second copy of the
+    ray, onto the footprint's x axis (``R_obj_footprint`` (3, 3), object frame) when that is
+    another direction.
+
+    Rolls counted from these keep a hand square with the support and with what stands on it
+    (walls, boards, neighbours): approached level, the fingers close level or straight up and down;
+    from above, the hand fits between the walls of a bin and closes across a box's faces, whatever
+    the object's own frame (a resting object's is tilted) and however it is turned on the floor.
+    """
+    z = rays.approach_obj / np.linalg.norm(rays.approach_obj, axis=1, keepdims=True)
+    up = support.normal
+    vertical = np.abs(z @ up) > np.cos(np.radians(_VERTICAL_DEG))
+    side, along = support.rotation()[:, 0], np.asarray(R_obj_footprint, float)[:, 0]
+    # the footprint gives other rolls unless its axis is the side's, up to a quarter turn
+    square = min(abs(side @ along), abs(np.cross(side, along) @ up)) < np.sin(np.radians(_SAME_AXIS_DEG))
+    extra = np.flatnonzero(vertical) if not square else np.zeros(0, dtype=np.int64)
+    index = np.concatenate([np.arange(len(z)), extra])
+    ref = np.where(vertical[:, None], side[None], up[None])
+    ref = np.concatenate([ref, np.repeat(along[None], len(extra), axis=0)])
+    z = z[index]
+    ref = ref - np.sum(ref * z, axis=1, keepdims=True) * z
+    x0 = frames_from_approach(z, np.zeros(len(z)))[:, :, 0]
+    roll = np.arctan2(np.sum(np.cross(x0, ref) * z, axis=1), np.sum(x0 * ref, axis=1))
+    return ApproachRays(rays.p_obj[index], rays.approach_obj[index], rays.source[index]), roll
+
+
 def expand(
     rays: ApproachRays,
     n_rolls: int,
     standoffs: tuple[float, ...] | list[float],
     preshape_names: tuple[str, ...] | list[str],
+    roll_offset: np.ndarray | None = None,
 ) -> Hypotheses:
     """Every ray x ``n_rolls`` roll angles x standoff x pre-shape, ray-major order.
 
-    Rolls are evenly spaced over a full turn from 0 (as OpenRAVE's grasp database does): with the
-    fixed unrolled frame of :func:`frames_from_approach`, an axis-aligned approach then has rolls
+    Rolls are evenly spaced over a full turn from 0 (as OpenRAVE's grasp database does), or from
+    each ray's ``roll_offset`` (n_rays,) [rad] (:func:`support_rolls`): with the fixed
+    unrolled frame of :func:`frames_from_approach`, an axis-aligned approach then has rolls
     aligned with the object's axes, which is what box-like objects need.
     """
     if n_rolls < 1:
@@ -183,7 +249,8 @@ def expand(
     if not standoffs or not preshape_names:
         raise InputError("need at least one standoff and one pre-shape", field="standoffs/preshapes")
     n_rays = len(rays)
-    roll = np.broadcast_to(np.arange(n_rolls) * (2 * np.pi / n_rolls), (n_rays, n_rolls))
+    offset = np.zeros(n_rays) if roll_offset is None else np.asarray(roll_offset, float).reshape(n_rays)
+    roll = np.mod(offset[:, None] + np.arange(n_rolls)[None] * (2 * np.pi / n_rolls), 2 * np.pi)
     shape = (n_rays, n_rolls, len(standoffs), len(preshape_names))
 
     ray_index = np.broadcast_to(np.arange(n_rays)[:, None, None, None], shape).ravel()

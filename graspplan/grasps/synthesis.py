@@ -50,7 +50,8 @@ from graspplan.grasps.cache import CachedGraspSet, content_key, hand_fingerprint
 from graspplan.grasps.grasp_set import GraspSet
 from graspplan.grasps.hand_object import HandObjectChecker
 from graspplan.geometry.plane import SupportPlane
-from graspplan.grasps.hypotheses import Hypotheses, expand, frames_from_approach, off_support, sample_rays
+from graspplan.grasps.hypotheses import (Hypotheses, expand, frames_from_approach, off_support, sample_rays,
+                                        support_rolls)
 from graspplan.grasps.pads import PadPatches
 from graspplan.grasps.params import SynthesisParams
 from graspplan.tolerances import TOL
@@ -62,7 +63,8 @@ DEFAULT_TORSIONAL_FRICTION = 0.005  # [m], a soft pad's contact patch radius tim
 MAX_WORKERS = 2
 # Part of the cache key: bump it whenever a change here changes the grasps a set would hold,
 # so stale cached sets are rebuilt rather than served.
-SYNTHESIS_VERSION = 3  # 2: fingers stop at one another and the palm; pre-shape synergies; 3: the support
+SYNTHESIS_VERSION = 4  # 2: fingers stop at one another and the palm; pre-shape synergies; 3: the support;
+# 4: surface samples above the support, rolls square with the support and the footprint
 # Conservative advancement stops after this many steps (grazing approaches converge slowly).
 _MAX_ADVANCE_STEPS = 60
 _GJK_TOL = 1e-6  # [m] accuracy of fcl distances (GJK)
@@ -132,7 +134,10 @@ def make_hypotheses(mesh: trimesh.Trimesh, hand, params: SynthesisParams,
     names = _preshape_names(hand, params)
     rng = np.random.default_rng(params.seed)
     rays = off_support(sample_rays(mesh, params.n_normal, params.box_step, rng, support), support)
-    hyps = expand(rays, params.n_rolls, params.standoffs, names)
+    offsets = None
+    if support is not None:
+        rays, offsets = support_rolls(rays, support, support.footprint_rotation(mesh.convex_hull.vertices))
+    hyps = expand(rays, params.n_rolls, params.standoffs, names, offsets)
     if params.max_hypotheses is not None and len(hyps) > params.max_hypotheses:
         keep = np.sort(rng.choice(len(hyps), size=params.max_hypotheses, replace=False))
         hyps = hyps.take(keep)

@@ -23,14 +23,17 @@ UP_WORLD = np.array([0.0, 0.0, 1.0])  # against gravity
 # An obstacle this close [m] under the target's lowest point supports it (the shipped mug stands
 # 1 mm above its table; the generator keeps neighbours 5 mm away, so none is mistaken for one).
 SUPPORT_GAP_M = 2e-3
+# An obstacle axis closer than this [deg] to vertical gives no edge direction (the next axis does).
+_MIN_TILT_DEG = 10.0
 
 
 def support_plane(target: SceneObject, obstacles: Sequence[SceneObject]) -> SupportPlane | None:
     """The plane the target rests on, in the target's frame, or None when nothing is under it.
 
     The plane is horizontal (normal: world up, in the target frame) through the target's lowest
-    point; it counts when an obstacle comes within :data:`SUPPORT_GAP_M` of one of the target's
-    lowest points (those within ``TOL.surface_m`` of the lowest).
+    point, its side the supporting obstacle's edge direction; it counts when an obstacle comes
+    within :data:`SUPPORT_GAP_M` of one of the target's lowest points (those within
+    ``TOL.surface_m`` of the lowest).
     """
     T = np.asarray(target.T_world_obj, dtype=float)
     hull = target.mesh.convex_hull
@@ -44,6 +47,14 @@ def support_plane(target: SceneObject, obstacles: Sequence[SceneObject]) -> Supp
         for p in lowest:
             probe.setTranslation(p)
             if fcl.distance(probe, geometry, request, fcl.DistanceResult()) <= SUPPORT_GAP_M:
-                plane_world = SupportPlane(UP_WORLD, float(height.min()))
+                plane_world = SupportPlane(UP_WORLD, float(height.min()), _side_world(obstacle))
                 return plane_world.transformed(np.linalg.inv(T))
     return None
+
+
+def _side_world(obstacle: SceneObject) -> np.ndarray:
+    """(3,) the supporting obstacle's x axis (its y axis if x is near vertical) made horizontal,
+    world frame: a table's, bin floor's or board's edge direction, which walls standing on it follow."""
+    R = np.asarray(obstacle.T_world_obj, dtype=float)[:3, :3]
+    x = R[:, 0] - (R[:, 0] @ UP_WORLD) * UP_WORLD
+    return x if np.linalg.norm(x) > np.sin(np.radians(_MIN_TILT_DEG)) else R[:, 1]

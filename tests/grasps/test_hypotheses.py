@@ -3,7 +3,9 @@ import pytest
 import trimesh
 
 from graspplan.errors import InputError
-from graspplan.grasps.hypotheses import box_rays, expand, frames_from_approach, normal_rays, sample_rays
+from graspplan.geometry import SupportPlane
+from graspplan.grasps.hypotheses import box_rays, expand, frames_from_approach, normal_rays, sample_rays, support_rolls
+from graspplan.tolerances import TOL
 
 
 @pytest.fixture
@@ -97,3 +99,39 @@ def test_roll_rotates_about_the_approach_axis():
     rel = R0.T @ R1  # rotation in the unrolled frame: about its z axis by 0.7
     expected = np.array([[np.cos(0.7), -np.sin(0.7), 0], [np.sin(0.7), np.cos(0.7), 0], [0, 0, 1]])
     assert np.allclose(rel, expected)
+
+
+def test_normal_rays_on_a_support_draw_the_whole_count_above_it(box):
+    # the box stands on its bottom face (z = -0.02): that face is where the support touches it
+    table = SupportPlane([0.0, 0.0, 1.0], -0.02)
+    rays = normal_rays(box, 6000, np.random.default_rng(3), table)
+    assert len(rays) == 6000
+    assert table.height(rays.p_obj).min() > TOL.surface_m
+    _, dist, _ = trimesh.proximity.closest_point(box, rays.p_obj)
+    assert np.max(dist) < 1e-9
+    # area-weighted over the surface above the table: the top's share of the area less the bottom's
+    on_top = np.isclose(rays.p_obj[:, 2], 0.02)
+    share = 0.1 * 0.06 / (box.area - 0.1 * 0.06)
+    assert abs(on_top.mean() - share) < 0.02
+    # a support above the whole object leaves nothing to draw from
+    assert len(normal_rays(box, 10, np.random.default_rng(3), SupportPlane([0.0, 0.0, 1.0], 0.03))) == 0
+
+
+def test_support_rolls_square_the_hand_with_the_support():
+    from graspplan.grasps.hypotheses import ApproachRays
+
+    side = np.array([np.cos(0.3), np.sin(0.3), 0.0])
+    table = SupportPlane([0.0, 0.0, 1.0], -0.02, side=side)
+    footprint = np.column_stack([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # 1.27 rad from the side
+    level = np.array([np.cos(1.0), np.sin(1.0), 0.0])
+    approach = np.array([level, [0.0, 0.0, -1.0], -level * np.cos(0.5) + [0, 0, -np.sin(0.5)]])
+    rays = ApproachRays(np.zeros((3, 3)), approach, np.array([0, 1, 0]))
+    out, roll = support_rolls(rays, table, footprint)
+    assert len(out) == 4 and out.source.tolist() == [0, 1, 0, 1]  # the ray from above twice
+    x = frames_from_approach(out.approach_obj, roll)[:, :, 0]
+    assert np.allclose(x[0], [0, 0, 1])  # level: the hand's x axis straight up
+    assert np.allclose(x[1], side) and np.allclose(x[3], footprint[:, 0])  # from above: the side, the footprint
+    up = np.array([0.0, 0.0, 1.0]) - (approach[2] @ [0, 0, 1.0]) * approach[2]
+    assert np.allclose(x[2], up / np.linalg.norm(up))  # tilted: up, seen along the approach
+    # a footprint square with the side adds no copy
+    assert len(support_rolls(rays, table, table.rotation())[0]) == 3

@@ -65,3 +65,16 @@ def test_a_mesh_target_has_the_geometry_physics_simulates(shipped_scene):
     assert len(scene.target.mesh.split(only_watertight=False)) == len(parts)
     # the centre of mass stays the file mesh's (uniform density)
     assert np.allclose(scene.target.center_of_mass, original.center_mass)
+
+
+def test_the_support_runs_along_the_edges_of_the_box_under_the_target(tmp_path):
+    data = yaml.safe_load(yaml.safe_dump(CUBE_SCENE))
+    data["target"]["pose"] = {"xyz": [0.5, 0.0, 0.0255], "rpy": [0.0, 0.0, 0.7]}
+    data["obstacles"][0]["pose"]["rpy"] = [0.0, 0.0, -0.4]  # the table turned: its edges too
+    path = tmp_path / "scene.yaml"
+    path.write_text(yaml.safe_dump(data))
+    scene = graspplan.load_scene(path)
+    side_world = scene.target.T_world_obj[:3, :3] @ scene.target.support.side
+    assert np.allclose(side_world, [np.cos(-0.4), np.sin(-0.4), 0.0])
+    # in the cube's frame (turned 0.7 rad): the table's edge 1.1 rad from the cube's x axis
+    assert np.allclose(scene.target.support.side, [np.cos(-1.1), np.sin(-1.1), 0.0])
