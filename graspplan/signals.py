@@ -94,7 +94,8 @@ def _in_main_thread() -> bool:
 @contextlib.contextmanager
 def handled(*, exit_when_finished: bool = False) -> Iterator[None]:
     """SIGINT and SIGTERM raise :class:`Interrupted` inside the block until :func:`finish` is
-    called; the previous handlers are back afterwards, unless ``exit_when_finished``: then a
+    called; the previous handlers are back afterwards and the signal is forgotten (read
+    :func:`received` inside the block), unless ``exit_when_finished``: then a
     signal after :func:`finish` ends the process at once with status 128 + signal (for the CLI
     process, whose command is over: no traceback from interpreter shutdown)."""
     if not _in_main_thread():
@@ -119,6 +120,7 @@ def handled(*, exit_when_finished: bool = False) -> Iterator[None]:
         if not exit_when_finished:
             for signum, handler in previous.items():
                 signal.signal(signum, handler)
+            _received.clear()  # a later search outside the block must not stop on this block's signal
         elif _received:  # ignored since the interruption: now it ends the process too
             for signum in SIGNALS:
                 signal.signal(signum, _interrupt)

@@ -90,8 +90,9 @@ def test_other_unraisable_errors_still_reach_the_previous_hook(monkeypatch):
     with signals.handled():
         failing()
         swallow_a_ctrl_c()
+        assert signals.received() is not None
     assert [str(error) for error in reported] == ["a real error in a callback"]
-    assert sys.unraisablehook is hook and signals.received() is not None  # restored after the block
+    assert sys.unraisablehook is hook and signals.received() is None  # restored, and forgotten after the block
 
 
 POOL = textwrap.dedent("""
