@@ -15,25 +15,29 @@ task time is comparable between engines and their start-up is measured apart (``
   for minutes). The workers are actors, one per CPU of the cluster, each holding its CPU; calls
   are queued on them and collected with a ``ray.wait`` loop; Ray's object store is kept small
   (results are small).
-- ``"pool"``: a local :class:`concurrent.futures.ProcessPoolExecutor` (spawned workers: no forked
-  OMPL, pybullet or thread state), its workers limited to one BLAS/OpenMP thread each as Ray's
-  are; with one worker, the calling process runs the tasks itself, one after the other.
+- ``"pool"``: a local process pool, :func:`graspplan.signals.worker_pool` (spawned workers: no
+  forked OMPL, pybullet or thread state; they treat signals as every graspplan pool does), its
+  workers limited to one BLAS/OpenMP thread each as Ray's are; with one worker, the calling
+  process runs the tasks itself, one after the other.
 
 Either way, ``run(fn, items)`` yields ``(index, result)`` pairs in completion order; an exception
 raised by ``fn`` (or a worker that died) is yielded as the result, so the caller decides what a
 failed task means. ``fn`` and the initializer must be module-level functions of an importable
 module. Leaving the block stops the workers; when it is left by an exception (an interruption
-included) they are stopped at once, mid-task: the caller is the only writer of any result.
+included) they are stopped at once, mid-task: the caller is the only writer of any result. (A
+caller that stops reading a pool's results without an exception leaves its queued tasks to run to
+their end before the block is left.)
 """
 
 from __future__ import annotations
 
 import abc
-import concurrent.futures
 import contextlib
 import logging
 import multiprocessing
+import multiprocessing.pool
 import os
+import queue
 import signal
 import socket
 import subprocess
@@ -42,9 +46,11 @@ import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
+from concurrent.futures.process import BrokenProcessPool
 from urllib.parse import urlsplit
 
 from graspplan.errors import InputError
+from graspplan.signals import worker_pool
 
 log = logging.getLogger(__name__)
 
@@ -237,20 +243,42 @@ class _SerialRunner(Runner):
             yield i, result
 
 
-_started: Any = None  # a pool worker's start-up barrier (set by _start_pool_worker)
+# A pool worker's state, set by _start_pool_worker: the start-up barrier, the queue on which it
+# announces each task it takes (index, pid), and its initializer's error, if any.
+_pool_worker: dict[str, Any] = {}
+_WATCH_S = 0.2  # how often a pool's caller looks for workers that died while it waits
 
 
-def _start_pool_worker(barrier: Any, initializer: Callable[..., None] | None, initargs: tuple) -> None:
-    global _started
-    _started = barrier
+def _start_pool_worker(barrier: Any, notices: Any, initializer: Callable[..., None] | None,
+                       initargs: tuple) -> None:
+    _pool_worker.update(barrier=barrier, notices=notices, error=None)
     if initializer is not None:
-        initializer(*initargs)
+        try:
+            initializer(*initargs)
+        except Exception as exc:  # handed to the caller by _all_started (a Pool would restart the worker forever)
+            _pool_worker["error"] = exc
 
 
-def _all_started() -> None:
+def _all_started(_: int) -> None:
     """Wait in a pool worker until every worker has been set up: while it waits it takes no other
-    call, so ``workers`` of these calls start ``workers`` distinct processes."""
-    _started.wait()
+    call, so ``workers`` of these calls reach ``workers`` distinct processes. Raises the worker's
+    initializer's error, if it had one."""
+    _pool_worker["barrier"].wait()
+    if _pool_worker["error"] is not None:
+        raise _pool_worker["error"]
+
+
+def _pool_call(task: tuple[Callable[[Any], Any], int, int, Any]) -> tuple[int, Any]:
+    """Task ``i`` of call ``call`` in a pool worker: announced first (so that the caller knows whose
+    it was if this process dies), its exception returned as its result."""
+    fn, call, i, item = task
+    _pool_worker["notices"].put((call, i, os.getpid()))
+    try:
+        if _pool_worker["error"] is not None:  # a worker started in place of a dead one, not set up
+            raise _pool_worker["error"]
+        return i, fn(item)
+    except Exception as exc:
+        return i, exc
 
 
 @contextlib.contextmanager
@@ -267,48 +295,73 @@ def _thread_limits() -> Iterator[None]:
             os.environ.pop(name, None)
 
 
+def _alive_children() -> set[int]:
+    return {process.pid for process in multiprocessing.active_children()}
+
+
 class _PoolRunner(Runner):
-    """``workers`` local processes (spawned: no forked OMPL, pybullet or thread state), every one
-    started and set up before the first task: ``startup_s`` covers the same work as Ray's actors'."""
+    """``workers`` local processes of a :func:`graspplan.signals.worker_pool` (spawned: no forked
+    OMPL, pybullet or thread state; SIGINT ignored, SIGTERM ends them quietly, terminated when the
+    block is left by an exception), every one started and set up before the first task:
+    ``startup_s`` covers the same work as Ray's actors'. A worker whose process dies mid-task
+    yields a ``BrokenProcessPool`` error for that task; the pool starts another in its place."""
 
     def __init__(self, workers: int, initializer: Callable[..., None] | None, initargs: tuple):
         self.engine, self.workers = "pool", workers
+        self._initializer = (initializer, initargs)
+        self._calls = 0
+        self._lost = 0  # tasks whose worker died
+
+    @contextlib.contextmanager
+    def started(self) -> Iterator[Runner]:
+        """The runner with its workers up for the block (see :func:`task_runner`)."""
         context = multiprocessing.get_context("spawn")
+        self._notices = context.SimpleQueue()
+        initargs = (context.Barrier(self.workers), self._notices, *self._initializer)
         t0 = time.perf_counter()
-        with _thread_limits():
-            self._pool = concurrent.futures.ProcessPoolExecutor(
-                workers, mp_context=context, initializer=_start_pool_worker,
-                initargs=(context.Barrier(workers), initializer, initargs))
-            try:
-                for future in [self._pool.submit(_all_started) for _ in range(workers)]:
-                    future.result()  # a worker that could not be set up: its error
-            except BaseException:
-                self.close(stop=True)
-                raise
-        self.startup_s = time.perf_counter() - t0
+        before = _alive_children()
+        with contextlib.ExitStack() as stack:
+            with _thread_limits():
+                self._pool = stack.enter_context(worker_pool(self.workers, _start_pool_worker, initargs, context))
+            self._workers = _alive_children() - before
+            self._wait(self._pool.map_async(_all_started, range(self.workers), chunksize=1))
+            self.startup_s = time.perf_counter() - t0
+            yield self
+            if self._lost:  # their results never come: the pool would wait for them as it closes
+                self._pool.terminate()
+
+    def _wait(self, result: multiprocessing.pool.AsyncResult) -> Any:
+        """``result.get()``, but a worker that dies meanwhile is an error rather than a wait forever."""
+        while not result.ready():
+            result.wait(_WATCH_S)
+            if not result.ready() and not self._workers <= _alive_children():
+                raise BrokenProcessPool("a pool worker died while the workers were being set up")
+        return result.get()
 
     def __call__(self, fn, items):
-        futures = {self._pool.submit(fn, item): i for i, item in enumerate(items)}
-        try:
-            for future in concurrent.futures.as_completed(futures):
-                try:
-                    result = future.result()
-                except Exception as exc:  # the task raised, or the pool broke
-                    result = exc
-                yield futures[future], result
-        finally:  # stopped early (an error, an interrupt): drop what has not started
-            for future in futures:
-                future.cancel()
-
-    def close(self, *, stop: bool = False) -> None:
-        """Shut the pool down; ``stop``: terminate the workers rather than let them finish their task."""
-        processes = list((getattr(self._pool, "_processes", None) or {}).values())
-        self._pool.shutdown(wait=not stop, cancel_futures=True)
-        if stop:
-            for process in processes:
-                process.terminate()
-            for process in processes:
-                process.join()
+        self._calls += 1
+        call = self._calls  # a task of an earlier call stopped early may still announce itself
+        results: queue.SimpleQueue = queue.SimpleQueue()
+        pending = {i: self._pool.apply_async(_pool_call, ((fn, call, i, item),), callback=results.put,
+                                             error_callback=lambda exc, i=i: results.put((i, exc)))
+                   for i, item in enumerate(items)}  # an error here: a result that does not pickle
+        running: dict[int, int] = {}  # task index -> pid of the worker that announced it
+        while pending:
+            try:
+                i, result = results.get(timeout=_WATCH_S)
+            except queue.Empty:
+                while not self._notices.empty():
+                    task_call, i, pid = self._notices.get()
+                    if task_call == call:
+                        running[i] = pid
+                alive = _alive_children()
+                for i in [i for i, pid in running.items() if pid not in alive and i in pending]:
+                    del pending[i]
+                    self._lost += 1
+                    yield i, BrokenProcessPool(f"the pool worker running this task (pid {running[i]}) died")
+                continue
+            if pending.pop(i, None) is not None:
+                yield i, result
 
 
 class _TaskActor:
@@ -422,13 +475,8 @@ def task_runner(engine: str, *, address: str | None = None, workers: int = 2, li
         if n <= 1:
             yield _SerialRunner(initializer, initargs)
             return
-        runner = _PoolRunner(n, initializer, initargs)
-        try:
+        with _PoolRunner(n, initializer, initargs).started() as runner:
             yield runner
-        except BaseException:
-            runner.close(stop=True)
-            raise
-        runner.close()
         return
     t0 = time.perf_counter()
     with ray_session(address, num_cpus=workers, log_to_driver=log_to_driver):

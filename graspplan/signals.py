@@ -40,6 +40,7 @@ import signal
 import sys
 import threading
 from collections.abc import Callable, Iterator
+from multiprocessing.reduction import ForkingPickler
 from typing import Any
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -146,16 +147,35 @@ def deferred() -> Iterator[None]:
         check()
 
 
-def _start_worker(initializer: Callable[..., None] | bytes | None, initargs: tuple) -> None:
+class _PickledLater:
+    """A spawned worker's initializer and its arguments, pickled as the worker is spawned (so that
+    they may hold what multiprocessing only shares with a process it starts: a ``Barrier``, a
+    ``SimpleQueue``) and unpickled by :func:`_start_worker` only after its signal set-up (unpickling
+    may import much)."""
+
+    def __init__(self, initializer: Callable[..., None] | None, initargs: tuple):
+        self.payload: Any = (initializer, initargs)
+
+    def __getstate__(self) -> bytes:
+        return bytes(ForkingPickler.dumps(self.payload))
+
+    def __setstate__(self, state: bytes) -> None:
+        self.payload = state
+
+    def load(self) -> tuple[Callable[..., None] | None, tuple]:
+        return pickle.loads(self.payload)
+
+
+def _start_worker(initializer: Callable[..., None] | _PickledLater | None, initargs: tuple) -> None:
     """Worker start-up: ignore SIGINT and die quietly on SIGTERM, unblock both (a forked worker
-    starts with them blocked), then run the pool's own initializer; a spawned worker gets it
-    pickled, and unpickling it (which may import much) comes after the signal set-up."""
+    starts with them blocked), then run the pool's own initializer (a spawned worker's unpickled
+    only now, see :class:`_PickledLater`)."""
     _received.clear()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, SIGNALS)
-    if isinstance(initializer, bytes):
-        initializer, initargs = pickle.loads(initializer)
+    if isinstance(initializer, _PickledLater):
+        initializer, initargs = initializer.load()
     if initializer is not None:
         initializer(*initargs)
 
@@ -182,12 +202,13 @@ def worker_pool(processes: int, initializer: Callable[..., None] | None = None, 
 
     Args:
         processes: number of worker processes.
-        initializer, initargs: run in each worker after its signal set-up.
+        initializer, initargs: run in each worker after its signal set-up; the arguments may hold
+            the context's synchronisation objects (``context.Barrier(...)``, ``context.SimpleQueue()``).
         context: a multiprocessing context (default: the platform's).
     """
     context = multiprocessing.get_context() if context is None else context
     if context.get_start_method() != "fork":  # spawned workers unpickle their arguments: after set-up
-        initializer, initargs = pickle.dumps((initializer, initargs)), ()
+        initializer, initargs = _PickledLater(initializer, initargs), ()
     pool = None
     try:
         with deferred():

@@ -1,12 +1,13 @@
 """The build on Ray: a two-node local cluster builds a database, every object arriving once; Ray
-and the process pool build the same grasps, on workers set up once; an address that does not
-answer is refused within 30 s."""
+and the process pool build the same grasps, on workers set up once; a worker that dies costs its
+task only; an address that does not answer is refused within 30 s."""
 
 from __future__ import annotations
 
 import os
 import socket
 import time
+from concurrent.futures.process import BrokenProcessPool
 
 import pytest
 
@@ -126,6 +127,33 @@ def test_a_ray_worker_that_dies_is_replaced_and_the_rest_goes_on():
     assert len(lost) <= 1 + 1  # the crashed call, and at most the one queued behind it on that actor
     assert all(results[i] == i for i in results if i not in lost)
     assert again == {0: 0, 1: 2, 2: 3, 3: 4}  # (index, result)
+
+
+def _exit_on_one(item: int) -> int:
+    """A pool task (importable) whose process ends on item 1, as a crash in a C library would."""
+    if item == 1:
+        os._exit(1)
+    return item
+
+
+def test_a_pool_worker_that_dies_costs_its_task_only_and_the_pool_goes_on():
+    with task_runner("pool", workers=2) as run:
+        results = dict(run(_exit_on_one, range(6)))
+        again = dict(run(_exit_on_one, [0, 2, 3, 4]))  # on the worker started in its place, and the other
+    assert sorted(results) == list(range(6))  # every item answered once, the crash among them
+    assert isinstance(results[1], BrokenProcessPool) and "died" in str(results[1])
+    assert all(results[i] == i for i in results if i != 1)  # the other worker's tasks, and the queued ones
+    assert again == {0: 0, 1: 2, 2: 3, 3: 4}  # (index, result)
+
+
+def _refuse(_name: str) -> None:
+    raise ValueError("no robots here")
+
+
+def test_a_pool_initializer_that_fails_is_raised_as_the_block_starts():
+    with pytest.raises(ValueError, match="no robots here"):
+        with task_runner("pool", workers=2, initializer=_refuse, initargs=("x",)):
+            pytest.fail("the block ran without its workers set up")
 
 
 def _closed_port() -> int:

@@ -1,6 +1,7 @@
-"""``graspplan db build`` on Ray stopped by SIGINT (Ctrl-C: the whole process group) or SIGTERM
-mid-build: exit 130 / 143 with the one line, every grasp set in the file complete, no process of
-the build left (Ray's cluster, its actors included), and a rerun finishes the rest, each object once.
+"""``graspplan db build`` on Ray or on the process pool stopped by SIGINT (Ctrl-C: the whole process
+group) or SIGTERM mid-build: exit 130 / 143 with the one line, every grasp set in the file complete,
+no process of the build left (Ray's cluster and its actors, or the pool's workers), and a rerun
+finishes the rest, each object once.
 
 The moment is found from what the command does: objects landing in the database."""
 
@@ -37,12 +38,13 @@ def _rows(db) -> tuple[int, list[tuple[int, int]]]:
         conn.close()
 
 
+@pytest.mark.parametrize("engine", ["ray", "pool"])
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=lambda s: signal.Signals(s).name)
-def test_a_ray_build_stops_cleanly_and_resumes(tmp_path, signum):
+def test_a_build_stops_cleanly_and_resumes(tmp_path, signum, engine):
     folder = tmp_path / "meshes"
     write_meshes(folder, set(NAMES))
     db = tmp_path / "g.db"
-    args = ["db", "build", "--pool", folder, "--hands", HAND, "--db", db, "--engine", "ray", "--workers", "2",
+    args = ["db", "build", "--pool", folder, "--hands", HAND, "--db", db, "--engine", engine, "--workers", "2",
             "--hypotheses", "6", "--no-progress"]
     command = Command(*args)
     command.wait_for(lambda: _rows(db)[0] >= 1)  # mid-build: some objects in, the others being built
@@ -54,7 +56,7 @@ def test_a_ray_build_stops_cleanly_and_resumes(tmp_path, signum):
     deadline = time.monotonic() + 30
     while tagged_processes(command.tag) and time.monotonic() < deadline:
         time.sleep(0.1)
-    assert tagged_processes(command.tag) == []  # no raylet, GCS or actor left behind
+    assert tagged_processes(command.tag) == []  # no raylet, GCS, actor or pool worker left behind
     done, per_set = _rows(db)
     assert 1 <= done < len(NAMES), "the build finished before it was stopped"
     assert all(n == stored for n, stored in per_set)  # nothing half-written
