@@ -3,8 +3,10 @@
 For the shipped tabletop plans (the three-finger hand and the parallel gripper, seed 0), each
 engine's world is built from the same scene and the plan is replayed the way the physics verdict
 replays it (:func:`graspplan.sim.schedule.build_schedule` with the verdict's default settings:
-settle, the timed trajectory at 240 Hz with velocity feed-forward, the grip dwell, the lift), then
-held for 2 s, through the :class:`~graspplan.sim.world.PhysicsWorld` interface only. Reported per
+settle, the timed trajectory at 240 Hz with velocity feed-forward, the grip dwell, the lift; each
+step commanded by the verdict's own :class:`~graspplan.sim.drive.ScheduleDriver`, the hand's
+targets and effort bounds included), then held for 2 s, through the
+:class:`~graspplan.sim.world.PhysicsWorld` interface only. Reported per
 plan and engine: the medians over repeats of the world's construction time and of the replay's
 wall time, steps per second, and the ratio pybullet / MuJoCo of the replay time measured in the
 same run; beside them, how far apart the two engines leave the object (its final position, and its
@@ -26,7 +28,8 @@ import numpy as np
 
 from graspplan.experiment.pipeline import config_of, prepare, run_planner
 from graspplan.sim.engines import world_class
-from graspplan.sim.schedule import build_schedule
+from graspplan.sim.drive import ScheduleDriver
+from graspplan.sim.schedule import build_schedule, n_steps
 from graspplan.sim.validate import ValidationParams, squeeze_efforts
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -43,18 +46,18 @@ def replay(engine: str, scene, trajectory, params: ValidationParams) -> dict:
     schedule = build_schedule(robot, trajectory, dt=dt, settle_s=params.settle_s, grip_dwell_s=params.grip_dwell_s,
                               overshoot_fraction=params.overshoot_fraction,
                               squeeze_start_fraction=params.squeeze_start_fraction)
-    effort = squeeze_efforts(robot, params)
-    n_hold = round(HOLD_S / dt)
+    n_hold = n_steps(HOLD_S, dt)
     start = time.perf_counter()
     with world_class(engine)(robot, scene.target, scene.obstacles, params=params.world) as world:
         built = time.perf_counter()
         world.reset(trajectory.q[0])
-        for step in range(schedule.n_steps + n_hold):
-            k = min(step, schedule.n_steps - 1)  # the hold keeps the last targets (at rest)
-            world.command(schedule.q_arm[k], schedule.qd_arm[k], schedule.u_hand[k], effort * schedule.effort_scale[k])
+        driver = ScheduleDriver(world, robot, schedule, squeeze_efforts(robot, params))
+        for step in range(schedule.n_steps):
+            driver.command(step)
             world.step()
             if step == schedule.grasp_step:
                 z_grasp = world.object_pose()[2, 3], world.palm_pose()[2, 3]
+        world.step(n_hold)  # the hold keeps the last commands (the arm at rest), as the verdict's lift hold does
         done = time.perf_counter()
         T_world_obj, T_world_palm = world.object_pose(), world.palm_pose()
     lifted, palm_lifted = T_world_obj[2, 3] - z_grasp[0], T_world_palm[2, 3] - z_grasp[1]

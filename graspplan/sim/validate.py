@@ -93,7 +93,8 @@ from graspplan.sim.hold_tests import (
     shake,
     transport,
 )
-from graspplan.sim.schedule import ReplaySchedule, SqueezeOnContact, build_schedule, n_steps
+from graspplan.sim.drive import ScheduleDriver
+from graspplan.sim.schedule import ReplaySchedule, build_schedule, n_steps
 from graspplan.sim.trials import PerturbationRanges, draw_trials
 from graspplan.sim.verdict import (
     GRAVITY_6DIR,
@@ -312,22 +313,11 @@ def _run(setup: _RunSetup, target, *, full: bool, wall: dict[str, float] | None 
             return _verdict(setup, _penetration_reason(found, "before anything moves", tol), penetration=found,
                             moments=moments[:1])
         push = (0.0, 0.0)
-        limits = actuator_effort_limits(robot)
-        squeeze = SqueezeOnContact(robot.hand, schedule.closes, limits)
-
-        def command(step: int) -> None:
-            if step == schedule.close_step:
-                squeeze.start(world.hand_object_contacts()[1])
-            if step >= schedule.closed_step:
-                squeeze.touch(world.hand_object_contacts()[1])
-            world.command(schedule.q_arm[step], schedule.qd_arm[step],
-                          squeeze.targets(schedule.u_hand[step], schedule.u_plan[step]),
-                          squeeze.efforts(schedule.hand_effort(step, setup.effort, limits)))
-
+        driver = ScheduleDriver(world, robot, schedule, setup.effort)
         for step in range(schedule.grasp_step + 1):
             if step == schedule.start_step:
                 T_world_obj_settled = world.object_pose()
-            command(step)
+            driver.command(step)
             world.step()
             if schedule.start_step <= step < schedule.close_step:
                 change = pose_change(T_world_obj_settled, world.object_pose(), p_obj_com)
@@ -344,7 +334,7 @@ def _run(setup: _RunSetup, target, *, full: bool, wall: dict[str, float] | None 
         T_world_palm_grasp = world.palm_pose()
         lift_tracker = InHandTracker(world, p_obj_com, params.lift_limits)
         for step in range(schedule.grasp_step + 1, schedule.n_steps):
-            command(step)
+            driver.command(step)
             world.step()
             lift_tracker.observe()
         t_lifted = schedule.n_steps * dt
@@ -354,9 +344,8 @@ def _run(setup: _RunSetup, target, *, full: bool, wall: dict[str, float] | None 
             return _verdict(setup, f"no lift: the palm rose {palm_lift * 1000:.1f} mm (at least "
                             f"{params.min_palm_lift_m * 1000:.0f} mm needed)", push=push, lift=lift, moments=moments,
                             simulated_s=t_lifted)
-        state = HeldState(world.save_state(), t_lifted, setup.trajectory.q[-1],
-                          squeeze.targets(schedule.u_hand[-1], schedule.u_plan[-1]), squeeze.efforts(setup.effort),
-                          p_obj_com, float(target.mass))
+        state = HeldState(world.save_state(), t_lifted, setup.trajectory.q[-1], *driver.held_hand(), p_obj_com,
+                          float(target.mass))
         in_hand_after_lift = lift_tracker.within()
         lap("plan")
         tests = [_lift_hold(world, state, lift_tracker, params)]  # rule 7
