@@ -6,6 +6,9 @@ every such field (a finite number of the field's type inside the range), and
 :func:`graspplan.experiment.config.section_model` gives the config section the same range, so a
 YAML value out of range is refused at load with its key path and the range in the message.
 
+A keyword argument of a function or class that is not a dataclass field has its :class:`Range`
+declared here by name (e.g. :data:`FRICTION_MARGIN`) and checked with :func:`check_value`.
+
 ``why`` says where an upper bound comes from when it guards memory or time (a count, a rate, a
 resolution) rather than physics.
 """
@@ -17,6 +20,8 @@ import math
 import numbers
 from dataclasses import dataclass
 from typing import Any
+
+from graspplan.errors import InputError
 
 # Physical bounds shared by the file schemas (scenes, robot specs, contacts files, parameters).
 MAX_COORDINATE_M = 100.0
@@ -71,6 +76,14 @@ class Range:
         return f"{'an integer' if self.integer else 'a finite number'} in {low}, {high}"
 
 
+FRICTION_MARGIN = Range(ge=0.0, lt=1.0)
+"""Share of the friction held back when finger forces are planned (the forces are solved with the
+friction times 1 - margin): 0 plans up to the cones' edges; 1 would plan with no friction at all."""
+FRICTION_SCALE = Range(gt=0.0, le=1.0)
+"""Factor on every contact's friction the finger forces are solved with (1 - FRICTION_MARGIN):
+above 1 would plan forces outside the friction cones; 0 leaves no friction to hold with."""
+
+
 def ranged(default: Any, *, ge: float | None = None, gt: float | None = None, le: float | None = None,
            lt: float | None = None, why: str = "", integer: bool = False) -> Any:
     """A dataclass field with ``default`` and a documented range (see the module docstring). A
@@ -84,6 +97,12 @@ def field_range(field: dataclasses.Field) -> Range | None:
     return field.metadata.get("range")
 
 
+def _admits(bounds: Range, value: Any) -> bool:
+    """``value`` is a number of the range's type (an integer if it is one; never a bool) inside it."""
+    kind = numbers.Integral if bounds.integer else numbers.Real
+    return not isinstance(value, bool) and isinstance(value, kind) and bounds.contains(value)
+
+
 def check_ranges(obj: Any) -> None:
     """ValueError naming the first ranged field of dataclass instance ``obj`` whose value is not a
     finite number of its declared type inside its range."""
@@ -94,7 +113,18 @@ def check_ranges(obj: Any) -> None:
         value = getattr(obj, field.name)
         if value is None and field.default is None:
             continue
-        kind = numbers.Integral if bounds.integer else numbers.Real
-        if isinstance(value, bool) or not isinstance(value, kind) or not bounds.contains(value):
+        if not _admits(bounds, value):
             none = " or None" if field.default is None else ""
             raise ValueError(f"{field.name}: expected {bounds.describe()}{none}, got {value!r}")
+
+
+def check_value(value: Any, bounds: Range, *, field: str, source: str | None = None) -> float:
+    """``value`` as a float (an int for an integer range) if it is a finite number of the range's
+    type inside ``bounds``.
+
+    Raises:
+        InputError: naming ``source`` and ``field``, the range expected and the value given.
+    """
+    if not _admits(bounds, value):
+        raise InputError(f"expected {bounds.describe()}, got {value!r}", source=source, field=field)
+    return int(value) if bounds.integer else float(value)

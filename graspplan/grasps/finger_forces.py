@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from graspplan.errors import InputError
+from graspplan.ranges import FRICTION_SCALE, check_value
 
 
 @dataclass(frozen=True, eq=False)
@@ -115,8 +116,7 @@ def finger_forces(hand, u: np.ndarray, T_world_palm: np.ndarray, hand_contacts: 
     limits = np.array(effort_limits, dtype=float)
     if limits.shape != (hand.n_actuated,) or not np.all(limits > 0):
         raise InputError(f"expected {hand.n_actuated} limits > 0, got {limits}", field="effort_limits")
-    if not (isinstance(friction_scale, (int, float)) and 0.0 < friction_scale <= 1.0):
-        raise InputError(f"expected a factor in (0, 1], got {friction_scale!r}", field="friction_scale")
+    friction_scale = check_value(friction_scale, FRICTION_SCALE, field="friction_scale")
     grasp_contacts = [dataclasses.replace(c, friction=c.friction * friction_scale,
                                           torsional_friction=c.torsional_friction * friction_scale)
                       for c in grasp_contacts]

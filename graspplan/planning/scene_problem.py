@@ -23,6 +23,7 @@ from graspplan.planning.baseline import GraspGoal
 from graspplan.planning.cartesian import StepLimits, cartesian_path
 from graspplan.planning.problem import GraspOutcome, GraspPrior, GraspProblem
 from graspplan.planning.space import ConfigSpace, ValidityFn
+from graspplan.ranges import FRICTION_MARGIN, check_value
 
 log = logging.getLogger(__name__)
 
@@ -190,10 +191,8 @@ class HandGraspEvaluator:
                 raise InputError(f"expected a finite number >= 0, got {value!r}", source="HandGraspEvaluator",
                                  field=name)
         self.load_factor, self.squeeze, self.effort_weight = float(load_factor), float(squeeze), float(effort_weight)
-        if not (isinstance(friction_margin, (int, float)) and 0.0 <= friction_margin < 1.0):
-            raise InputError(f"expected a fraction in [0, 1), got {friction_margin!r}", source="HandGraspEvaluator",
-                             field="friction_margin")
-        self.friction_margin = float(friction_margin)
+        self.friction_margin = check_value(friction_margin, FRICTION_MARGIN, field="friction_margin",
+                                           source="HandGraspEvaluator")
         if load_directions not in LOAD_DIRECTIONS:
             raise InputError(f"expected one of {', '.join(LOAD_DIRECTIONS)}, got {load_directions!r}",
                              source="HandGraspEvaluator", field="load_directions")
