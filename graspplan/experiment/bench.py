@@ -48,7 +48,7 @@ import numpy as np
 from graspplan.atomic import atomic_path, write_text_atomic
 from graspplan.errors import InputError
 from graspplan.experiment.config import ExperimentConfig, scene_path
-from graspplan.planning.result import PlanStatus
+from graspplan.planning.result import PlanStats, PlanStatus
 from graspplan.signals import worker_pool
 
 log = logging.getLogger(__name__)
@@ -153,8 +153,9 @@ class BenchRun:
 
 
 COLUMNS = tuple(f.name for f in dataclasses.fields(BenchRun))
-FAILURE_COUNTERS = ("approaches_unreachable", "approaches_blocked", "closings_failed", "closings_weak", "lifts_blocked",
-                    "grasp_goals")
+STATS_COLUMNS = tuple(f.name for f in dataclasses.fields(PlanStats) if f.name in COLUMNS)
+"""The columns a run copies from its plan's :class:`~graspplan.planning.result.PlanStats`: every
+field of it (the planner statistics and where the grasp attempts ended), in PlanStats' order."""
 
 
 def _sweep_entries(config: ExperimentConfig, generated: tuple[GeneratedScenes, ...] | None = ()
@@ -429,15 +430,14 @@ def run_case(case: BenchCase) -> BenchRun:
     path = result.path
     return BenchRun(
         planner=case.planner, scene=prepared.scene.name, robot=prepared.scene.robot.name, seed=case.seed,
-        status=result.status.value, solved=result.solved, planning_time_s=stats.planning_time_s,
+        status=result.status.value, solved=result.solved,
         path_length=float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum()) if result.solved else nan,
         trajectory_s=result.trajectory.duration if result.trajectory is not None else nan,
         epsilon=grasp.epsilon if grasp is not None else nan, score=grasp.score if grasp is not None else nan,
-        tree_size=stats.tree_size, collision_checks=stats.collision_checks, grasp_hypotheses=stats.grasp_hypotheses,
-        grasps_evaluated=stats.grasps_evaluated, iterations=stats.iterations, **physics_columns(verdict, compared),
-        message=result.message, family=case.family or prepared.scene.name, split=case.split or "",
+        **physics_columns(verdict, compared), message=result.message, family=case.family or prepared.scene.name,
+        split=case.split or "",
         failure=result.failure or ("physics_failed" if verdict is not None and not verdict.success else ""),
-        **{name: getattr(stats, name) for name in FAILURE_COUNTERS})
+        **{name: getattr(stats, name) for name in STATS_COLUMNS})
 
 
 def _outcome(verdict) -> str:

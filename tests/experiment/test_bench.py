@@ -15,6 +15,7 @@ import pytest
 from graspplan.experiment.bench import (
     COLUMNS,
     OMPL_PLANNER_NAMES,
+    STATS_COLUMNS,
     STATUS_ENUM,
     BenchCase,
     BenchOutcome,
@@ -154,6 +155,11 @@ def test_an_in_process_sweep_matches_single_queries(box_config, box_result):
     (only,) = outcome.runs
     assert only.solved and only.seed == box_result.seed
     assert only.epsilon == box_result.grasp.epsilon and only.tree_size == box_result.stats.tree_size
+    # every PlanStats field is a column and carries the plan's value (its wall-clock time aside)
+    stats = box_result.stats.to_dict()
+    assert STATS_COLUMNS == tuple(stats) and set(STATS_COLUMNS) <= set(COLUMNS)
+    assert {name: getattr(only, name) for name in STATS_COLUMNS if name != "planning_time_s"} == \
+        {name: value for name, value in stats.items() if name != "planning_time_s"}
     assert only.trajectory_s == box_result.trajectory.duration
     assert only.path_length == pytest.approx(float(np.linalg.norm(np.diff(box_result.path, axis=0), axis=1).sum()))
 
