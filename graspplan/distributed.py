@@ -349,18 +349,20 @@ class _PoolRunner(Runner):
         while pending:
             try:
                 i, result = results.get(timeout=_WATCH_S)
-            except queue.Empty:
-                while not self._notices.empty():
-                    task_call, i, pid = self._notices.get()
-                    if task_call == call:
-                        running[i] = pid
+            except queue.Empty:  # nothing came meanwhile: has a worker died?
+                i, result = None, None
+            while not self._notices.empty():  # read as they come: a full pipe would stop the workers
+                task_call, j, pid = self._notices.get()
+                if task_call == call and j in pending:
+                    running[j] = pid
+            if i is None:
                 alive = _alive_children()
-                for i in [i for i, pid in running.items() if pid not in alive and i in pending]:
-                    del pending[i]
+                for j in [j for j, pid in running.items() if pid not in alive]:
+                    del pending[j]
                     self._lost += 1
-                    yield i, BrokenProcessPool(f"the pool worker running this task (pid {running[i]}) died")
-                continue
-            if pending.pop(i, None) is not None:
+                    yield j, BrokenProcessPool(f"the pool worker running this task (pid {running.pop(j)}) died")
+            elif pending.pop(i, None) is not None:
+                running.pop(i, None)
                 yield i, result
 
 

@@ -130,3 +130,24 @@ def test_ctrl_c_to_the_process_group_stops_the_pool_without_a_traceback(tmp_path
     assert "Traceback" not in err and err == ""
     for pid in workers:  # terminated, not waited for (their tasks would take a minute)
         assert not os.path.exists(f"/proc/{pid}") or open(f"/proc/{pid}/stat").read().split()[2] == "Z"
+
+
+def _report_set_up(barrier, reports) -> None:
+    """A pool initializer (importable): reports this worker's SIGINT handler, then waits for the others."""
+    reports.put((os.getpid(), signal.getsignal(signal.SIGINT) == signal.SIG_IGN))
+    barrier.wait()
+
+
+@pytest.mark.parametrize("method", ["fork", "spawn"])
+def test_a_pools_initializer_may_take_the_contexts_barrier_and_queue_and_runs_after_the_signal_set_up(method):
+    # a spawned worker's initializer is pickled as the worker is spawned, which multiprocessing's
+    # synchronisation objects require, and unpickled only once SIGINT is ignored
+    import multiprocessing
+
+    context = multiprocessing.get_context(method)
+    reports = context.SimpleQueue()
+    with signals.worker_pool(2, _report_set_up, (context.Barrier(2), reports), context) as pool:
+        pids = {p.pid for p in pool._pool}
+        assert sorted(pool.map(abs, [-1, -2])) == [1, 2]
+    seen = dict(reports.get() for _ in range(2))
+    assert set(seen) == pids and all(seen.values())  # both set up (past the barrier), SIGINT ignored in each
