@@ -2,7 +2,7 @@
 
 For the shipped tabletop plans (the three-finger hand and the parallel gripper, seed 0), each
 engine's world is built from the same scene and the plan is replayed the way the physics verdict
-replays it (:func:`graspplan.sim.schedule.build_schedule` with the verdict's default settings:
+replays it (:func:`graspplan.sim.validate.replay_schedule` with the verdict's default settings:
 settle, the timed trajectory at 240 Hz with velocity feed-forward, the grip dwell, the lift; each
 step commanded by the verdict's own :class:`~graspplan.sim.drive.ScheduleDriver`, the hand's
 targets and effort bounds included), then held for 2 s, through the
@@ -29,8 +29,8 @@ import numpy as np
 from graspplan.experiment.pipeline import config_of, prepare, run_planner
 from graspplan.sim.engines import world_class
 from graspplan.sim.drive import ScheduleDriver
-from graspplan.sim.schedule import build_schedule, n_steps
-from graspplan.sim.validate import ValidationParams, squeeze_efforts
+from graspplan.sim.schedule import n_steps
+from graspplan.sim.validate import ValidationParams, replay_schedule, squeeze_efforts
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -43,9 +43,7 @@ def replay(engine: str, scene, trajectory, params: ValidationParams) -> dict:
     """Build the engine's world and replay the plan; wall times [s] and the object's end state."""
     robot = scene.robot
     dt = params.world.time_step_s
-    schedule = build_schedule(robot, trajectory, dt=dt, settle_s=params.settle_s, grip_dwell_s=params.grip_dwell_s,
-                              overshoot_fraction=params.overshoot_fraction,
-                              squeeze_start_fraction=params.squeeze_start_fraction)
+    schedule = replay_schedule(robot, trajectory, params)
     n_hold = n_steps(HOLD_S, dt)
     start = time.perf_counter()
     with world_class(engine)(robot, scene.target, scene.obstacles, params=params.world) as world:

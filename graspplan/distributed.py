@@ -45,8 +45,8 @@ import sys
 import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
-from typing import Any
 from concurrent.futures.process import BrokenProcessPool
+from typing import Any
 from urllib.parse import urlsplit
 
 from graspplan.errors import InputError

@@ -409,12 +409,18 @@ def _lift_hold(world, state: HeldState, tracker: InHandTracker, params: Validati
 
 # -- the verdict --------------------------------------------------------------------------------------
 
+def replay_schedule(robot, trajectory, params: ValidationParams) -> ReplaySchedule:
+    """The per-step targets the verdict replays ``trajectory`` with (:func:`build_schedule` at the
+    params' time step, settle, grip dwell, overshoot and squeeze ramp)."""
+    return build_schedule(robot, trajectory, dt=params.world.time_step_s, settle_s=params.settle_s,
+                          grip_dwell_s=params.grip_dwell_s, overshoot_fraction=params.overshoot_fraction,
+                          squeeze_start_fraction=params.squeeze_start_fraction)
+
+
 def _setup(scene, trajectory, params: ValidationParams, squeeze_effort, source) -> _RunSetup:
     check_plan(scene, trajectory, source)
     robot = scene.robot
-    schedule = build_schedule(robot, trajectory, dt=params.world.time_step_s, settle_s=params.settle_s,
-                              grip_dwell_s=params.grip_dwell_s, overshoot_fraction=params.overshoot_fraction,
-                              squeeze_start_fraction=params.squeeze_start_fraction)
+    schedule = replay_schedule(robot, trajectory, params)
     q_grasp = trajectory.q[trajectory.segment("close").end]
     return _RunSetup(scene, trajectory, schedule, params, squeeze_efforts(robot, params, squeeze_effort),
                      robot.tool_pose(q_grasp)[:3, 2])

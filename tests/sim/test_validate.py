@@ -221,7 +221,7 @@ def test_moments_on_the_plans_clock(held, side_grasp):
 def test_the_run_holds_the_hand_at_its_limits_before_close_and_squeezes_with_the_given_effort(
         box_scene, side_grasp, monkeypatch):
     from graspplan.sim.bullet_world import BulletWorld
-    from graspplan.sim.schedule import build_schedule
+    from graspplan.sim.validate import replay_schedule
 
     robot = box_scene.robot
     limits = actuator_effort_limits(robot)
@@ -239,9 +239,7 @@ def test_the_run_holds_the_hand_at_its_limits_before_close_and_squeezes_with_the
     verdict = validate_grasp(box_scene, side_grasp, squeeze_effort=squeeze)
     assert verdict.success, verdict.reason
     params = ValidationParams()
-    schedule = build_schedule(robot, side_grasp, dt=params.world.time_step_s, settle_s=params.settle_s,
-                              grip_dwell_s=params.grip_dwell_s, overshoot_fraction=params.overshoot_fraction,
-                              squeeze_start_fraction=params.squeeze_start_fraction)
+    schedule = replay_schedule(robot, side_grasp, params)
     steps = np.array(commanded[1 : 1 + schedule.n_steps])  # the first command is reset's
     np.testing.assert_array_equal(steps[: schedule.close_step], np.tile(limits, (schedule.close_step, 1)))
     assert steps[schedule.close_step, 0] == pytest.approx(params.squeeze_start_fraction * squeeze[0])

@@ -22,7 +22,7 @@ import pytest
 
 from graspplan.sim import PhysicsVerdict, ValidationParams, validate_grasp
 from graspplan.sim.bullet_world import BulletWorld
-from graspplan.sim.schedule import build_schedule
+from graspplan.sim.validate import replay_schedule
 
 from .conftest import R_TOP, grasp_trajectory, side_grasp_trajectory
 
@@ -73,9 +73,7 @@ def test_the_mujoco_benchmark_commands_what_the_verdict_commands(box_scene, side
     commanded.append([])
     _bench_mujoco().replay("pybullet", box_scene, side_grasp_box, params)
     verdict_run, bench_run = commanded
-    schedule = build_schedule(box_scene.robot, side_grasp_box, dt=params.world.time_step_s, settle_s=params.settle_s,
-                              grip_dwell_s=params.grip_dwell_s, overshoot_fraction=params.overshoot_fraction,
-                              squeeze_start_fraction=params.squeeze_start_fraction)
+    schedule = replay_schedule(box_scene.robot, side_grasp_box, params)
     # the first command is reset's; then one per schedule step, the same in both, to the end of the
     # lift (the verdict then runs its hold tests, the benchmark its hold on the last commands)
     assert len(bench_run) == 1 + schedule.n_steps and len(verdict_run) > len(bench_run)
