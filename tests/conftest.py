@@ -5,11 +5,6 @@ per run, ``<basetemp root>/graspplan-cache``, never to ``~/.cache/graspplan``. p
 worker a basetemp inside the run's root (``<root>/popen-gwN``), so the workers of one run share the
 directory and build each robot's files once between them (the cache writes its files atomically).
 Subprocesses started by tests inherit the variable.
-
-A signal a test sends its own process stays recorded after the test's ``signals.handled()`` block
-(:func:`graspplan.signals.received`, as the CLI reads it), and the planners stop on a recorded
-signal; each test therefore ends by forgetting it, so that a later test in the same process (an
-xdist worker's) is not interrupted by it.
 """
 
 from __future__ import annotations
@@ -32,13 +27,3 @@ def graspplan_cache(tmp_path_factory):
     with pytest.MonkeyPatch.context() as patch:
         patch.setenv(CACHE_ENV, str(cache))
         yield cache
-
-
-@pytest.fixture(autouse=True)
-def forget_recorded_signals():
-    """After each test: no signal recorded (entering ``signals.handled()`` anew clears it)."""
-    yield
-    from graspplan import signals
-
-    with signals.handled():
-        pass
