@@ -115,6 +115,13 @@ class GraspRRTParams:
             of those steps against the others'.
         prior_temperature: prior grasps are drawn with weight exp((score - best score) /
             temperature) among those not tried yet (> 0; smaller favours the best more).
+        transit_clearance: least distance [m] the simplified transit keeps between the robot and
+            the target where the tree's own path does (the target stands free: a link that grazes
+            it on the way pushes it before the hand closes). OMPL's shortcuts pull a path tight
+            around what it avoids; measured on tabletop_clutter with panda_allegro, seed 2: the
+            shortcut ran the thumb tip 0.09 mm past the mug (fcl), the simulated link met it and
+            shoved it 27 mm. A simplified transit closer than this, or than the tree path comes,
+            is replaced by the tree path (0: keep every simplified transit).
         max_iterations: stop after this many iterations (exploration and grasp steps), >= 1, or
             None for the time limit alone. A run that stops here, not at the time limit, depends
             on the seed only, never on how fast the machine is (anytime mode included).
@@ -151,6 +158,7 @@ class GraspRRTParams:
     blocked_penalty: float = ranged(3.0, ge=0.0, le=1000.0)
     p_prior: float = ranged(0.7, ge=0.0, le=1.0)
     prior_temperature: float = ranged(0.05, gt=0.0, le=10.0)
+    transit_clearance: float = ranged(0.005, ge=0.0, le=0.1)
     max_iterations: int | None = ranged(None, ge=1, le=100_000_000, integer=True,
                                         why="the time limit ends a search anyway; this bounds a typo")
 
@@ -159,6 +167,35 @@ class GraspRRTParams:
         if self.aim not in ("surface", "center"):
             raise ValueError(f"aim: expected 'surface' or 'center', got {self.aim!r}")
         check_direction(self.lift_direction, "lift_direction")
+
+
+def transit_path(cspace: ConfigSpace, tree_path: np.ndarray, target_distance, clearance: float,
+                 resolution: float) -> np.ndarray:
+    """The transit (m, n) from the tree's path (k, n) to the approach's start: simplified
+    (:func:`~graspplan.planning.motion.simplify_path`), unless the simplified path comes closer to
+    the target than ``clearance`` [m] where the tree path does not; then the tree path.
+
+    Args:
+        cspace: the planning space.
+        tree_path: (k, n) valid waypoints.
+        target_distance: ``target_distance(x (n,)) -> float`` [m], or None (no clearance kept).
+        clearance: m, >= 0 (0: keep every simplified path).
+        resolution: both paths' distances are sampled this far apart along straight motions
+            between their waypoints, rad.
+    """
+    simplified = simplify_path(cspace, tree_path)
+    if target_distance is None or clearance == 0.0 or simplified is tree_path:
+        return simplified
+
+    def closest(path: np.ndarray) -> float:
+        samples = np.vstack([path[:1]] + [cspace.interpolate(a, b, resolution) for a, b in zip(path[:-1], path[1:])])
+        return min(float(target_distance(x)) for x in samples)
+
+    if closest(simplified) >= min(clearance, closest(tree_path)):
+        return simplified
+    log.debug("the simplified transit passes closer than %.1f mm to the target; keeping the tree path",
+              clearance * 1000)
+    return tree_path
 
 
 def approach_frame(z: np.ndarray, roll_ref: np.ndarray | None):
@@ -778,9 +815,10 @@ class GraspRRT(ob.Planner):
         best = self._best()
         nodes = self._tree.path_to(best.node)
         k = nodes.index(best.approach_start)
-        transit = simplify_path(self._cspace, self._tree.X[nodes[: k + 1]])
-        approach = self._tree.X[nodes[k:]]
         fine = self._cspace.resolution / DENSE_FACTOR
+        transit = transit_path(self._cspace, self._tree.X[nodes[: k + 1]], self._problem.target_distance,
+                               self._params.transit_clearance, fine)
+        approach = self._tree.X[nodes[k:]]
         if not (self._cspace.path_valid(transit, fine) and self._cspace.path_valid(approach, fine)):
             return PlanResult(status=PlanStatus.PATH_INVALID, planner="grasp_rrt", joint_names=names,
                               stats=self.stats(), seed=seed, message="the plan failed the dense collision re-check")

@@ -90,12 +90,16 @@ class MeshTarget:
         return points[0]
 
 
+_SIX = np.array([[0.0, 0.0, -1.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0],
+                 [0.0, -1.0, 0.0]])
+_GRAVITY = _SIX[:1]
 LOAD_DIRECTIONS = {
-    "gravity": np.array([[0.0, 0.0, -1.0]]),
-    "six": np.array([[0.0, 0.0, -1.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0],
-                     [0.0, -1.0, 0.0]]),
+    "gravity": (_GRAVITY,),
+    "six": (_SIX,),
+    "six_or_gravity": (_SIX, _GRAVITY),
 }
-"""Unit directions of the weight in the evaluator's load cases (world frame), the first straight down."""
+"""Per mode, the sets of unit directions of the weight in the evaluator's load cases (world frame, each
+set's first straight down), tried in turn until the actuators can hold one (the last set decides otherwise)."""
 
 
 def required_contacts(hand) -> int:
@@ -140,6 +144,12 @@ class HandGraspEvaluator:
             which the grasp must hold (the hand carries the object through turns and jolts; the
             physics verdict's gravity test applies m g along these six). The forces reported are
             those for the weight straight down, the actuator efforts the largest over the cases.
+            "six_or_gravity" (the default): the six cases where the actuators can hold them, else
+            the weight straight down. The physics verdict squeezes with the reported efforts, so
+            this squeezes for the six loads the verdict applies whenever the hand can (measured
+            on tabletop_clutter with panda_allegro, seed 2: the same grasp squeezing for the
+            weight alone slipped 21 mm under m g along +y, for all six it held), without
+            rejecting grasps that hold only the weight (which rejected 22 of 22 closings on seed 4).
         squeeze: least normal force of every contact [N] (the internal force that holds the
             object against what the load factor does not cover).
         friction_margin: in [0, 1): the forces are solved with the object's friction times
@@ -162,7 +172,7 @@ class HandGraspEvaluator:
     def __init__(self, scene, model: RobotPlanningModel, *, contact_model: str | None = None,
                  epsilon_ref: float = 0.1, clearance_scale: float = 0.05, weights=None,
                  centring_range: float = 0.02, centring_tolerance: float = 1e-4, load_factor: float = 2.0,
-                 squeeze: float = 1.0, effort_weight: float = 1.0, load_directions: str = "gravity",
+                 squeeze: float = 1.0, effort_weight: float = 1.0, load_directions: str = "six_or_gravity",
                  synergy: str | None = None, friction_margin: float = 0.3):
         from graspplan.grasps.params import RankingWeights
         from graspplan.grasps.ranking import obstacle_world, reach_model
@@ -197,9 +207,9 @@ class HandGraspEvaluator:
         if load_directions not in LOAD_DIRECTIONS:
             raise InputError(f"expected one of {', '.join(LOAD_DIRECTIONS)}, got {load_directions!r}",
                              source="HandGraspEvaluator", field="load_directions")
-        directions = LOAD_DIRECTIONS[load_directions]
-        # load cases [N, N m about the com], the weight straight down first
-        self._loads = np.column_stack([9.81 * target.mass * directions, np.zeros((len(directions), 3))])
+        # sets of load cases [N, N m about the com], each with the weight straight down first
+        self._load_sets = tuple(np.column_stack([9.81 * target.mass * d, np.zeros((len(d), 3))])
+                                for d in LOAD_DIRECTIONS[load_directions])
         self.effort_limits = actuator_effort_limits(scene.robot)
         if synergy is not None and synergy not in self.hand.synergies:
             raise InputError(f"unknown synergy {synergy!r}; synergies: {', '.join(self.hand.synergies) or 'none'}",
@@ -217,19 +227,21 @@ class HandGraspEvaluator:
         """The :class:`~graspplan.grasps.finger_forces.FingerForces` of holding ``load_factor``
         times the object's weight (in the load directions) with every normal force at least
         ``squeeze`` and ``friction_margin`` inside the friction cones (if the actuators can;
-        else at the cones' edges), hand at u and T_world_palm (4, 4); ``contacts`` the closing's HandContacts,
-        ``grasp_contacts`` them for analysis."""
+        else at the cones' edges), for the first set of load cases of ``load_directions`` the
+        actuators can hold this way (else the last set's forces at the cones' edges), hand at u
+        and T_world_palm (4, 4); ``contacts`` the closing's HandContacts, ``grasp_contacts`` them
+        for analysis."""
         from graspplan.grasps.finger_forces import finger_forces
 
-        def solve(friction_scale: float):
-            return finger_forces(self.hand, u, T_world_palm, contacts, grasp_contacts,
-                                 self.load_factor * self._loads, center_of_mass=self._com_world,
-                                 torque_scale=self._torque_scale, squeeze=self.squeeze,
-                                 effort_limits=self.effort_limits, friction_scale=friction_scale)
-
-        forces = solve(1.0 - self.friction_margin)
-        if not forces.within_limits and self.friction_margin > 0.0:
-            forces = solve(1.0)
+        scales = (1.0 - self.friction_margin, 1.0) if self.friction_margin > 0.0 else (1.0,)
+        for loads in self._load_sets:
+            for friction_scale in scales:
+                forces = finger_forces(self.hand, u, T_world_palm, contacts, grasp_contacts,
+                                       self.load_factor * loads, center_of_mass=self._com_world,
+                                       torque_scale=self._torque_scale, squeeze=self.squeeze,
+                                       effort_limits=self.effort_limits, friction_scale=friction_scale)
+                if forces.within_limits:
+                    return forces
         return forces
 
     def _jaw_axis(self, u0: np.ndarray) -> np.ndarray | None:
@@ -444,6 +456,9 @@ def problem_from_scene(scene, *, preshape: str | None = None, lift: bool = True,
 
     if preshape is not None:
         evaluator_options.setdefault("synergy", model.hand.preshape_synergies.get(preshape))
+    from graspplan.scene.collision import CollisionWorld
+
+    target_only = CollisionWorld(scene.robot, (), scene.target, acm=world.acm)
     return GraspProblem(
         model=model,
         is_valid=lambda x: not world.in_collision(full_q(x)),
@@ -456,6 +471,7 @@ def problem_from_scene(scene, *, preshape: str | None = None, lift: bool = True,
         grasp_prior=grasp_prior,
         ik=_scene_ik(scene, model),
         grasp_hypotheses=None if grasp_hypotheses is None else np.asarray(grasp_hypotheses, float).reshape(-1, 4, 4),
+        target_distance=lambda x: target_only.distance(full_q(x)),
     )
 
 

@@ -300,8 +300,8 @@ def test_a_grasp_needing_more_torque_than_the_fingers_have_is_rejected():
 
 
 def test_planned_forces_keep_the_friction_margin_when_the_fingers_can_apply_them():
-    """The Salisbury hand on the box from above: the least-squeeze forces lean on friction to the
-    cones' edges; with the default margin (0.3) every contact stays within 0.7 mu; a box heavy
+    """The Salisbury hand on the box from above, holding its weight (the gravity load case): the
+    least-squeeze forces lean on friction to the cones' edges; with the default margin (0.3) every contact stays within 0.7 mu; a box heavy
     enough that the fingers cannot apply the forces with the margin is judged by those at the
     cones' edges (the same as with no margin), which the fingers can apply."""
     import dataclasses
@@ -315,7 +315,8 @@ def test_planned_forces_keep_the_friction_margin_when_the_fingers_can_apply_them
 
     def forces_of(mass, margin):
         heavy = dataclasses.replace(scene, target=dataclasses.replace(scene.target, mass=mass))
-        evaluator = HandGraspEvaluator(heavy, problem.model, friction_margin=margin, synergy=problem.evaluator.synergy)
+        evaluator = HandGraspEvaluator(heavy, problem.model, friction_margin=margin, synergy=problem.evaluator.synergy,
+                                       load_directions="gravity")
         return evaluator.close_and_score(x).forces
 
     def peak_ratio(forces):
@@ -340,6 +341,43 @@ def test_planned_forces_keep_the_friction_margin_when_the_fingers_can_apply_them
             assert at_margin.within_limits
             np.testing.assert_allclose(at_margin.contact_forces, at_edge.contact_forces, atol=1e-9)
     assert fell_back
+
+
+def test_the_default_load_cases_are_the_six_directions_when_the_fingers_can_hold_them():
+    """The Salisbury hand on the box from above: by default ("six_or_gravity") the efforts are
+    those of holding the weight along all six directions (at least the straight-down case's, joint
+    by joint, since that case is one of the six) while the fingers can; a box heavy enough that
+    they cannot hold it along all six but can hold its weight gets the weight's forces."""
+    import dataclasses
+
+    from graspplan.planning.scene_problem import HandGraspEvaluator
+
+    scene = graspplan.load_scene(BOX_SCENE, robot="panda_salisbury")
+    problem = problem_from_scene(scene, preshape="wide", lift=False)
+    x = _top_grasp(scene, problem, "wide")
+
+    T_world_palm = problem.model.palm_pose(x)
+    closing = problem.evaluator.close(T_world_palm, x[problem.model.n_arm:])
+    grasp_contacts = [c.to_grasp_contact("point_friction", friction=scene.target.friction) for c in closing.contacts]
+
+    def forces_of(mass, loads):
+        heavy = dataclasses.replace(scene, target=dataclasses.replace(scene.target, mass=mass))
+        options = {} if loads is None else {"load_directions": loads}
+        evaluator = HandGraspEvaluator(heavy, problem.model, synergy=problem.evaluator.synergy, **options)
+        return evaluator.finger_forces(closing.contacts, grasp_contacts, closing.u, T_world_palm)
+
+    mass = scene.target.mass
+    default, six, gravity = (forces_of(mass, loads) for loads in (None, "six", "gravity"))
+    assert six.within_limits and gravity.within_limits
+    np.testing.assert_allclose(default.actuator_efforts, six.actuator_efforts, atol=1e-9)
+    assert np.all(six.actuator_efforts >= gravity.actuator_efforts - 1e-9)
+    assert np.max(six.actuator_efforts - gravity.actuator_efforts) > 1e-3  # the other five cases ask more
+    # the lightest of a geometric series of heavier boxes the fingers cannot hold along all six
+    heavier = next(mass * scale for scale in np.geomspace(1.0, 100.0, 41)[1:]
+                   if not forces_of(mass * scale, "six").within_limits)
+    assert forces_of(heavier, "gravity").within_limits
+    np.testing.assert_allclose(forces_of(heavier, None).actuator_efforts,
+                               forces_of(heavier, "gravity").actuator_efforts, atol=1e-9)
 
 
 def test_the_plans_grasp_carries_its_forces_and_the_close_segment_is_the_closing_motion(scene, problem):
