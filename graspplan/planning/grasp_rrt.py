@@ -178,7 +178,9 @@ def transit_path(cspace: ConfigSpace, tree_path: np.ndarray, target_distance, cl
     Args:
         cspace: the planning space.
         tree_path: (k, n) valid waypoints.
-        target_distance: ``target_distance(x (n,)) -> float`` [m], or None (no clearance kept).
+        target_distance: ``target_distance(x (n,), cap) -> float`` [m], at most ``cap``
+            (:attr:`~graspplan.planning.problem.GraspProblem.target_distance`), or None (no
+            clearance kept).
         clearance: m, >= 0 (0: keep every simplified path).
         resolution: both paths' distances are sampled this far apart along straight motions
             between their waypoints, rad.
@@ -187,14 +189,17 @@ def transit_path(cspace: ConfigSpace, tree_path: np.ndarray, target_distance, cl
     if target_distance is None or clearance == 0.0 or simplified is tree_path:
         return simplified
 
-    def closest(path: np.ndarray) -> float:
-        samples = np.vstack([path[:1]] + [cspace.interpolate(a, b, resolution) for a, b in zip(path[:-1], path[1:])])
-        return min(float(target_distance(x)) for x in samples)
+    def samples(path: np.ndarray):
+        yield path[0]
+        for a, b in zip(path[:-1], path[1:]):
+            yield from cspace.interpolate(a, b, resolution)
 
-    if closest(simplified) >= min(clearance, closest(tree_path)):
+    # distances capped at the clearance: only how far below it a path comes matters
+    closest = min(float(target_distance(x, clearance)) for x in samples(simplified))
+    if closest >= clearance or any(float(target_distance(x, clearance)) <= closest for x in samples(tree_path)):
         return simplified
-    log.debug("the simplified transit passes closer than %.1f mm to the target; keeping the tree path",
-              clearance * 1000)
+    log.debug("the simplified transit passes %.2f mm from the target (clearance %.1f mm), the tree path farther; "
+              "keeping the tree path", closest * 1000, clearance * 1000)
     return tree_path
 
 

@@ -157,9 +157,10 @@ class GraspProblem:
         grasp_hypotheses: grasp poses T_world_tcp (k, 4, 4) to try first, best first (e.g. grasps
             a grasp database transferred to the target; z axis the approach); None: the planner
             makes all of its hypotheses itself.
-        target_distance: ``target_distance(x (n,)) -> float``: the distance [m] between the robot
-            at planning configuration x and the target (<= 0 touching), or None: the planner keeps
-            no clearance to the target beyond not colliding with it.
+        target_distance: ``target_distance(x (n,), cap) -> float``: the distance [m] between the
+            hand at planning configuration x and the target (<= 0 touching), at most ``cap`` [m]
+            (pairs farther apart are not measured); or None: the planner keeps no clearance to the
+            target beyond not colliding with it.
     """
 
     model: PlanningModel
@@ -173,4 +174,4 @@ class GraspProblem:
     grasp_prior: GraspPrior | None = None
     ik: Callable[[np.ndarray, np.ndarray, np.random.Generator], np.ndarray | None] | None = None
     grasp_hypotheses: np.ndarray | None = None
-    target_distance: Callable[[np.ndarray], float] | None = None
+    target_distance: Callable[[np.ndarray, float], float] | None = None

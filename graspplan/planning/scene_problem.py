@@ -471,7 +471,7 @@ def problem_from_scene(scene, *, preshape: str | None = None, lift: bool = True,
         grasp_prior=grasp_prior,
         ik=_scene_ik(scene, model),
         grasp_hypotheses=None if grasp_hypotheses is None else np.asarray(grasp_hypotheses, float).reshape(-1, 4, 4),
-        target_distance=lambda x: target_only.distance(full_q(x)),
+        target_distance=lambda x, cap: target_only.hand_distance(model.palm_pose(x), x[model.n_arm:], cap=cap),
     )
 
 

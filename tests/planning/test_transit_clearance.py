@@ -10,8 +10,8 @@ from graspplan.planning.space import ConfigSpace, interpolate
 RADIUS = 0.3  # a disc "target" at the origin of a 2-D configuration space
 
 
-def disc_distance(x: np.ndarray) -> float:
-    return float(np.linalg.norm(x)) - RADIUS
+def disc_distance(x: np.ndarray, cap: float = np.inf) -> float:
+    return min(float(np.linalg.norm(x)) - RADIUS, cap)
 
 
 def closest(path: np.ndarray, step: float) -> float:
@@ -49,7 +49,7 @@ def test_the_tree_path_is_kept_when_the_simplified_one_comes_too_close(detour):
 def test_a_clear_simplification_is_kept(detour):
     # a disc the simplified path passes far from: the shorter path stays (its length below the detour's)
     space, path = detour
-    far = lambda x: disc_distance(x) + 1.0  # noqa: E731 (the same geometry, 1 m further away)
+    far = lambda x, cap: min(disc_distance(x) + 1.0, cap)  # noqa: E731 (the same geometry, 1 m further away)
     seed_ompl(3)
     kept = transit_path(space, path, far, 0.05, 0.0025)
     length = lambda p: float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))  # noqa: E731
