@@ -115,7 +115,7 @@ class GraspRRTParams:
             of those steps against the others'.
         prior_temperature: prior grasps are drawn with weight exp((score - best score) /
             temperature) among those not tried yet (> 0; smaller favours the best more).
-        transit_clearance: least distance [m] the simplified transit keeps between the robot and
+        transit_clearance: least distance [m] the simplified transit keeps between the hand and
             the target where the tree's own path does (the target stands free: a link that grazes
             it on the way pushes it before the hand closes). OMPL's shortcuts pull a path tight
             around what it avoids; measured on tabletop_clutter with panda_allegro, seed 2: the

@@ -12,6 +12,7 @@ of a grasp set into the baseline's :class:`~graspplan.planning.baseline.GraspGoa
 
 from __future__ import annotations
 
+import functools
 import logging
 from collections.abc import Iterator
 
@@ -455,9 +456,12 @@ def problem_from_scene(scene, *, preshape: str | None = None, lift: bool = True,
 
     if preshape is not None:
         evaluator_options.setdefault("synergy", model.hand.preshape_synergies.get(preshape))
-    from graspplan.scene.collision import CollisionWorld
+    @functools.cache
+    def target_only():  # built at the first query (Grasp-RRT's transit check), not for every problem
+        from graspplan.scene.collision import CollisionWorld
 
-    target_only = CollisionWorld(scene.robot, (), scene.target, acm=world.acm)
+        return CollisionWorld(scene.robot, (), scene.target, acm=world.acm)
+
     return GraspProblem(
         model=model,
         is_valid=lambda x: not world.in_collision(full_q(x)),
@@ -470,7 +474,7 @@ def problem_from_scene(scene, *, preshape: str | None = None, lift: bool = True,
         grasp_prior=grasp_prior,
         ik=_scene_ik(scene, model),
         grasp_hypotheses=None if grasp_hypotheses is None else np.asarray(grasp_hypotheses, float).reshape(-1, 4, 4),
-        target_distance=lambda x, cap: target_only.hand_distance(model.palm_pose(x), x[model.n_arm:], cap=cap),
+        target_distance=lambda x, cap: target_only().hand_distance(model.palm_pose(x), x[model.n_arm:], cap=cap),
     )
 
 
