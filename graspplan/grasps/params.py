@@ -44,6 +44,9 @@ class SynthesisParams(StrictModel):
         centring_steps: palm shifts that centre a coupled (parallel-jaw) hand on the object.
         relax: finger opening, as a fraction of each actuated coordinate's range, that must clear
             the object after closing; a hand that still touches then is penetrating, not touching.
+        edge_contact_angle: reject a grasp with a contact on an edge or a vertex of the object,
+            where the direction a finger pushes along (finger to object) is more than this angle
+            [deg] from the normal of the nearest face; None keeps such grasps.
         require_force_closure: keep only grasps in force closure.
         chunk_size: hypotheses per task sent to a worker (results never depend on it).
     """
@@ -64,6 +67,7 @@ class SynthesisParams(StrictModel):
     closing_steps: int = Field(default=25, ge=1, le=1000)
     centring_steps: int = Field(default=3, ge=0, le=100)
     relax: float = Field(default=0.02, gt=0, lt=1)
+    edge_contact_angle: float | None = Field(default=20.0, gt=0, le=90)
     require_force_closure: bool = True
     chunk_size: int = Field(default=32, ge=1, le=10_000, exclude=True)
 

@@ -50,6 +50,7 @@ from graspplan.grasps.cache import CachedGraspSet, content_key, hand_fingerprint
 from graspplan.grasps.grasp_set import GraspSet
 from graspplan.grasps.hand_object import HandObjectChecker
 from graspplan.geometry.plane import SupportPlane
+from graspplan.geometry.surface import face_deviation
 from graspplan.grasps.hypotheses import (Hypotheses, expand, frames_from_approach, off_support, sample_rays,
                                         support_rolls)
 from graspplan.grasps.pads import PadPatches
@@ -63,8 +64,8 @@ DEFAULT_TORSIONAL_FRICTION = 0.005  # [m], a soft pad's contact patch radius tim
 MAX_WORKERS = 2
 # Part of the cache key: bump it whenever a change here changes the grasps a set would hold,
 # so stale cached sets are rebuilt rather than served.
-SYNTHESIS_VERSION = 4  # 2: fingers stop at one another and the palm; pre-shape synergies; 3: the support;
-# 4: surface samples above the support, rolls square with the support and the footprint
+SYNTHESIS_VERSION = 5  # 2: fingers stop at one another and the palm; pre-shape synergies; 3: the support;
+# 4: surface samples above the support, rolls square with the support and the footprint; 5: edge contacts
 # Conservative advancement stops after this many steps (grazing approaches converge slowly).
 _MAX_ADVANCE_STEPS = 60
 _GJK_TOL = 1e-6  # [m] accuracy of fcl distances (GJK)
@@ -339,6 +340,12 @@ class HypothesisEvaluator:
             gap = self.checker.separation(c.link)
             if gap is not None and gap[2] > TOL.zero:
                 n_obj[k] = (gap[1] - gap[0]) / gap[2]
+        # A finger that pushes on an edge or a vertex, not square on a face meeting there, holds only
+        # while the object does not turn: the smallest turn rolls the feature along the finger.
+        if self.params.edge_contact_angle is not None and len(n_obj):
+            deviation = face_deviation(self.obj.mesh, p_obj, n_obj)
+            if np.max(deviation) > np.radians(self.params.edge_contact_angle):
+                return _Outcome("edge_contact")
         torsion = 0.0
         if self.model == "soft_finger":
             # pads push at the centre of their contact patch (see graspplan.grasps.pads)

@@ -34,6 +34,7 @@ import numpy as np
 import trimesh
 
 from graspplan.errors import RobotError
+from graspplan.geometry.surface import adjacent_face_normals
 from graspplan.robot.geometry import LinkShape, fcl_geometry, fcl_transform
 from graspplan.robot.kinematics import KinematicTree
 from graspplan.robot.spec import HandSpec
@@ -491,7 +492,7 @@ class Hand:
         R_world_obj, p_world_obj = T_world_obj[:3, :3], T_world_obj[:3, 3]
         p_obj = R_world_obj.T @ (p_world - p_world_obj)
         closest, _, triangle = trimesh.proximity.closest_point(obj_mesh, p_obj[None, :])
-        inward = -_adjacent_face_normals(obj_mesh, closest[0], int(triangle[0]))
+        inward = -adjacent_face_normals(obj_mesh, closest[0], int(triangle[0]))
         n_obj = inward[np.argmax(inward @ (R_world_obj.T @ approach))]
         position = R_world_obj @ closest[0] + p_world_obj
         return HandContact(position, R_world_obj @ n_obj, link, finger)
@@ -612,18 +613,6 @@ def _penetration_point(link_obj: fcl.CollisionObject, obj: fcl.CollisionObject, 
         return -float(deepest.penetration_depth), np.asarray(deepest.pos, dtype=float)
     T_world_shape = T_world_link @ shape.T_link_shape
     return 0.0, T_world_shape[:3, :3] @ shape.mesh.centroid + T_world_shape[:3, 3]
-
-
-def _adjacent_face_normals(mesh: trimesh.Trimesh, point: np.ndarray, triangle: int, tol: float = 1e-7) -> np.ndarray:
-    """Outward normals (k, 3) of the faces within ``tol`` (m) of ``point``, a point on the surface;
-    ``triangle`` (the closest face) comes first."""
-    candidates = np.array([f for f in mesh.triangles_tree.intersection(np.r_[point - tol, point + tol])
-                           if f != triangle], dtype=int)
-    faces = [triangle]
-    if len(candidates):
-        on = trimesh.triangles.closest_point(mesh.triangles[candidates], np.repeat(point[None, :], len(candidates), 0))
-        faces += list(candidates[np.linalg.norm(on - point, axis=1) <= tol])
-    return mesh.face_normals[faces]
 
 
 _BVH_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()

@@ -79,3 +79,39 @@ def test_the_cache_key_changes_with_the_support_plane(gripper, tmp_path):
     again = get_grasp_set(gripper, ObjectModel.from_mesh(LOW_BOX, support=SupportPlane([0.0, 0.0, 1.0], -0.015)),
                           params, cache_dir=tmp_path)
     assert again.hit and again.grasp_set.key == keys["table"]
+
+
+# A box standing on a table, as the oracle's test scene has it: the Barrett hand's three fingers,
+# spread a third of a turn apart, land two fingertips on its vertical edges when it comes from above
+# square with the box. Those grasps are in force closure on paper and drop the box in physics.
+TALL_BOX = trimesh.creation.box(extents=(0.05, 0.05, 0.10))
+TALL_BOX_TABLE = SupportPlane([0.0, 0.0, 1.0], -0.05)
+BOX_RAYS = SynthesisParams(n_normal=0, box_step=0.03, n_rolls=4, friction=0.8)
+
+
+def _on_a_face(p_obj: np.ndarray, n_obj: np.ndarray, max_deg: float) -> bool:
+    """Whether the inward push n_obj at p_obj on TALL_BOX is within max_deg of an inward face normal
+    of a face p_obj lies on (computed from the box's half extents, not from its mesh)."""
+    half = TALL_BOX.extents / 2
+    on = np.flatnonzero(np.abs(np.abs(p_obj) - half) <= 5e-4)
+    cosines = [-np.sign(p_obj[i]) * n_obj[i] for i in on]
+    return bool(on.size) and max(cosines) >= np.cos(np.radians(max_deg)) - 1e-9
+
+
+def test_grasps_that_push_on_the_edges_of_a_box_are_rejected(barrett):
+    obj = ObjectModel.from_mesh(TALL_BOX, support=TALL_BOX_TABLE)
+    strict = build_grasp_set(barrett, obj, BOX_RAYS)
+    loose = build_grasp_set(barrett, obj, BOX_RAYS.model_copy(update={"edge_contact_angle": None}))
+    angle = BOX_RAYS.edge_contact_angle
+
+    def square(grasp_set, i):
+        p, n, _ = grasp_set.contacts_of(i)
+        return all(_on_a_face(a, b, angle) for a, b in zip(p, n))
+
+    assert len(strict) > 0 and all(square(strict, i) for i in range(len(strict)))
+    on_edges = [i for i in range(len(loose)) if not square(loose, i)]
+    assert on_edges  # without the check, the set has edge grasps
+    assert dict(strict.rejections)["edge_contact"] >= len(on_edges)
+    # the same hypotheses otherwise: the strict set is the loose one without its edge grasps
+    kept = [i for i in range(len(loose)) if square(loose, i)]
+    np.testing.assert_array_equal(strict.hypothesis_index, loose.hypothesis_index[kept])

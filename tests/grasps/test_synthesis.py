@@ -19,7 +19,10 @@ def barrett_mug(barrett, mug_mesh):
 
 @pytest.fixture(scope="module")
 def barrett_box(barrett, box_mesh):
-    return build_grasp_set(barrett, ObjectModel.from_mesh(box_mesh, friction=0.8), PARAMS)
+    # most three-finger closings on a narrow square box push on its edges, which synthesis rejects:
+    # twice the hypotheses leave enough grasps to test
+    return build_grasp_set(barrett, ObjectModel.from_mesh(box_mesh, friction=0.8),
+                           PARAMS.model_copy(update={"max_hypotheses": 2 * PARAMS.max_hypotheses}))
 
 
 @pytest.fixture(scope="module")

@@ -8,7 +8,7 @@ import pytest
 import graspplan
 from graspplan.grasps import ObjectModel, SynthesisParams, build_grasp_set
 from graspplan.grasps.ranking import obstacle_world
-from graspplan.planning.grasp_rrt import GraspRRTParams, plan_grasp_rrt
+from graspplan.planning.grasp_rrt import PRIOR_ARRIVAL_M, GraspRRTParams, plan_grasp_rrt
 from graspplan.planning.result import PlanStatus
 from graspplan.planning.scene_problem import grasp_prior, problem_from_scene
 
@@ -56,4 +56,12 @@ def test_grasp_rrt_with_a_prior_grasps_the_mug(scene, grasp_set):
     result = plan_grasp_rrt(problem, time_limit=300.0, seed=0, params=params)
     assert result.status is PlanStatus.SOLVED
     assert result.grasp.force_closure and result.grasp.epsilon >= 0.02
-    assert result.stats.grasp_hypotheses >= len(prior)  # with p_prior 1, the prior's grasps came first
+    # with p_prior 1 every grasp step approaches a prior grasp until all were tried: a plan found
+    # in fewer steps closes at one of the prior's grasps (it closes within PRIOR_ARRIVAL_M of its tcp)
+    assert result.stats.grasp_hypotheses >= 1
+    if result.stats.grasp_hypotheses <= len(prior):
+        T = np.asarray(result.grasp.T_world_tcp)
+        offsets = np.linalg.norm(prior.T_world_tcp[:, :3, 3] - T[:3, 3], axis=1)
+        k = int(np.argmin(offsets))
+        assert offsets[k] <= PRIOR_ARRIVAL_M + 1e-6
+        assert prior.T_world_tcp[k, :3, 2] @ T[:3, 2] > np.cos(np.radians(1.0))  # along its approach
