@@ -22,17 +22,26 @@ def adjacent_face_normals(mesh: trimesh.Trimesh, point: np.ndarray, triangle: in
 FEATURE_TOL_M = 5e-4  # a contact this near an edge may push square on either face
 
 
-def face_deviation(mesh: trimesh.Trimesh, points: np.ndarray, inward: np.ndarray,
-                   tol: float = FEATURE_TOL_M) -> np.ndarray:
-    """Angles [rad] (n,) between each push direction ``inward`` (n, 3), unit, into the object at
-    ``points`` (n, 3) on the surface, and the nearest inward normal of the faces within ``tol`` [m]
-    of the point: 0 for a push square on a face; on an edge or a vertex, how far the push is from
-    every face that meets there (a push there holds only while the feature does not roll off the
-    finger)."""
+def push_on_surface(mesh: trimesh.Trimesh, points: np.ndarray, inward: np.ndarray,
+                    tol: float = FEATURE_TOL_M) -> tuple[np.ndarray, np.ndarray]:
+    """How pushes meet the surface at ``points`` (n, 3), along unit directions ``inward`` (n, 3)
+    into the object.
+
+    Returns:
+        (crease, deviation), each (n,) [rad]: the largest angle between the faces within ``tol`` [m]
+        of the point (0 inside a face or on a flat or smooth patch; an edge's or a vertex's
+        sharpness), and the angle between the push and the nearest inward normal of those faces (0
+        for a push square on a face; on an edge, how far the push is from every face that meets
+        there: such a push holds only while the edge does not roll along the finger).
+    """
     points = np.asarray(points, float).reshape(-1, 3)
     inward = np.asarray(inward, float).reshape(-1, 3)
+    crease, deviation = np.zeros(len(points)), np.zeros(len(points))
     if len(points) == 0:
-        return np.zeros(0)
+        return crease, deviation
     closest, _, triangles = trimesh.proximity.closest_point(mesh, points)
-    cosines = [np.max(-adjacent_face_normals(mesh, c, int(t), tol) @ d) for c, t, d in zip(closest, triangles, inward)]
-    return np.arccos(np.clip(cosines, -1.0, 1.0))
+    for k, (c, t, d) in enumerate(zip(closest, triangles, inward)):
+        normals = adjacent_face_normals(mesh, c, int(t), tol)
+        crease[k] = np.arccos(np.clip(np.min(normals @ normals.T), -1.0, 1.0))
+        deviation[k] = np.arccos(np.clip(np.max(-normals @ d), -1.0, 1.0))
+    return crease, deviation

@@ -44,9 +44,11 @@ class SynthesisParams(StrictModel):
         centring_steps: palm shifts that centre a coupled (parallel-jaw) hand on the object.
         relax: finger opening, as a fraction of each actuated coordinate's range, that must clear
             the object after closing; a hand that still touches then is penetrating, not touching.
-        edge_contact_angle: reject a grasp with a contact on an edge or a vertex of the object,
-            where the direction a finger pushes along (finger to object) is more than this angle
-            [deg] from the normal of the nearest face; None keeps such grasps.
+        edge_contact_angle: [deg] faces meeting at more than this angle form an edge or a vertex. A
+            contact there pushes along the direction from the finger to the object, and the grasp
+            is rejected if that push is more than this angle from every face meeting there (it
+            holds only while the object does not turn); elsewhere a contact pushes along the face
+            normal. None: every contact pushes from the finger to the object, none is rejected.
         require_force_closure: keep only grasps in force closure.
         chunk_size: hypotheses per task sent to a worker (results never depend on it).
     """

@@ -50,7 +50,7 @@ from graspplan.grasps.cache import CachedGraspSet, content_key, hand_fingerprint
 from graspplan.grasps.grasp_set import GraspSet
 from graspplan.grasps.hand_object import HandObjectChecker
 from graspplan.geometry.plane import SupportPlane
-from graspplan.geometry.surface import face_deviation
+from graspplan.geometry.surface import push_on_surface
 from graspplan.grasps.hypotheses import (Hypotheses, expand, frames_from_approach, off_support, sample_rays,
                                         support_rolls)
 from graspplan.grasps.pads import PadPatches
@@ -64,8 +64,9 @@ DEFAULT_TORSIONAL_FRICTION = 0.005  # [m], a soft pad's contact patch radius tim
 MAX_WORKERS = 2
 # Part of the cache key: bump it whenever a change here changes the grasps a set would hold,
 # so stale cached sets are rebuilt rather than served.
-SYNTHESIS_VERSION = 5  # 2: fingers stop at one another and the palm; pre-shape synergies; 3: the support;
-# 4: surface samples above the support, rolls square with the support and the footprint; 5: edge contacts
+SYNTHESIS_VERSION = 6  # 2: fingers stop at one another and the palm; pre-shape synergies; 3: the support;
+# 4: surface samples above the support, rolls square with the support and the footprint; 6: face normals on
+# faces, edge contacts rejected
 # Conservative advancement stops after this many steps (grazing approaches converge slowly).
 _MAX_ADVANCE_STEPS = 60
 _GJK_TOL = 1e-6  # [m] accuracy of fcl distances (GJK)
@@ -332,19 +333,26 @@ class HypothesisEvaluator:
 
         p_obj = np.array([c.position for c in closing.contacts], float).reshape(-1, 3)
         n_obj = np.array([c.normal for c in closing.contacts], float).reshape(-1, 3)
-        # The mesh normal of the nearest face is wrong where a finger touches an edge or a vertex
-        # of the object: take the direction from the slightly opened finger to its nearest object
-        # point instead (the face normal again for a face contact).
+        # On a face, or a patch of faces that meet at small angles, a finger pushes along the face
+        # normal. On an edge or a vertex the nearest face's normal is wrong: take the direction from
+        # the slightly opened finger to its nearest object point instead (with the check off, for
+        # every contact, as before it existed).
         self.checker.place(relaxed, T_obj_palm)
+        n_push = n_obj.copy()
         for k, c in enumerate(closing.contacts):
             gap = self.checker.separation(c.link)
             if gap is not None and gap[2] > TOL.zero:
-                n_obj[k] = (gap[1] - gap[0]) / gap[2]
-        # A finger that pushes on an edge or a vertex, not square on a face meeting there, holds only
-        # while the object does not turn: the smallest turn rolls the feature along the finger.
-        if self.params.edge_contact_angle is not None and len(n_obj):
-            deviation = face_deviation(self.obj.mesh, p_obj, n_obj)
-            if np.max(deviation) > np.radians(self.params.edge_contact_angle):
+                n_push[k] = (gap[1] - gap[0]) / gap[2]
+        if self.params.edge_contact_angle is None:
+            n_obj = n_push
+        elif len(n_obj):
+            limit = np.radians(self.params.edge_contact_angle)
+            crease, deviation = push_on_surface(self.obj.mesh, p_obj, n_push)
+            edge = crease > limit
+            n_obj[edge] = n_push[edge]
+            # a finger that pushes on an edge or a vertex, not square on a face meeting there, holds
+            # only while the object does not turn: the smallest turn rolls the edge along the finger
+            if np.any(deviation[edge] > limit):
                 return _Outcome("edge_contact")
         torsion = 0.0
         if self.model == "soft_finger":

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from graspplan.geometry.surface import adjacent_face_normals, face_deviation
+from graspplan.geometry.surface import adjacent_face_normals, push_on_surface
 
 BOX = trimesh.creation.box(extents=(0.04, 0.06, 0.08))  # faces at x = +-0.02, y = +-0.03, z = +-0.04
 
@@ -26,21 +26,24 @@ def test_a_push_on_an_edge_deviates_from_the_nearer_face_by_its_angle(turn_deg):
     # normal of the +x face is -x, of the +y face -y): the nearer face is at min(turn, 90 - turn)
     a = np.radians(turn_deg)
     push = np.array([[-np.cos(a), -np.sin(a), 0.0]])
-    deviation = face_deviation(BOX, [[0.02, 0.03, 0.0]], push)
+    crease, deviation = push_on_surface(BOX, [[0.02, 0.03, 0.0]], push)
+    assert np.degrees(crease[0]) == pytest.approx(90.0)
     assert np.degrees(deviation[0]) == pytest.approx(min(turn_deg, 90.0 - turn_deg), abs=1e-6)
 
 
 def test_a_push_inside_a_face_deviates_by_its_angle_from_the_face_normal():
     inward = -np.array([1.0, 0.0, 0.0])
     tilted = np.array([-np.cos(np.radians(25)), 0.0, np.sin(np.radians(25))])
-    deviation = face_deviation(BOX, [[0.02, 0.0, 0.0], [0.02, 0.01, -0.01]], np.stack([inward, tilted]))
+    crease, deviation = push_on_surface(BOX, [[0.02, 0.0, 0.0], [0.02, 0.01, -0.01]], np.stack([inward, tilted]))
+    np.testing.assert_allclose(crease, [0.0, 0.0], atol=1e-6)  # two triangles of one face
     np.testing.assert_allclose(np.degrees(deviation), [0.0, 25.0], atol=1e-6)
-    assert face_deviation(BOX, np.zeros((0, 3)), np.zeros((0, 3))).shape == (0,)
+    assert push_on_surface(BOX, np.zeros((0, 3)), np.zeros((0, 3)))[1].shape == (0,)
 
 
 def test_a_push_just_beside_an_edge_may_be_square_on_the_other_face():
     near_edge = [[0.02 - 1e-5, 0.03, 0.0]]  # on the +y face, 10 um from the +x face
-    assert face_deviation(BOX, near_edge, [[-1.0, 0.0, 0.0]])[0] == pytest.approx(0.0, abs=1e-9)
-    assert np.degrees(face_deviation(BOX, near_edge, [[-1.0, 0.0, 0.0]], tol=1e-7)[0]) == pytest.approx(90.0)
+    assert push_on_surface(BOX, near_edge, [[-1.0, 0.0, 0.0]])[1][0] == pytest.approx(0.0, abs=1e-9)
+    crease, deviation = push_on_surface(BOX, near_edge, [[-1.0, 0.0, 0.0]], tol=1e-7)
+    assert crease[0] == pytest.approx(0.0, abs=1e-9) and np.degrees(deviation[0]) == pytest.approx(90.0)
     farther = [[0.02 - 2e-3, 0.03, 0.0]]
-    assert np.degrees(face_deviation(BOX, farther, [[-1.0, 0.0, 0.0]])[0]) == pytest.approx(90.0)
+    assert np.degrees(push_on_surface(BOX, farther, [[-1.0, 0.0, 0.0]])[1][0]) == pytest.approx(90.0)
