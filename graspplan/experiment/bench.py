@@ -35,6 +35,7 @@ import logging
 import multiprocessing
 import os
 import platform
+import queue
 import socket
 import time
 from collections.abc import Callable
@@ -311,49 +312,133 @@ def _oracle_job(job: tuple) -> SeedVerdict:
     return _generate_and_check(_worker_config, *job, _worker_cache.get("cache_dir"))
 
 
+class _EntrySeeds:
+    """The seeds of one generated entry as they are checked: a seed is handed out only if the
+    search in seed order would check it whatever the answers still pending say (fewer than
+    ``count`` feasible answers, counting every pending one as feasible), so checking several at
+    once never asks about a seed the sequential search would not, and keeps the same scenes."""
+
+    def __init__(self, entry):
+        self.entry = entry
+        self._seeds = list(entry.seeds)
+        self._next = 0
+        self._answers: dict[int, SeedVerdict] = {}
+        self.pending = 0
+
+    def next_seed(self) -> int | None:
+        """The next seed to check now, or None (enough answers pending or feasible, or no seed left)."""
+        feasible = sum(v.feasible for v in self._answers.values())
+        if self._next >= len(self._seeds) or feasible + self.pending >= self.entry.count:
+            return None
+        self._next += 1
+        self.pending += 1
+        return self._seeds[self._next - 1]
+
+    def record(self, verdict: SeedVerdict) -> None:
+        self.pending -= 1
+        self._answers[verdict.seed] = verdict
+
+    def verdicts(self) -> list[SeedVerdict]:
+        """The answers in seed order, up to the count-th feasible."""
+        out: list[SeedVerdict] = []
+        for seed in self._seeds:
+            if seed not in self._answers or sum(v.feasible for v in out) >= self.entry.count:
+                break
+            out.append(self._answers[seed])
+        return out
+
+
+class _InlineJobs:
+    """Oracle questions answered in this process, one at a time."""
+
+    def __init__(self):
+        self._done: list[tuple[int, SeedVerdict]] = []
+
+    def submit(self, tag: int, job: tuple) -> None:
+        self._done.append((tag, _oracle_job(job)))
+
+    def next_done(self) -> tuple[int, SeedVerdict]:
+        return self._done.pop(0)
+
+
+class _PoolJobs:
+    """Oracle questions answered by a worker pool, taken in the order they finish."""
+
+    def __init__(self, pool):
+        self._pool = pool
+        self._done: queue.SimpleQueue = queue.SimpleQueue()
+
+    def submit(self, tag: int, job: tuple) -> None:
+        self._pool.apply_async(_oracle_job, (job,), callback=lambda v: self._done.put((tag, v)),
+                               error_callback=lambda exc: self._done.put((tag, exc)))
+
+    def next_done(self) -> tuple[int, SeedVerdict]:
+        tag, answer = self._done.get()
+        if isinstance(answer, BaseException):
+            raise answer
+        return tag, answer
+
+
+def _check_seeds(states: list[_EntrySeeds], jobs, capacity: int, scenes_dir, progress: ProgressCallback | None,
+                 total: int) -> None:
+    """Keep ``capacity`` questions in flight over all entries (the first entry that has a seed to
+    check gets the free worker) until no entry has one: a slow scene holds up one worker only."""
+    in_flight = done = 0
+    while True:
+        while in_flight < capacity:
+            question = next(((tag, seed) for tag, state in enumerate(states)
+                             if (seed := state.next_seed()) is not None), None)
+            if question is None:
+                break
+            tag, seed = question
+            entry = states[tag].entry
+            jobs.submit(tag, (entry.generate, entry.split, entry.robot, entry.preshape, seed, str(scenes_dir)))
+            in_flight += 1
+        if not in_flight:
+            return
+        tag, verdict = jobs.next_done()
+        in_flight -= 1
+        states[tag].record(verdict)
+        done += 1
+        if progress:
+            progress(done, total)
+
+
 def expand_generated(config: ExperimentConfig, scenes_dir: str | os.PathLike, *, workers: int | None = None,
                      cache_dir: str | os.PathLike | None = None,
                      progress: ProgressCallback | None = None) -> tuple[GeneratedScenes, ...]:
     """Generate the scenes of every ``generate`` entry of ``config.bench`` into ``scenes_dir`` and
     keep, per entry, the first ``count`` the feasibility oracle accepts, trying seeds in order.
 
-    Seeds are checked ``workers`` at a time (the oracle's answers are cached, so a rerun pays only
-    for new scenes); the scenes kept do not depend on the worker count. ``progress(done, total)``
-    counts scenes checked against the most an entry may need.
+    ``workers`` questions are answered at once, over all entries, a worker taking the next
+    question as soon as it is free (:class:`_EntrySeeds`: only seeds the search in seed order would
+    check; the oracle's answers are cached, so a rerun pays only for new scenes); the scenes kept
+    do not depend on the worker count. ``progress(done, total)`` counts scenes checked against the
+    most the entries may need.
     """
     entries = [e for e in config.bench.scenes if e.generate is not None]
     if not entries:
         return ()
     workers = config.bench.workers if workers is None else workers
     total = sum(len(e.seeds) for e in entries)
-    done = 0
-    out = []
+    states = [_EntrySeeds(e) for e in entries]
     with contextlib.ExitStack() as stack:
-        pool = None
         if workers > 1:
-            pool = stack.enter_context(worker_pool(workers, _init_worker,
-                                                   (config, cache_dir, logging.getLogger().getEffectiveLevel()),
-                                                   multiprocessing.get_context("spawn")))
+            jobs = _PoolJobs(stack.enter_context(worker_pool(
+                workers, _init_worker, (config, cache_dir, logging.getLogger().getEffectiveLevel()),
+                multiprocessing.get_context("spawn"))))
         else:
             _init_worker(config, cache_dir)
-        for entry in entries:
-            verdicts: list[SeedVerdict] = []
-            seeds = list(entry.seeds)
-            while seeds and sum(v.feasible for v in verdicts) < entry.count:
-                batch, seeds = seeds[:workers], seeds[workers:]
-                jobs = [(entry.generate, entry.split, entry.robot, entry.preshape, seed, str(scenes_dir)) for seed in batch]
-                results = pool.map(_oracle_job, jobs) if pool is not None else [_oracle_job(j) for j in jobs]
-                for verdict in results:  # in seed order: keep up to the count-th feasible
-                    if sum(v.feasible for v in verdicts) < entry.count:
-                        verdicts.append(verdict)
-                done += len(batch)
-                if progress:
-                    progress(done, total)
-            feasible = tuple(Path(v.scene) for v in verdicts if v.feasible)
-            if len(feasible) < entry.count:
-                log.warning("bench: only %d of %d %s scenes for %s were feasible in %d seeds", len(feasible),
-                            entry.count, entry.generate, entry.robot, len(verdicts))
-            out.append(GeneratedScenes(entry.generate, entry.split, entry.robot, tuple(verdicts), feasible))
+            jobs = _InlineJobs()
+        _check_seeds(states, jobs, workers, scenes_dir, progress, total)
+    out = []
+    for state in states:
+        entry, verdicts = state.entry, state.verdicts()
+        feasible = tuple(Path(v.scene) for v in verdicts if v.feasible)
+        if len(feasible) < entry.count:
+            log.warning("bench: only %d of %d %s scenes for %s were feasible in %d seeds", len(feasible),
+                        entry.count, entry.generate, entry.robot, len(verdicts))
+        out.append(GeneratedScenes(entry.generate, entry.split, entry.robot, tuple(verdicts), feasible))
     return tuple(out)
 
 

@@ -297,12 +297,18 @@ class OracleConfig(StrictModel):
         synthesis: the large grasp set it searches: about three times the default set's
             hypotheses (half again as many surface rays and rolls, and a third stand-off, so that
             fingertips can close on a low object without the palm on it).
+        shortcut_hypotheses: hypotheses of the large set (a seeded subsample) searched first; a
+            plan that holds among them is the answer, otherwise the whole large set is searched.
+            None, or at least the large set's surface-ray hypotheses alone (``n_normal *
+            n_rolls * len(standoffs)``, or its ``max_hypotheses``): no shortcut (the subsample
+            would not be a strict one).
     """
 
     time_limit: float = Field(default=30.0, gt=0, le=MAX_TIME_LIMIT_S)
     max_validations: int = Field(default=6, ge=1, le=1000)
     synthesis: SynthesisParams = Field(default_factory=lambda: SynthesisParams(
         n_normal=96, n_rolls=6, standoffs=[0.0, 0.01, 0.025]))
+    shortcut_hypotheses: int | None = Field(default=512, ge=1)
 
 
 class BenchConfig(StrictModel):

@@ -12,6 +12,14 @@ aside, its grasp removed, and the search goes on over the others, until a plan h
 budget (``time_limit``, summed over the searches) is spent, ``max_validations`` plans have failed,
 or no grasp is left.
 
+A shortcut comes first (:class:`OracleConfig` ``shortcut_hypotheses``): the same search over a
+seeded subsample of the large set's hypotheses, whose grasps are therefore grasps of the large
+set, about a tenth as costly to synthesise (synthesis is nearly all of the oracle's cost). A plan
+it finds that holds is the answer (a true one: that grasp of the large set holds); when it finds
+none, the search over the whole large set runs as it would without the shortcut, with its whole
+budget, so an infeasible answer always comes from the exhaustive search and a scene the large set
+accepts is never rejected.
+
 The answer is cached by content (:func:`feasibility_key`: the scene file's resolved content with
 every mesh file's bytes, the robot, the experiment settings the search uses, the oracle's
 parameters and the physics verdict's code), so each scene is paid for once: ``$GRASPPLAN_CACHE/oracle/<key>.json``.
@@ -35,7 +43,7 @@ from graspplan.experiment.config import ExperimentConfig, OracleConfig
 
 log = logging.getLogger(__name__)
 
-ORACLE_VERSION = 1  # part of the cache key: raise it when the search changes
+ORACLE_VERSION = 2  # part of the cache key: raise it when the search changes (2: the shortcut search first)
 ORACLE_PLANNER = "ranked_rrtconnect"
 
 
@@ -51,9 +59,12 @@ class FeasibilityVerdict:
         plans: plans found (each then judged in physics).
         validations: physics verdicts run.
         planning_s: planning time spent [s] (the budget counts this).
-        wall_s: the whole search, grasp set and ranking included [s] (when it ran; cached answers
+        wall_s: the whole search, grasp sets and rankings included [s] (when it ran; cached answers
             keep the time of the run that made them).
         key: the content key it is cached under.
+        shortcut: the plan that held came from the shortcut search (ranked_grasps, plans and
+            validations are then the shortcut's; otherwise they are the large set's search, and
+            planning_s counts both searches).
     """
 
     feasible: bool
@@ -64,6 +75,7 @@ class FeasibilityVerdict:
     planning_s: float
     wall_s: float
     key: str
+    shortcut: bool
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -166,13 +178,57 @@ def check_feasible(scene_file: str | os.PathLike, config: ExperimentConfig, *, r
     return verdict
 
 
+@dataclass(frozen=True)
+class _SetSearch:
+    """What the search over one grasp set found (FeasibilityVerdict's fields but the times and key)."""
+
+    feasible: bool
+    reason: str
+    ranked_grasps: int
+    plans: int
+    validations: int
+    planning_s: float
+
+
+def shortcut_synthesis(oracle: OracleConfig):
+    """The grasp set of the shortcut search: ``oracle.shortcut_hypotheses`` of the large set's
+    hypotheses (the synthesis' seeded subsample, so each of its grasps is one of the large set's),
+    or None when there is none: not asked for, or not fewer than the large set's surface-ray
+    hypotheses alone (it might not be a strict subsample)."""
+    large = oracle.synthesis
+    rays = large.n_normal * large.n_rolls * len(large.standoffs)
+    if oracle.shortcut_hypotheses is None or oracle.shortcut_hypotheses >= min(rays, large.max_hypotheses or rays):
+        return None
+    return oracle.synthesis.model_copy(update={"max_hypotheses": oracle.shortcut_hypotheses})
+
+
 def _search(scene_file: Path, config: ExperimentConfig, robot: str | None, oracle: OracleConfig, key: str,
             cache_dir) -> FeasibilityVerdict:
+    t0 = time.perf_counter()
+    spent = 0.0
+    shortcut = shortcut_synthesis(oracle)
+    if shortcut is not None:
+        found = _search_set(scene_file, config.model_copy(update={"synthesis": shortcut}), robot, oracle, cache_dir)
+        if found.feasible:
+            return FeasibilityVerdict(**dataclasses.asdict(found), wall_s=time.perf_counter() - t0, key=key,
+                                      shortcut=True)
+        spent = found.planning_s
+        log.info("oracle: %s: the shortcut's %d hypotheses gave no plan that held (%s); searching the large set",
+                 scene_file, oracle.shortcut_hypotheses, found.reason)
+    found = _search_set(scene_file, config.model_copy(update={"synthesis": oracle.synthesis}), robot, oracle, cache_dir)
+    if not found.feasible:
+        log.info("oracle: %s: infeasible (%s)", scene_file, found.reason)
+    found = dataclasses.replace(found, planning_s=found.planning_s + spent)
+    return FeasibilityVerdict(**dataclasses.asdict(found), wall_s=time.perf_counter() - t0, key=key, shortcut=False)
+
+
+def _search_set(scene_file: Path, config: ExperimentConfig, robot: str | None, oracle: OracleConfig,
+                cache_dir) -> _SetSearch:
+    """The exhaustive search over the grasp set ``config.synthesis`` describes (module docstring),
+    with the whole planning budget ``oracle.time_limit``."""
     from graspplan.experiment.outputs import validate_plan
     from graspplan.experiment.pipeline import prepare, run_planner
 
-    t0 = time.perf_counter()
-    config = config.model_copy(update={"synthesis": oracle.synthesis})
     prepared = prepare(config, robot=robot, scene_file=str(scene_file), planner=ORACLE_PLANNER, cache_dir=cache_dir)
     ranking = prepared.ranking.complete()  # exhaustive: every grasp scored, IK for each
     prepared = dataclasses.replace(prepared, ranking=ranking)
@@ -197,8 +253,7 @@ def _search(scene_file: Path, config: ExperimentConfig, robot: str | None, oracl
         verdict = validate_plan(prepared.scene, result, engine=config.physics.engine, timing=config.timing)
         validations += 1
         if verdict.success:
-            return FeasibilityVerdict(True, "held", ranked, plans, validations, planning_s,
-                                      time.perf_counter() - t0, key)
+            return _SetSearch(True, "held", ranked, plans, validations, planning_s)
         physics_failure = verdict.reason
         planner_failure = ""
         # set the grasp of this plan aside: the ranked grasp whose configuration it started from
@@ -211,5 +266,4 @@ def _search(scene_file: Path, config: ExperimentConfig, robot: str | None, oracl
             last += f"; then {planner_failure}"
     else:
         last = planner_failure or f"no plan within {oracle.time_limit:g} s"
-    log.info("oracle: %s: infeasible (%s)", scene_file, last)
-    return FeasibilityVerdict(False, last, ranked, plans, validations, planning_s, time.perf_counter() - t0, key)
+    return _SetSearch(False, last, ranked, plans, validations, planning_s)

@@ -118,6 +118,87 @@ def test_plans_that_fail_in_physics_are_set_aside_grasp_by_grasp(cache_dir, conf
             assert np.linalg.norm(grasps[i] - grasps[j]) > 1e-6
 
 
+SHORTCUT = SMALL.model_copy(update={"shortcut_hypotheses": 64})
+
+
+def test_the_shortcut_searches_grasps_of_the_large_set():
+    """The shortcut's grasps are some of the large set's (what makes a plan it finds a true answer
+    of the large set's search), and there is none when it would not be a strict subsample."""
+    from graspplan.experiment.oracle import shortcut_synthesis
+    from graspplan.grasps import ObjectModel, build_grasp_set
+    from graspplan.robot import load_robot
+    from graspplan.scene import load_scene
+
+    assert shortcut_synthesis(SMALL) is None  # 512 >= its 32 x 4 x 2 surface-ray hypotheses
+    assert shortcut_synthesis(SHORTCUT.model_copy(update={"shortcut_hypotheses": None})) is None
+    params = shortcut_synthesis(SHORTCUT)
+    assert params == SMALL.synthesis.model_copy(update={"max_hypotheses": 64})
+    robot = load_robot("panda_gripper")
+    target = ObjectModel.from_scene_object(load_scene(BOX_SCENE).target)
+    large = build_grasp_set(robot, target, SMALL.synthesis)
+    small = build_grasp_set(robot, target, params)
+    assert small.n_hypotheses == 64 < large.n_hypotheses and 0 < len(small) < len(large)
+    rows = np.concatenate([large.T_obj_palm.reshape(len(large), -1), large.u], axis=1)
+    for T, u in zip(small.T_obj_palm, small.u):
+        assert np.min(np.abs(rows - np.concatenate([T.ravel(), u])).max(axis=1)) < 1e-9
+
+
+def _searched_sets(monkeypatch) -> list:
+    """Record the grasp set each search of the oracle prepares (its max_hypotheses: None for the large set)."""
+    import graspplan.experiment.pipeline as pipeline
+
+    sets = []
+    real = pipeline.prepare
+
+    def recording(config, *args, **kwargs):
+        sets.append(config.synthesis.max_hypotheses)
+        return real(config, *args, **kwargs)
+
+    monkeypatch.setattr(pipeline, "prepare", recording)
+    return sets
+
+
+def _gripper(config):
+    from graspplan.experiment.bench import _with_preshape
+
+    return _with_preshape(config, "open")
+
+
+def test_a_plan_the_shortcut_finds_that_holds_is_the_answer(cache_dir, config, monkeypatch):
+    sets = _searched_sets(monkeypatch)
+    verdict = check_feasible(BOX_SCENE, _gripper(config), robot="panda_gripper", oracle=SHORTCUT, cache_dir=cache_dir)
+    assert verdict.feasible and verdict.shortcut and verdict.reason == "held"
+    assert sets == [64]  # the large set was never synthesised nor searched
+    assert 0 < verdict.ranked_grasps and verdict.validations >= 1
+
+
+def test_when_the_shortcut_finds_nothing_that_holds_the_large_set_answers(cache_dir, config, monkeypatch):
+    """Every shortcut plan fails in physics here: the answer is then the large set's search, the
+    same as the oracle's without a shortcut (with its whole budget, physics verdicts and reasons)."""
+    import graspplan.experiment.outputs as outputs
+
+    sets = _searched_sets(monkeypatch)
+    real = outputs.validate_plan
+
+    class Dropped:
+        success = False
+        reason = "object not lifted: its height changed by +0.000 m while the palm rose 0.100 m"
+
+    def fails_in_the_shortcut(scene, result, **options):
+        return Dropped() if sets[-1] is not None else real(scene, result, **options)
+
+    monkeypatch.setattr(outputs, "validate_plan", fails_in_the_shortcut)
+    oracle = SHORTCUT.model_copy(update={"max_validations": 2})  # a question of its own
+    verdict = check_feasible(BOX_SCENE, _gripper(config), robot="panda_gripper", oracle=oracle, cache_dir=cache_dir)
+    assert sets == [64, None]
+    assert verdict.feasible and not verdict.shortcut
+    direct = check_feasible(BOX_SCENE, _gripper(config), robot="panda_gripper",
+                            oracle=oracle.model_copy(update={"shortcut_hypotheses": None}), cache_dir=cache_dir)
+    assert sets == [64, None, None] and not direct.shortcut
+    same = ("feasible", "reason", "ranked_grasps", "plans", "validations")
+    assert {k: getattr(verdict, k) for k in same} == {k: getattr(direct, k) for k in same}
+
+
 def _caged_scene(tmp_path: Path) -> Path:
     data = yaml.safe_load(BOX_SCENE.read_text())
     data["name"] = "caged"
@@ -134,10 +215,13 @@ def _caged_scene(tmp_path: Path) -> Path:
     return scene
 
 
-def test_a_target_walled_in_is_infeasible(tmp_path, cache_dir, config):
-    verdict = check_feasible(_caged_scene(tmp_path), config, oracle=SMALL, cache_dir=cache_dir)
-    assert not verdict.feasible and verdict.plans == 0 and verdict.validations == 0
+@pytest.mark.parametrize("oracle", [SMALL, SHORTCUT], ids=["large set", "shortcut first"])
+def test_a_target_walled_in_is_infeasible(tmp_path, cache_dir, config, monkeypatch, oracle):
+    sets = _searched_sets(monkeypatch)
+    verdict = check_feasible(_caged_scene(tmp_path), config, oracle=oracle, cache_dir=cache_dir)
+    assert not verdict.feasible and verdict.plans == 0 and verdict.validations == 0 and not verdict.shortcut
     assert verdict.ranked_grasps == 0 and "no collision-free, reachable grasp" in verdict.reason
+    assert sets == ([None] if oracle is SMALL else [64, None])  # infeasible: the large set was searched
 
 
 def test_the_baseline_reports_grasps_the_ranking_dropped(tmp_path, cache_dir, config):
@@ -166,7 +250,7 @@ def test_generated_entries_keep_the_first_feasible_seeds(tmp_path, monkeypatch):
     def odd_seeds(path, config, *, robot, oracle, cache_dir):
         seed = int(Path(path).stem.rsplit("_", 1)[1])
         asked.append(seed)
-        return FeasibilityVerdict(seed % 2 == 1, "held" if seed % 2 else "no plan", 3, 1, 1, 0.1, 0.2, "k")
+        return FeasibilityVerdict(seed % 2 == 1, "held" if seed % 2 else "no plan", 3, 1, 1, 0.1, 0.2, "k", False)
 
     monkeypatch.setattr(oracle_module, "check_feasible", odd_seeds)
     config = ExperimentConfig(scene=str(BOX_SCENE), bench={
@@ -183,6 +267,66 @@ def test_generated_entries_keep_the_first_feasible_seeds(tmp_path, monkeypatch):
     assert [(Path(c.scene).name, c.seed, c.family, c.split) for c in cases] == [
         ("bin_development_0001.yaml", 0, "bin", "development"), ("bin_development_0001.yaml", 1, "bin", "development"),
         ("bin_development_0003.yaml", 0, "bin", "development"), ("bin_development_0003.yaml", 1, "bin", "development")]
+
+
+class _ShuffledJobs:
+    """Questions answered in a random order (as a pool's workers finish them): the answer is a
+    fixed function of the seed, so any order must keep the scenes the sequential search keeps."""
+
+    def __init__(self, rng, feasible):
+        self.rng, self.feasible = rng, feasible
+        self.pending: list[tuple[int, tuple]] = []
+        self.asked: list[tuple[int, int]] = []
+        self.most_in_flight = 0
+
+    def submit(self, tag, job):
+        self.pending.append((tag, job))
+        self.asked.append((tag, job[4]))
+        self.most_in_flight = max(self.most_in_flight, len(self.pending))
+
+    def next_done(self):
+        tag, job = self.pending.pop(int(self.rng.integers(len(self.pending))))
+        seed = job[4]
+        return tag, SeedVerdict(seed, f"{job[0]}_{seed}", self.feasible(tag, seed), "", 0.0)
+
+
+def _sequential(entry, feasible_seed) -> list[int]:
+    checked, found = [], 0
+    for seed in entry.seeds:
+        if found >= entry.count:
+            break
+        checked.append(seed)
+        found += feasible_seed(seed)
+    return checked
+
+
+@pytest.mark.parametrize("capacity", [1, 2, 3, 5])
+def test_answers_in_any_order_keep_the_scenes_and_ask_only_what_the_seed_order_asks(capacity):
+    """However many questions are in flight and whatever order they finish in, every entry keeps
+    the same seeds as the search in seed order, having asked exactly the seeds that search asks,
+    and the workers are kept busy (at first, every seed an entry certainly needs, up to the worker
+    count)."""
+    from graspplan.experiment.bench import _check_seeds, _EntrySeeds
+
+    rng = np.random.default_rng(capacity)
+    for _ in range(20):
+        entries = [BenchScene(generate=family, split="development", robot="panda_gripper",
+                              count=int(rng.integers(1, 4)), max_seeds=int(rng.integers(4, 9)))
+                   for family in ("tabletop", "shelf", "bin")]
+        table = rng.random((len(entries), 16)) < 0.4
+
+        def feasible(tag, seed):
+            return bool(table[tag, seed])
+
+        jobs = _ShuffledJobs(rng, feasible)
+        states = [_EntrySeeds(e) for e in entries]
+        _check_seeds(states, jobs, capacity, "unused", None, 0)
+        for tag, (entry, state) in enumerate(zip(entries, states)):
+            expected = _sequential(entry, lambda seed: feasible(tag, seed))
+            assert sorted(s for t, s in jobs.asked if t == tag) == expected
+            assert [v.seed for v in state.verdicts()] == expected
+        # the first round fills the workers with every seed each entry certainly needs
+        assert jobs.most_in_flight == min(capacity, sum(min(e.count, len(e.seeds)) for e in entries))
 
 
 def test_generated_entries_are_checked_at_load(tmp_path):
