@@ -261,13 +261,14 @@ def prepare_sweep(config: ExperimentConfig, cache_dir: str | os.PathLike | None 
 @dataclass(frozen=True)
 class SeedVerdict:
     """The oracle's answer for one generated scene: its seed, file, and FeasibilityVerdict fields
-    (feasible, reason, wall_s)."""
+    (feasible, reason, wall_s, shortcut)."""
 
     seed: int
     scene: str
     feasible: bool
     reason: str
     wall_s: float
+    shortcut: bool
 
 
 @dataclass(frozen=True)
@@ -305,7 +306,7 @@ def _generate_and_check(config: ExperimentConfig, family: str, split: str, robot
     path = write_scene(scene, Path(scenes_dir) / Path(robot).stem / f"{scene.name}.yaml")
     verdict = check_feasible(path, _with_preshape(config, preshape), robot=robot, oracle=config.bench.oracle,
                              cache_dir=cache_dir)
-    return SeedVerdict(seed, str(path.resolve()), verdict.feasible, verdict.reason, verdict.wall_s)
+    return SeedVerdict(seed, str(path.resolve()), verdict.feasible, verdict.reason, verdict.wall_s, verdict.shortcut)
 
 
 def _oracle_job(job: tuple) -> SeedVerdict:

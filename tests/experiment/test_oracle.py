@@ -287,7 +287,7 @@ class _ShuffledJobs:
     def next_done(self):
         tag, job = self.pending.pop(int(self.rng.integers(len(self.pending))))
         seed = job[4]
-        return tag, SeedVerdict(seed, f"{job[0]}_{seed}", self.feasible(tag, seed), "", 0.0)
+        return tag, SeedVerdict(seed, f"{job[0]}_{seed}", self.feasible(tag, seed), "", 0.0, False)
 
 
 def _sequential(entry, feasible_seed) -> list[int]:
@@ -434,5 +434,5 @@ def test_success_plot_shows_solved_and_held_and_its_labels_do_not_overlap():
 
 def test_generated_scenes_round_trip_to_dict():
     g = GeneratedScenes("shelf", "evaluation", "panda_barrett",
-                        (SeedVerdict(0, "/x/shelf_evaluation_0000.yaml", False, "no plan", 1.0),), ())
+                        (SeedVerdict(0, "/x/shelf_evaluation_0000.yaml", False, "no plan", 1.0, False),), ())
     assert g.to_dict()["tried"] == 1 and g.to_dict()["feasible"] == 0
