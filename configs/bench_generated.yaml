@@ -9,14 +9,16 @@
 #
 # The scenes are written to out/bench_generated/scenes/<robot>/; the oracle's answers are cached
 # under $GRASPPLAN_CACHE/oracle (by scene content), so a rerun pays only for new scenes. Cost here
-# (the shared 2-core machine, 6+ sessions, measured 17 Dec 2026 from development slices, noisy): the
-# oracle took a median 250 s per scene and hand (43 answers, large and default grasp sets, 5 s to 15 min)
-# and found 15 of 43 feasible, fewer in bins (the hand collides with walls and neighbours for every
-# grasp of the set); 20 feasible scenes per family and hand then means ~700 scenes checked (capped by
-# max_seeds, 60 per entry: some bin entries may end short, the bench says so), about 24 h on 2
-# workers the first time. The sweep is 960 runs of up to 10 s, each solved one replayed 10 times in
-# physics; a development slice did not finish its 12 runs with 3 trials in 5 min of a loaded machine.
-# Expect more than a day the first time, and hours once the oracle's answers and grasp sets are cached.
+# (the shared 2-core machine, 6+ sessions, wall time 2-3x the CPU time; 17 Dec 2026, noisy): an
+# oracle question is nearly all grasp synthesis of the large set (97-99%, profiled on four
+# development scenes): 100-300 s of CPU for a scene the shortcut cannot answer (every infeasible
+# one: its answer needs the whole large set), about 20 s for a feasible one the shortcut answers.
+# Earlier development slices found 15 of 43 scenes feasible (fewer in bins: the hand collides with
+# walls and neighbours for every grasp of the set); 20 feasible scenes per family and hand then means
+# ~700 scenes checked (capped by max_seeds, 60 per entry: some bin entries may end short, the bench
+# says so), about 450 of them infeasible at 100-300 s of CPU each: some 15 h on 2 idle workers the
+# first time, more on a shared machine. The sweep is 960 runs of up to 10 s, each solved one replayed
+# 10 times in physics (about 3 s of CPU each).
 extends: base.yaml
 time_limit: 10.0
 physics:
