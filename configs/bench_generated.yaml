@@ -18,7 +18,9 @@
 # ~700 scenes checked (capped by max_seeds, 60 per entry: some bin entries may end short, the bench
 # says so), about 450 of them infeasible at 100-300 s of CPU each: some 15 h on 2 idle workers the
 # first time, more on a shared machine. The sweep is 960 runs of up to 10 s, each solved one replayed
-# 10 times in physics (about 3 s of CPU each).
+# 10 times in physics (about 3 s of CPU each). Measured on the evaluation split (panda_gripper, one
+# feasible scene per family, at most 3 seeds; load 1.5-4): 10 scenes checked in 15 min on 2 workers
+# (12 s to 290 s each, 2 feasible), then 8 runs in 4.5 min.
 extends: base.yaml
 time_limit: 10.0
 physics:
