@@ -178,18 +178,6 @@ def check_feasible(scene_file: str | os.PathLike, config: ExperimentConfig, *, r
     return verdict
 
 
-@dataclass(frozen=True)
-class _SetSearch:
-    """What the search over one grasp set found (FeasibilityVerdict's fields but the times and key)."""
-
-    feasible: bool
-    reason: str
-    ranked_grasps: int
-    plans: int
-    validations: int
-    planning_s: float
-
-
 def shortcut_synthesis(oracle: OracleConfig):
     """The grasp set of the shortcut search: ``oracle.shortcut_hypotheses`` of the large set's
     hypotheses (the synthesis' seeded subsample, so each of its grasps is one of the large set's),
@@ -208,24 +196,24 @@ def _search(scene_file: Path, config: ExperimentConfig, robot: str | None, oracl
     spent = 0.0
     shortcut = shortcut_synthesis(oracle)
     if shortcut is not None:
-        found = _search_set(scene_file, config.model_copy(update={"synthesis": shortcut}), robot, oracle, cache_dir)
+        found = _search_set(scene_file, config.model_copy(update={"synthesis": shortcut}), robot, oracle, key, cache_dir)
         if found.feasible:
-            return FeasibilityVerdict(**dataclasses.asdict(found), wall_s=time.perf_counter() - t0, key=key,
-                                      shortcut=True)
+            return dataclasses.replace(found, wall_s=time.perf_counter() - t0, shortcut=True)
         spent = found.planning_s
         log.info("oracle: %s: the shortcut's %d hypotheses gave no plan that held (%s); searching the large set",
                  scene_file, oracle.shortcut_hypotheses, found.reason)
-    found = _search_set(scene_file, config.model_copy(update={"synthesis": oracle.synthesis}), robot, oracle, cache_dir)
+    found = _search_set(scene_file, config.model_copy(update={"synthesis": oracle.synthesis}), robot, oracle, key,
+                        cache_dir)
     if not found.feasible:
         log.info("oracle: %s: infeasible (%s)", scene_file, found.reason)
-    found = dataclasses.replace(found, planning_s=found.planning_s + spent)
-    return FeasibilityVerdict(**dataclasses.asdict(found), wall_s=time.perf_counter() - t0, key=key, shortcut=False)
+    return dataclasses.replace(found, planning_s=found.planning_s + spent, wall_s=time.perf_counter() - t0)
 
 
-def _search_set(scene_file: Path, config: ExperimentConfig, robot: str | None, oracle: OracleConfig,
-                cache_dir) -> _SetSearch:
+def _search_set(scene_file: Path, config: ExperimentConfig, robot: str | None, oracle: OracleConfig, key: str,
+                cache_dir) -> FeasibilityVerdict:
     """The exhaustive search over the grasp set ``config.synthesis`` describes (module docstring),
-    with the whole planning budget ``oracle.time_limit``."""
+    with the whole planning budget ``oracle.time_limit``; its wall_s (0) and shortcut (False) are
+    the caller's to fill in."""
     from graspplan.experiment.outputs import validate_plan
     from graspplan.experiment.pipeline import prepare, run_planner
 
@@ -253,7 +241,7 @@ def _search_set(scene_file: Path, config: ExperimentConfig, robot: str | None, o
         verdict = validate_plan(prepared.scene, result, engine=config.physics.engine, timing=config.timing)
         validations += 1
         if verdict.success:
-            return _SetSearch(True, "held", ranked, plans, validations, planning_s)
+            return FeasibilityVerdict(True, "held", ranked, plans, validations, planning_s, 0.0, key, False)
         physics_failure = verdict.reason
         planner_failure = ""
         # set the grasp of this plan aside: the ranked grasp whose configuration it started from
@@ -266,4 +254,4 @@ def _search_set(scene_file: Path, config: ExperimentConfig, robot: str | None, o
             last += f"; then {planner_failure}"
     else:
         last = planner_failure or f"no plan within {oracle.time_limit:g} s"
-    return _SetSearch(False, last, ranked, plans, validations, planning_s)
+    return FeasibilityVerdict(False, last, ranked, plans, validations, planning_s, 0.0, key, False)
