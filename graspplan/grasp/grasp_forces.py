@@ -70,8 +70,9 @@ def check_min_normal_force(value: Any) -> float:
     return number
 
 
-def _cone_rows(contact: Contact, cone_edges: int) -> np.ndarray:
-    """Rows ``a`` with ``a . f_i <= 0`` describing contact ``i``'s linearised cone, local coordinates."""
+def cone_rows(contact: Contact, cone_edges: int) -> np.ndarray:
+    """Rows ``a`` with ``a . f_i <= 0`` describing contact ``i``'s linearised cone, local coordinates
+    (the inscribed polyhedral cone of the module docstring; shape (r, contact.components))."""
     mu = contact.friction
     rows = []
     if contact.model != "frictionless":
@@ -103,7 +104,7 @@ def grasp_forces_in_frame(
     # variables: f (m local components), then t (the largest normal force)
     blocks = []
     for contact, part in zip(contacts, slices):
-        rows = _cone_rows(contact, cone_edges)
+        rows = cone_rows(contact, cone_edges)
         block = np.zeros((rows.shape[0], m + 1))
         block[:, part] = rows
         blocks.append(block)

@@ -38,6 +38,7 @@ import numpy as np
 
 from graspplan.errors import InputError
 from graspplan.ranges import FRICTION_SCALE, check_value
+from graspplan.sim.schedule import closing_directions
 
 
 @dataclass(frozen=True, eq=False)
@@ -86,7 +87,8 @@ class FingerForces:
 
 def finger_forces(hand, u: np.ndarray, T_world_palm: np.ndarray, hand_contacts: Sequence, grasp_contacts: Sequence,
                   load_wrench: np.ndarray, *, center_of_mass: np.ndarray, torque_scale: float | None = None,
-                  squeeze: float = 0.0, effort_limits: np.ndarray, friction_scale: float = 1.0) -> FingerForces:
+                  squeeze: float = 0.0, effort_limits: np.ndarray, friction_scale: float = 1.0,
+                  squeezing: np.ndarray | None = None) -> FingerForces:
     """The forces and efforts with which a closed hand holds ``load_wrench``.
 
     Args:
@@ -105,6 +107,13 @@ def finger_forces(hand, u: np.ndarray, T_world_palm: np.ndarray, hand_contacts: 
         friction_scale: in (0, 1]: the forces are solved with every contact's friction (and
             torsional friction) times this, so each tangential force is at most ``friction_scale``
             times the most its cone allows (a margin against slip; 1: none).
+        squeezing: None: each load case is solved on its own (every joint takes whatever torque
+            its case needs, as under position control). Else (n_actuated,) bool, the actuators
+            that squeeze at one constant effort through every load case, as the physics verdict's
+            fingers do (:func:`graspplan.sim.schedule.squeezing_actuators`; the others hold their
+            positions): the forces of all cases are solved together (:func:`_shared_squeeze`), so
+            that one effort e_k >= 0 along each squeezing actuator's closing direction holds every
+            case, with the smallest largest effort over limit of any actuator in any case.
 
     Raises:
         InputError: contact lists of different lengths, a limit that is not positive or a friction
@@ -127,14 +136,132 @@ def finger_forces(hand, u: np.ndarray, T_world_palm: np.ndarray, hand_contacts: 
     links = tuple(c.link for c in hand_contacts)
     jacobians = [hand.point_jacobian(u, T_world_palm, link, p) for link, p in zip(links, positions)]
     coupling = np.asarray(hand.coupling, dtype=float)
-    cases = [_one_load(grasp_contacts, normals, jacobians, coupling, load, center_of_mass, torque_scale, squeeze)
-             for load in loads]
+    if squeezing is None or k == 0:
+        cases = [_one_load(grasp_contacts, normals, jacobians, coupling, load, center_of_mass, torque_scale, squeeze)
+                 for load in loads]
+    else:
+        squeezing = np.asarray(squeezing, dtype=bool)
+        if squeezing.shape != (hand.n_actuated,):
+            raise InputError(f"expected {hand.n_actuated} flags, got shape {squeezing.shape}", field="squeezing")
+        cases = _shared_squeeze(grasp_contacts, normals, jacobians, coupling, loads, center_of_mass, torque_scale,
+                                squeeze, limits, squeezing, closing_directions(hand))
     feasible = all(case[0] for case in cases)
     _, forces, moments, tau_q, tau_u = cases[0]
     efforts = np.max([np.abs(case[4]) for case in cases], axis=0) / np.sum(coupling**2, axis=0)
     for array in (positions, normals, forces, moments, tau_q, tau_u, efforts, limits):
         array.setflags(write=False)
     return FingerForces(feasible, positions, normals, links, forces, moments, tau_q, tau_u, efforts, limits)
+
+
+def _local_to_efforts(grasp_contacts, normals, jacobians, coupling):
+    """(n_joints, m) matrix B_q with tau_q = B_q f for the contacts' stacked local force components f
+    (m,) in the grasp matrix's axes (n, t1, t2[, torsion about n]), and the world (force, moment)
+    maps per contact: a list of (F (3, c), M (3, c)) with f_world = F f_c, m_world = M f_c."""
+    from graspplan.grasp import tangent_bases
+
+    tangents = tangent_bases(normals)
+    blocks, maps = [], []
+    for c, (contact, J) in enumerate(zip(grasp_contacts, jacobians)):
+        F, M = np.zeros((3, contact.components)), np.zeros((3, contact.components))
+        F[:, 0] = normals[c]
+        if contact.model != "frictionless":
+            F[:, 1], F[:, 2] = tangents[c, 0], tangents[c, 1]
+        if contact.model == "soft_finger":
+            M[:, 3] = normals[c]
+        blocks.append(J[:3].T @ F + J[3:].T @ M)
+        maps.append((F, M))
+    return np.hstack(blocks), maps
+
+
+def _shared_squeeze(grasp_contacts, normals, jacobians, coupling, loads, center_of_mass, torque_scale, squeeze,
+                    limits, squeezing, directions):
+    """Per load case (feasible, world forces (k, 3), moments (k, 3), tau_q, tau_u), solved together
+    so that each squeezing actuator exerts the same effort in every case.
+
+    A squeezing actuator's motor closes towards its limit at a constant effort bound (the physics
+    verdict's squeeze), so it applies d_k e_k sum_j r_jk^2 along u_k whatever the load; the other
+    actuators hold their positions and take what the forces need. Independently solved cases
+    disagree on e_k, and the largest of them per actuator is a squeeze that balances none of the
+    cases: measured on shelf / panda_salisbury, seed 4, the second finger pushed twice what the
+    weight straight down needs and the duck turned 14.8 deg in the hand during the lift. The linear
+    programme, over the local forces f_i of every case i, the efforts e (>= 0) and t:
+
+        minimise t  subject to  G f_i = -w_i,  f_i in the (linearised) cones, normal forces >= squeeze,
+                                (B f_i)_k = d_k r2_k e_k     for each squeezing actuator k,
+                                e_k <= t limit_k,  |(B f_i)_j| <= t r2_j limit_j   for the others,
+
+    with B = coupling^T B_q (tau_u = B f) and r2_k = sum_j r_jk^2 (the module docstring's effort
+    convention), so that t is the largest effort over its limit. Infeasible: every case False.
+    """
+    from scipy.optimize import linprog
+
+    from graspplan.errors import SolverError
+    from graspplan.grasp import WrenchFrame, check_contacts, component_slices
+    from graspplan.grasp.grasp_forces import cone_rows
+    from graspplan.grasp.grasp_matrix import grasp_matrix_in_frame
+
+    contacts = check_contacts(grasp_contacts)
+    frame = WrenchFrame.for_contacts(contacts, center_of_mass, torque_scale)
+    G = grasp_matrix_in_frame(contacts, frame)
+    slices = component_slices(contacts)
+    B_q, maps = _local_to_efforts(contacts, normals, jacobians, coupling)
+    B = coupling.T @ B_q
+    r2 = np.sum(coupling**2, axis=0)
+    m, n_cases = G.shape[1], len(loads)
+    squeezers = np.flatnonzero(squeezing & (directions != 0.0))
+    others = np.flatnonzero(~np.isin(np.arange(B.shape[0]), squeezers) & np.any(B != 0.0, axis=1))
+    n_vars = n_cases * m + len(squeezers) + 1
+    e_col, t_col = n_cases * m + np.arange(len(squeezers)), n_vars - 1
+    cones = np.vstack([np.pad(cone_rows(c, 8), ((0, 0), (s.start, m - s.stop))) for c, s in zip(contacts, slices)])
+    eq_rows, eq_rhs, ub_rows = [], [], []
+    for i, load in enumerate(loads):
+        f = slice(i * m, (i + 1) * m)
+        rows = np.zeros((G.shape[0], n_vars))
+        rows[:, f] = G
+        eq_rows.append(rows)
+        eq_rhs.append(-frame.scale_wrench(load))
+        rows = np.zeros((len(squeezers), n_vars))
+        rows[:, f] = B[squeezers]
+        rows[np.arange(len(squeezers)), e_col] = -directions[squeezers] * r2[squeezers]
+        eq_rows.append(rows)
+        eq_rhs.append(np.zeros(len(squeezers)))
+        rows = np.zeros((cones.shape[0], n_vars))
+        rows[:, f] = cones
+        ub_rows.append(rows)
+        for sign in (1.0, -1.0):
+            rows = np.zeros((len(others), n_vars))
+            rows[:, f] = sign * B[others]
+            rows[:, t_col] = -r2[others] * limits[others]
+            ub_rows.append(rows)
+    rows = np.zeros((len(squeezers), n_vars))
+    rows[np.arange(len(squeezers)), e_col] = 1.0
+    rows[:, t_col] = -limits[squeezers]
+    ub_rows.append(rows)
+    bounds = [(None, None)] * n_vars
+    for i in range(n_cases):
+        for s in slices:
+            bounds[i * m + s.start] = (squeeze, None)
+    for column in (*e_col, t_col):
+        bounds[column] = (0.0, None)
+    cost = np.zeros(n_vars)
+    cost[t_col] = 1.0
+    A_ub = np.vstack(ub_rows)
+    result = linprog(cost, A_ub=A_ub, b_ub=np.zeros(A_ub.shape[0]), A_eq=np.vstack(eq_rows),
+                     b_eq=np.concatenate(eq_rhs), bounds=bounds, method="highs")
+    k = len(contacts)
+    if result.status == 2:
+        zeros = np.zeros(B_q.shape[0])
+        return [(False, np.zeros((k, 3)), np.zeros((k, 3)), zeros, coupling.T @ zeros)] * n_cases
+    if result.status != 0:
+        raise SolverError(f"shared-squeeze LP failed: {result.message}")
+    cases = []
+    for i in range(n_cases):
+        f = result.x[i * m:(i + 1) * m]
+        forces = np.array([F @ f[s] for (F, _), s in zip(maps, slices)])
+        moments = np.array([M @ f[s] for (_, M), s in zip(maps, slices)])
+        tau_q = B_q @ f
+        cases.append((True, forces, moments, tau_q, coupling.T @ tau_q))
+    return cases
 
 
 def _one_load(grasp_contacts, normals, jacobians, coupling, load, center_of_mass, torque_scale, squeeze):

@@ -178,6 +178,7 @@ class HandGraspEvaluator:
                  synergy: str | None = None, friction_margin: float = 0.3):
         from graspplan.grasps.params import RankingWeights
         from graspplan.grasps.ranking import obstacle_world, reach_model
+        from graspplan.sim.schedule import squeezing_actuators
         from graspplan.sim.world import actuator_effort_limits
 
         self.scene, self.model = scene, model
@@ -211,6 +212,7 @@ class HandGraspEvaluator:
         self._load_sets = tuple(np.column_stack([9.81 * target.mass * d, np.zeros((len(d), 3))])
                                 for d in LOAD_DIRECTIONS[load_directions])
         self.effort_limits = actuator_effort_limits(scene.robot)
+        self._squeezing = squeezing_actuators(self.hand)
         if synergy is not None and synergy not in self.hand.synergies:
             raise InputError(f"unknown synergy {synergy!r}; synergies: {', '.join(self.hand.synergies) or 'none'}",
                              source="HandGraspEvaluator", field="synergy")
@@ -239,7 +241,8 @@ class HandGraspEvaluator:
                 forces = finger_forces(self.hand, u, T_world_palm, contacts, grasp_contacts,
                                        self.load_factor * loads, center_of_mass=self._com_world,
                                        torque_scale=self._torque_scale, squeeze=self.squeeze,
-                                       effort_limits=self.effort_limits, friction_scale=friction_scale)
+                                       effort_limits=self.effort_limits, friction_scale=friction_scale,
+                                       squeezing=self._squeezing)
                 if forces.within_limits:
                     return forces
         return forces
