@@ -109,11 +109,12 @@ def finger_forces(hand, u: np.ndarray, T_world_palm: np.ndarray, hand_contacts: 
             times the most its cone allows (a margin against slip; 1: none).
         squeezing: None: each load case is solved on its own (every joint takes whatever torque
             its case needs, as under position control). Else (n_actuated,) bool, the actuators
-            that squeeze at one constant effort through every load case, as the physics verdict's
-            fingers do (:func:`graspplan.sim.schedule.squeezing_actuators`; the others hold their
-            positions): the forces of all cases are solved together (:func:`_shared_squeeze`), so
-            that one effort e_k >= 0 along each squeezing actuator's closing direction holds every
-            case, with the smallest largest effort over limit of any actuator in any case.
+            that squeeze at one constant effort, as the physics verdict's fingers do
+            (:func:`graspplan.sim.schedule.squeezing_actuators`; the others hold their positions):
+            the cases are solved together (:func:`_shared_squeeze`) so that one effort e_k >= 0
+            along each squeezing actuator's closing direction balances the first case exactly and
+            is at least what each other case needs there, with the smallest largest effort over
+            limit of any actuator in any case.
 
     Raises:
         InputError: contact lists of different lengths, a limit that is not positive or a friction
@@ -176,22 +177,30 @@ def _local_to_efforts(grasp_contacts, normals, jacobians, coupling):
 def _shared_squeeze(grasp_contacts, normals, jacobians, coupling, loads, center_of_mass, torque_scale, squeeze,
                     limits, squeezing, directions):
     """Per load case (feasible, world forces (k, 3), moments (k, 3), tau_q, tau_u), solved together
-    so that each squeezing actuator exerts the same effort in every case.
+    so that one effort per squeezing actuator balances the first case exactly and suffices for the
+    others.
 
     A squeezing actuator's motor closes towards its limit at a constant effort bound (the physics
     verdict's squeeze), so it applies d_k e_k sum_j r_jk^2 along u_k whatever the load; the other
     actuators hold their positions and take what the forces need. Independently solved cases
     disagree on e_k, and the largest of them per actuator is a squeeze that balances none of the
     cases: measured on shelf / panda_salisbury, seed 4, the second finger pushed twice what the
-    weight straight down needs and the duck turned 14.8 deg in the hand during the lift. The linear
-    programme, over the local forces f_i of every case i, the efforts e (>= 0) and t:
+    weight straight down needs and the duck turned 14.8 deg in the hand during the lift. With the
+    efforts equal in every case, a three-fingertip grasp has one set of forces per case and e, and
+    no e kept the forces of all six gravity directions inside the cones on any tested grasp; so the
+    first case (the weight straight down, the lift) is balanced by exactly the squeeze, and each
+    other case needs at most that effort at the squeezing actuators (as the largest-over-cases rule
+    asked). The linear programme, over the local forces f_i of every case i, the efforts e (>= 0)
+    and t:
 
         minimise t  subject to  G f_i = -w_i,  f_i in the (linearised) cones, normal forces >= squeeze,
-                                (B f_i)_k = d_k r2_k e_k     for each squeezing actuator k,
+                                d_k (B f_0)_k = r2_k e_k,  |(B f_i)_k| <= r2_k e_k (i > 0)
+                                                                  for each squeezing actuator k,
                                 e_k <= t limit_k,  |(B f_i)_j| <= t r2_j limit_j   for the others,
 
-    with B = coupling^T B_q (tau_u = B f) and r2_k = sum_j r_jk^2 (the module docstring's effort
-    convention), so that t is the largest effort over its limit. Infeasible: every case False.
+    with B = coupling^T B_q (tau_u = B f), d_k the actuator's closing direction and r2_k =
+    sum_j r_jk^2 (the module docstring's effort convention), so that t is the largest effort over
+    its limit. Infeasible: every case False.
     """
     from scipy.optimize import linprog
 
@@ -221,10 +230,16 @@ def _shared_squeeze(grasp_contacts, normals, jacobians, coupling, loads, center_
         eq_rows.append(rows)
         eq_rhs.append(-frame.scale_wrench(load))
         rows = np.zeros((len(squeezers), n_vars))
-        rows[:, f] = B[squeezers]
-        rows[np.arange(len(squeezers)), e_col] = -directions[squeezers] * r2[squeezers]
-        eq_rows.append(rows)
-        eq_rhs.append(np.zeros(len(squeezers)))
+        rows[:, f] = directions[squeezers, None] * B[squeezers]
+        rows[np.arange(len(squeezers)), e_col] = -r2[squeezers]
+        if i == 0:
+            eq_rows.append(rows)
+            eq_rhs.append(np.zeros(len(squeezers)))
+        else:
+            ub_rows.append(rows)
+            mirrored = rows.copy()
+            mirrored[:, f] *= -1.0
+            ub_rows.append(mirrored)
         rows = np.zeros((cones.shape[0], n_vars))
         rows[:, f] = cones
         ub_rows.append(rows)
@@ -252,7 +267,10 @@ def _shared_squeeze(grasp_contacts, normals, jacobians, coupling, loads, center_
     if result.status == 2:
         zeros = np.zeros(B_q.shape[0])
         return [(False, np.zeros((k, 3)), np.zeros((k, 3)), zeros, coupling.T @ zeros)] * n_cases
-    if result.status != 0:
+    if result.status == 4:  # numerical difficulties at the border of feasibility: the interior-point method decides
+        result = linprog(cost, A_ub=A_ub, b_ub=np.zeros(A_ub.shape[0]), A_eq=np.vstack(eq_rows),
+                         b_eq=np.concatenate(eq_rhs), bounds=bounds, method="highs-ipm")
+    if result.status != 0 and result.status != 2:
         raise SolverError(f"shared-squeeze LP failed: {result.message}")
     cases = []
     for i in range(n_cases):
