@@ -145,7 +145,12 @@ class HandGraspEvaluator:
             "six": the weight along each of -z, +z, +x, -x, +y, -y of the world in turn, all of
             which the grasp must hold (the hand carries the object through turns and jolts; the
             physics verdict's gravity test applies m g along these six). The forces reported are
-            those for the weight straight down, the actuator efforts the largest over the cases.
+            those for the weight straight down. The cases are solved together with the fingers'
+            squeezing actuators (:func:`graspplan.sim.schedule.squeezing_actuators`) at one
+            effort each, the squeeze the verdict applies: it balances the weight straight down
+            exactly and is at least what each other case needs (the largest over independently
+            solved cases balanced none of them: on shelf with panda_salisbury, seed 4, the duck
+            turned 14.8 deg in the hand during the lift; solved together, it held).
             "six_or_gravity" (the default): the six cases where the actuators can hold them, else
             the weight straight down. The physics verdict squeezes with the reported efforts, so
             this squeezes for the six loads the verdict applies whenever the hand can (measured

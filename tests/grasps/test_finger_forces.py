@@ -209,3 +209,106 @@ def test_squeeze_effort_is_the_plans_effort_where_the_forces_load_an_actuator():
     with pytest.raises(InputError) as info:
         squeeze_effort(planned, np.array([0.7, 0.0, 2.0, 1.5]))
     assert info.value.field == "effort_limits"
+
+
+SIX = np.array([[0, 0, -1], [0, 0, 1], [1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0]], dtype=float)
+
+
+def fixed_squeeze_equations(hand, u, T_world_palm, contacts, com, load, squeezing, efforts):
+    """(A, b): A f = b for the world contact forces f (3 k,) with which the grasp holds ``load``
+    (6,) when each squeezing actuator pushes closed at its effort (the physics verdict's fingers)
+    and the other joints hold: the object's equilibrium and the squeezers' torques, written
+    directly in world coordinates, independently of the LP's local axes and scaling."""
+    from graspplan.sim.schedule import closing_directions
+
+    coupling = np.asarray(hand.coupling, dtype=float)
+    r2 = np.sum(coupling**2, axis=0)
+    d = closing_directions(hand)
+    squeezers = np.flatnonzero(squeezing)
+    k = len(contacts)
+    A = np.zeros((6 + len(squeezers), 3 * k))
+    for c, contact in enumerate(contacts):
+        A[:3, 3 * c:3 * c + 3] = np.eye(3)
+        arm = contact.position - com
+        A[3:6, 3 * c:3 * c + 3] = np.array([[0, -arm[2], arm[1]], [arm[2], 0, -arm[0]], [-arm[1], arm[0], 0]])
+        J = hand.point_jacobian(u, T_world_palm, contact.link, contact.position)
+        A[6:, 3 * c:3 * c + 3] = (coupling.T @ J[:3].T)[squeezers]
+    return A, np.concatenate([-load, d[squeezers] * r2[squeezers] * efforts[squeezers]])
+
+
+def least_slip(A, b, normals, mu):
+    """The smallest, over the solutions f of A f = b, of the largest |f_t| / (mu f_n) (> 1: every
+    solution has a force outside its cone; inf: there is none), by a fine scan of the solutions'
+    line (A's null space is one direction here: the squeeze between two fingertips that their
+    holding joints take)."""
+    from scipy.linalg import null_space
+
+    f0, *_ = np.linalg.lstsq(A, b, rcond=None)
+    if np.max(np.abs(A @ f0 - b)) > 1e-6:
+        return np.inf  # these efforts balance the load with no forces at all
+    N = null_space(A)
+    assert N.shape[1] <= 1
+    best = np.inf
+    for alpha in np.linspace(-30.0, 30.0, 60001) if N.shape[1] else [0.0]:
+        f = (f0 + alpha * N[:, 0] if N.shape[1] else f0).reshape(-1, 3)
+        normal = np.sum(f * normals, axis=1)
+        if np.all(normal > 0):
+            best = min(best, float(np.max(np.linalg.norm(f - normal[:, None] * normals, axis=1) / (mu * normal))))
+    return best
+
+
+def test_the_shared_squeeze_balances_the_weight_with_the_efforts_the_fingers_apply():
+    """The efforts planned for the six gravity directions, applied as the physics verdict does (the
+    squeezing actuators at those constant efforts, the other joints holding), hold the weight
+    straight down with contact forces inside the friction cones; the per-actuator largest of
+    independently solved cases (the squeeze before) does not: those efforts need a force outside a
+    cone (a slip) to balance the weight."""
+    from graspplan.sim.schedule import squeezing_actuators
+    from graspplan.sim.world import actuator_effort_limits
+
+    robot, closing, T_world_palm, T_world_obj = closed_salisbury_grasp()
+    hand, mu, mass = robot.hand, 0.5, 0.1
+    com = T_world_obj[:3, 3]
+    contacts = list({c.finger: c for c in closing.contacts}.values())  # one contact per finger: 3 point contacts
+    assert len(contacts) == 3
+    grasp_contacts = [c.to_grasp_contact("point_friction", friction=mu) for c in contacts]
+    loads = np.column_stack([2.0 * 9.81 * mass * SIX, np.zeros((6, 3))])
+    squeezing = squeezing_actuators(hand)
+    limits = actuator_effort_limits(robot)
+    normals = np.array([c.normal for c in grasp_contacts])
+
+    def slip_ratio(efforts):
+        """The least largest |f_t| / (mu f_n) of forces balancing the first load with these efforts."""
+        A, b = fixed_squeeze_equations(hand, closing.u, T_world_palm, contacts, com, loads[0], squeezing, efforts)
+        return least_slip(A, b, normals, mu)
+
+    shared = finger_forces(hand, closing.u, T_world_palm, contacts, grasp_contacts, loads, center_of_mass=com,
+                           squeeze=0.5, effort_limits=limits, squeezing=squeezing)
+    assert shared.within_limits
+    assert np.all(shared.actuator_efforts[squeezing] > 0.0)
+    assert slip_ratio(shared.actuator_efforts) <= 1.0 + 1e-6
+    # the reported forces are those of the first case: they solve its equations
+    A, b = fixed_squeeze_equations(hand, closing.u, T_world_palm, contacts, com, loads[0], squeezing,
+                                   shared.actuator_efforts)
+    np.testing.assert_allclose(A @ shared.contact_forces.ravel(), b, atol=1e-6)
+
+    independent = finger_forces(hand, closing.u, T_world_palm, contacts, grasp_contacts, loads, center_of_mass=com,
+                                squeeze=0.5, effort_limits=limits)
+    assert independent.within_limits
+    assert slip_ratio(independent.actuator_efforts) > 1.0
+    # each squeezing actuator gives at least what any of the six cases needs of it on its own
+    for load in loads:
+        alone = finger_forces(hand, closing.u, T_world_palm, contacts, grasp_contacts, load, center_of_mass=com,
+                              squeeze=0.5, effort_limits=limits, squeezing=squeezing)
+        assert alone.feasible
+
+
+def test_a_squeezing_mask_of_the_wrong_length_is_refused():
+    from graspplan.sim.world import actuator_effort_limits
+
+    robot, closing, T_world_palm, T_world_obj = closed_salisbury_grasp()
+    grasp_contacts = [c.to_grasp_contact("point_friction", friction=0.5) for c in closing.contacts]
+    with pytest.raises(InputError, match="squeezing|flags"):
+        finger_forces(robot.hand, closing.u, T_world_palm, closing.contacts, grasp_contacts, np.zeros(6),
+                      center_of_mass=T_world_obj[:3, 3], effort_limits=actuator_effort_limits(robot),
+                      squeezing=np.ones(2, dtype=bool))
