@@ -113,8 +113,8 @@ def finger_forces(hand, u: np.ndarray, T_world_palm: np.ndarray, hand_contacts: 
             (:func:`graspplan.sim.schedule.squeezing_actuators`; the others hold their positions):
             the cases are solved together (:func:`_shared_squeeze`) so that one effort e_k >= 0
             along each squeezing actuator's closing direction balances the first case exactly and
-            is at least what each other case needs there, with the smallest largest effort over
-            limit of any actuator in any case.
+            is at least what each other case needs there, with the smallest largest normal force
+            over the cases.
 
     Raises:
         InputError: contact lists of different lengths, a limit that is not positive or a friction
@@ -145,7 +145,7 @@ def finger_forces(hand, u: np.ndarray, T_world_palm: np.ndarray, hand_contacts: 
         if squeezing.shape != (hand.n_actuated,):
             raise InputError(f"expected {hand.n_actuated} flags, got shape {squeezing.shape}", field="squeezing")
         cases = _shared_squeeze(grasp_contacts, normals, jacobians, coupling, loads, center_of_mass, torque_scale,
-                                squeeze, limits, squeezing, closing_directions(hand))
+                                squeeze, squeezing, closing_directions(hand))
     feasible = all(case[0] for case in cases)
     _, forces, moments, tau_q, tau_u = cases[0]
     efforts = np.max([np.abs(case[4]) for case in cases], axis=0) / np.sum(coupling**2, axis=0)
@@ -175,7 +175,7 @@ def _local_to_efforts(grasp_contacts, normals, jacobians, coupling):
 
 
 def _shared_squeeze(grasp_contacts, normals, jacobians, coupling, loads, center_of_mass, torque_scale, squeeze,
-                    limits, squeezing, directions):
+                    squeezing, directions):
     """Per load case (feasible, world forces (k, 3), moments (k, 3), tau_q, tau_u), solved together
     so that one effort per squeezing actuator balances the first case exactly and suffices for the
     others.
@@ -191,16 +191,15 @@ def _shared_squeeze(grasp_contacts, normals, jacobians, coupling, loads, center_
     first case (the weight straight down, the lift) is balanced by exactly the squeeze, and each
     other case needs at most that effort at the squeezing actuators (as the largest-over-cases rule
     asked). The linear programme, over the local forces f_i of every case i, the efforts e (>= 0)
-    and t:
+    and s, as :func:`graspplan.grasp.grasp_forces` for one case:
 
-        minimise t  subject to  G f_i = -w_i,  f_i in the (linearised) cones, normal forces >= squeeze,
+        minimise s  subject to  G f_i = -w_i,  f_i in the (linearised) cones,
+                                squeeze <= every normal force <= s,
                                 d_k (B f_0)_k = r2_k e_k,  |(B f_i)_k| <= r2_k e_k (i > 0)
                                                                   for each squeezing actuator k,
-                                e_k <= t limit_k,  |(B f_i)_j| <= t r2_j limit_j   for the others,
 
     with B = coupling^T B_q (tau_u = B f), d_k the actuator's closing direction and r2_k =
-    sum_j r_jk^2 (the module docstring's effort convention), so that t is the largest effort over
-    its limit. Infeasible: every case False.
+    sum_j r_jk^2 (the module docstring's effort convention). Infeasible: every case False.
     """
     from scipy.optimize import linprog
 
@@ -218,9 +217,8 @@ def _shared_squeeze(grasp_contacts, normals, jacobians, coupling, loads, center_
     r2 = np.sum(coupling**2, axis=0)
     m, n_cases = G.shape[1], len(loads)
     squeezers = np.flatnonzero(squeezing & (directions != 0.0))
-    others = np.flatnonzero(~np.isin(np.arange(B.shape[0]), squeezers) & np.any(B != 0.0, axis=1))
     n_vars = n_cases * m + len(squeezers) + 1
-    e_col, t_col = n_cases * m + np.arange(len(squeezers)), n_vars - 1
+    e_col, s_col = n_cases * m + np.arange(len(squeezers)), n_vars - 1
     cones = np.vstack([np.pad(cone_rows(c, 8), ((0, 0), (s.start, m - s.stop))) for c, s in zip(contacts, slices)])
     eq_rows, eq_rhs, ub_rows = [], [], []
     for i, load in enumerate(loads):
@@ -243,34 +241,29 @@ def _shared_squeeze(grasp_contacts, normals, jacobians, coupling, loads, center_
         rows = np.zeros((cones.shape[0], n_vars))
         rows[:, f] = cones
         ub_rows.append(rows)
-        for sign in (1.0, -1.0):
-            rows = np.zeros((len(others), n_vars))
-            rows[:, f] = sign * B[others]
-            rows[:, t_col] = -r2[others] * limits[others]
-            ub_rows.append(rows)
-    rows = np.zeros((len(squeezers), n_vars))
-    rows[np.arange(len(squeezers)), e_col] = 1.0
-    rows[:, t_col] = -limits[squeezers]
-    ub_rows.append(rows)
+        rows = np.zeros((len(slices), n_vars))
+        rows[np.arange(len(slices)), [i * m + s.start for s in slices]] = 1.0
+        rows[:, s_col] = -1.0
+        ub_rows.append(rows)
     bounds = [(None, None)] * n_vars
     for i in range(n_cases):
         for s in slices:
             bounds[i * m + s.start] = (squeeze, None)
-    for column in (*e_col, t_col):
+    for column in e_col:
         bounds[column] = (0.0, None)
     cost = np.zeros(n_vars)
-    cost[t_col] = 1.0
-    A_ub = np.vstack(ub_rows)
-    result = linprog(cost, A_ub=A_ub, b_ub=np.zeros(A_ub.shape[0]), A_eq=np.vstack(eq_rows),
-                     b_eq=np.concatenate(eq_rhs), bounds=bounds, method="highs")
+    cost[s_col] = 1.0
+    A_ub, A_eq, b_eq = np.vstack(ub_rows), np.vstack(eq_rows), np.concatenate(eq_rhs)
+    result = linprog(cost, A_ub=A_ub, b_ub=np.zeros(A_ub.shape[0]), A_eq=A_eq, b_eq=b_eq, bounds=bounds,
+                     method="highs")
+    if result.status == 4:  # numerical difficulties at the border of feasibility: the interior-point method decides
+        result = linprog(cost, A_ub=A_ub, b_ub=np.zeros(A_ub.shape[0]), A_eq=A_eq, b_eq=b_eq, bounds=bounds,
+                         method="highs-ipm")
     k = len(contacts)
     if result.status == 2:
         zeros = np.zeros(B_q.shape[0])
         return [(False, np.zeros((k, 3)), np.zeros((k, 3)), zeros, coupling.T @ zeros)] * n_cases
-    if result.status == 4:  # numerical difficulties at the border of feasibility: the interior-point method decides
-        result = linprog(cost, A_ub=A_ub, b_ub=np.zeros(A_ub.shape[0]), A_eq=np.vstack(eq_rows),
-                         b_eq=np.concatenate(eq_rhs), bounds=bounds, method="highs-ipm")
-    if result.status != 0 and result.status != 2:
+    if result.status != 0:
         raise SolverError(f"shared-squeeze LP failed: {result.message}")
     cases = []
     for i in range(n_cases):

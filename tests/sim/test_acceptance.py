@@ -42,7 +42,14 @@ def _contact(scene, p_obj, finger="f1"):
 def test_load_check_matches_coulomb_friction(mug):
     """Three horizontal contacts 120 deg apart hold load_factor x m g with normal forces of
     load_factor m g / (3 mu') each (friction alone carries the weight), where mu' = (1 - margin) mu
-    is the friction the forces are planned with (the evaluator's friction margin)."""
+    is the friction the forces are planned with (the evaluator's friction margin).
+
+    The grasp-force problem of the load check alone, every joint under position control
+    (``squeezing=None``): the contacts are placed on the mug with the hand's links elsewhere (palm
+    at the origin), so no squeezing actuator's closing direction pushes them, as the evaluator's
+    shared squeeze (which follows the physics verdict's fingers) requires."""
+    from graspplan.grasps.finger_forces import finger_forces
+
     scene, evaluator = mug
     contacts = [_contact(scene, [np.cos(a) * 0.031, np.sin(a) * 0.031, 0.035], f)
                 for a, f in zip(np.radians([0.0, 120.0, 240.0]), ("f1", "f2", "f3"))]
@@ -52,7 +59,11 @@ def test_load_check_matches_coulomb_friction(mug):
     needed = evaluator.load_factor * 9.81 * target.mass / (3 * planned_friction)
     assert needed > evaluator.squeeze  # the squeeze does not decide here
     u = np.asarray(scene.hand.preshapes["spherical"], dtype=float)
-    forces = evaluator.finger_forces(contacts, grasp_contacts, u, np.eye(4))
+    com = np.asarray(target.T_world_obj)[:3, :3] @ target.center_of_mass + np.asarray(target.T_world_obj)[:3, 3]
+    weight = np.array([0.0, 0.0, -evaluator.load_factor * 9.81 * target.mass, 0.0, 0.0, 0.0])
+    forces = finger_forces(scene.hand, u, np.eye(4), contacts, grasp_contacts, weight, center_of_mass=com,
+                           squeeze=evaluator.squeeze, effort_limits=evaluator.effort_limits,
+                           friction_scale=1.0 - evaluator.friction_margin)
     assert forces.feasible
     normal = np.sum(forces.contact_forces * forces.normals, axis=1)
     # the LP's inscribed 8-edge cone may be up to cos(pi/8) narrower than the true cone
