@@ -16,8 +16,8 @@ import pytest
 import graspplan
 from graspplan.experiment.config import load_config
 from graspplan.experiment.outputs import validate_plan
-from graspplan.experiment.pipeline import config_of
 from graspplan.planning.result import PlanStatus
+from graspplan.scene import load_scene
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs"
 
@@ -38,7 +38,7 @@ def test_the_seed_4_grasp_squeezes_with_balanced_efforts_and_holds_the_duck(shel
     efforts = np.asarray(result.grasp.actuator_efforts)
     # the second finger's proximal flexion (its squeezing actuator) no longer at twice the weight's need
     assert efforts[4] < 0.139 * 0.9
-    _, scene = config_of(shelf_salisbury)
+    scene = load_scene(CONFIGS.parent / "envs" / "scenes" / "shelf.yaml", robot="panda_salisbury")
     verdict = validate_plan(scene, result)
     assert verdict.test("lift_hold").held, verdict.reason
     assert verdict.success, verdict.reason
