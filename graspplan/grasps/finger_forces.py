@@ -154,10 +154,11 @@ def finger_forces(hand, u: np.ndarray, T_world_palm: np.ndarray, hand_contacts: 
     return FingerForces(feasible, positions, normals, links, forces, moments, tau_q, tau_u, efforts, limits)
 
 
-def _local_to_efforts(grasp_contacts, normals, jacobians, coupling):
+def _local_to_efforts(grasp_contacts, normals, jacobians):
     """(n_joints, m) matrix B_q with tau_q = B_q f for the contacts' stacked local force components f
-    (m,) in the grasp matrix's axes (n, t1, t2[, torsion about n]), and the world (force, moment)
-    maps per contact: a list of (F (3, c), M (3, c)) with f_world = F f_c, m_world = M f_c."""
+    (m,) in the grasp matrix's axes (n, t1, t2[, torsion about n]) (``jacobians``: each contact's
+    (6, n_joints) point Jacobian), and the world (force, moment) maps per contact: a list of
+    (F (3, c), M (3, c)) with f_world = F f_c, m_world = M f_c."""
     from graspplan.grasp import tangent_bases
 
     tangents = tangent_bases(normals)
@@ -212,7 +213,7 @@ def _shared_squeeze(grasp_contacts, normals, jacobians, coupling, loads, center_
     frame = WrenchFrame.for_contacts(contacts, center_of_mass, torque_scale)
     G = grasp_matrix_in_frame(contacts, frame)
     slices = component_slices(contacts)
-    B_q, maps = _local_to_efforts(contacts, normals, jacobians, coupling)
+    B_q, maps = _local_to_efforts(contacts, normals, jacobians)
     B = coupling.T @ B_q
     r2 = np.sum(coupling**2, axis=0)
     m, n_cases = G.shape[1], len(loads)
@@ -277,24 +278,19 @@ def _shared_squeeze(grasp_contacts, normals, jacobians, coupling, loads, center_
 
 def _one_load(grasp_contacts, normals, jacobians, coupling, load, center_of_mass, torque_scale, squeeze):
     """(feasible, world forces (k, 3), moments (k, 3), tau_q, tau_u) for one load wrench."""
-    from graspplan.grasp import grasp_forces, tangent_bases
+    from graspplan.grasp import grasp_forces
 
     k = len(grasp_contacts)
     solution = grasp_forces(grasp_contacts, load, min_normal_force=squeeze, center_of_mass=center_of_mass,
                             torque_scale=torque_scale)
-    forces, moments = np.zeros((k, 3)), np.zeros((k, 3))
-    if solution.feasible:
-        tangents = tangent_bases(normals)  # the grasp matrix's local axes (n, t1, t2)
-        for c, (contact, local) in enumerate(zip(grasp_contacts, solution.forces)):
-            forces[c] = local[0] * normals[c]
-            if contact.model != "frictionless":
-                forces[c] += local[1] * tangents[c, 0] + local[2] * tangents[c, 1]
-            if contact.model == "soft_finger":
-                moments[c] = local[3] * normals[c]
-    tau_q = np.zeros(coupling.shape[0])
-    for J, f, m in zip(jacobians, forces, moments):
-        tau_q += J[:3].T @ f + J[3:].T @ m
-    return solution.feasible, forces, moments, tau_q, coupling.T @ tau_q
+    B_q, maps = _local_to_efforts(grasp_contacts, normals, jacobians)
+    if not solution.feasible:
+        tau_q = np.zeros(B_q.shape[0])
+        return False, np.zeros((k, 3)), np.zeros((k, 3)), tau_q, coupling.T @ tau_q
+    forces = np.array([F @ local for (F, _), local in zip(maps, solution.forces)])
+    moments = np.array([M @ local for (_, M), local in zip(maps, solution.forces)])
+    tau_q = B_q @ np.concatenate(solution.forces)
+    return True, forces, moments, tau_q, coupling.T @ tau_q
 
 
 def squeeze_effort(actuator_efforts: np.ndarray, effort_limits: np.ndarray) -> np.ndarray:
