@@ -145,7 +145,12 @@ class HandGraspEvaluator:
             "six": the weight along each of -z, +z, +x, -x, +y, -y of the world in turn, all of
             which the grasp must hold (the hand carries the object through turns and jolts; the
             physics verdict's gravity test applies m g along these six). The forces reported are
-            those for the weight straight down, the actuator efforts the largest over the cases.
+            those for the weight straight down. The cases are solved together with the fingers'
+            squeezing actuators (:func:`graspplan.sim.schedule.squeezing_actuators`) at one
+            effort each, the squeeze the verdict applies: it balances the weight straight down
+            exactly and is at least what each other case needs (the largest over independently
+            solved cases balanced none of them: on shelf with panda_salisbury, seed 4, the duck
+            turned 14.8 deg in the hand during the lift; solved together, it held).
             "six_or_gravity" (the default): the six cases where the actuators can hold them, else
             the weight straight down. The physics verdict squeezes with the reported efforts, so
             this squeezes for the six loads the verdict applies whenever the hand can (measured
@@ -178,6 +183,7 @@ class HandGraspEvaluator:
                  synergy: str | None = None, friction_margin: float = 0.3):
         from graspplan.grasps.params import RankingWeights
         from graspplan.grasps.ranking import obstacle_world, reach_model
+        from graspplan.sim.schedule import squeezing_actuators
         from graspplan.sim.world import actuator_effort_limits
 
         self.scene, self.model = scene, model
@@ -211,6 +217,7 @@ class HandGraspEvaluator:
         self._load_sets = tuple(np.column_stack([9.81 * target.mass * d, np.zeros((len(d), 3))])
                                 for d in LOAD_DIRECTIONS[load_directions])
         self.effort_limits = actuator_effort_limits(scene.robot)
+        self._squeezing = squeezing_actuators(self.hand)
         if synergy is not None and synergy not in self.hand.synergies:
             raise InputError(f"unknown synergy {synergy!r}; synergies: {', '.join(self.hand.synergies) or 'none'}",
                              source="HandGraspEvaluator", field="synergy")
@@ -239,7 +246,8 @@ class HandGraspEvaluator:
                 forces = finger_forces(self.hand, u, T_world_palm, contacts, grasp_contacts,
                                        self.load_factor * loads, center_of_mass=self._com_world,
                                        torque_scale=self._torque_scale, squeeze=self.squeeze,
-                                       effort_limits=self.effort_limits, friction_scale=friction_scale)
+                                       effort_limits=self.effort_limits, friction_scale=friction_scale,
+                                       squeezing=self._squeezing)
                 if forces.within_limits:
                     return forces
         return forces
