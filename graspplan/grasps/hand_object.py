@@ -124,17 +124,25 @@ class HandObjectChecker:
                 return None
             if best is None or d < best[2]:
                 a, b = (np.asarray(p, float) for p in result.nearest_points)
-                best = (a, b, float(d))
+                best = (a, b, float(d), k)
         if best is None:
             return None
-        a, b, d = best
-        # python-fcl does not keep the argument order of the nearest points for shape-mesh pairs:
-        # the object's point is the one on the mesh (a point probe at it has distance ~0).
-        self._probe.setTranslation(b)
-        on_b = fcl.distance(self._probe, self._object, fcl.DistanceRequest(), fcl.DistanceResult())
-        self._probe.setTranslation(a)
-        on_a = fcl.distance(self._probe, self._object, fcl.DistanceRequest(), fcl.DistanceResult())
-        return (a, b, d) if on_b <= on_a else (b, a, d)
+        a, b, d, k = best
+        # python-fcl keeps neither the argument order of the nearest points for shape-mesh pairs
+        # nor, for a sphere, the frame of the shape's point (it comes in the sphere's own frame):
+        # take the reading in which the object's point lies on the mesh (a point probe there has
+        # distance ~0) and the link's, as given or mapped from the shape's frame, is d away from it.
+        shape = self._shapes[k]
+        R, t = shape.getRotation(), shape.getTranslation()
+        best_reading, best_error = None, np.inf
+        for p_object, p_link in ((b, a), (a, b)):
+            self._probe.setTranslation(p_object)
+            off_mesh = fcl.distance(self._probe, self._object, fcl.DistanceRequest(), fcl.DistanceResult())
+            for candidate in (p_link, R @ p_link + t):
+                error = abs(off_mesh) + abs(np.linalg.norm(candidate - p_object) - d)
+                if error < best_error:
+                    best_reading, best_error = (candidate, p_object, d), error
+        return best_reading
 
     def touching(self, which: np.ndarray | None = None) -> bool:
         """Whether any placed hand shape (or any selected by the bool mask ``which``) hits the object."""

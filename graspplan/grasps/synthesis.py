@@ -52,7 +52,7 @@ DEFAULT_TORSIONAL_FRICTION = 0.005  # [m], a soft pad's contact patch radius tim
 MAX_WORKERS = 2
 # Part of the cache key: bump it whenever a change here changes the grasps a set would hold,
 # so stale cached sets are rebuilt rather than served.
-SYNTHESIS_VERSION = 2  # 2: fingers stop at one another and the palm; pre-shape synergies
+SYNTHESIS_VERSION = 3  # 2: fingers stop at one another and the palm; pre-shape synergies; 3: sphere links' push directions
 # Conservative advancement stops after this many steps (grazing approaches converge slowly).
 _MAX_ADVANCE_STEPS = 60
 _GJK_TOL = 1e-6  # [m] accuracy of fcl distances (GJK)

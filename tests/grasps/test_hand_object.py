@@ -58,3 +58,26 @@ def test_separation_gives_the_normal_a_finger_pushes_along_at_an_edge(barrett):
     normal = (p_obj - p_link) / gap
     assert np.allclose(normal, [-1 / np.sqrt(2), -1 / np.sqrt(2), 0.0], atol=2e-2)  # not a face normal
     assert gap == pytest.approx(0.01, abs=1e-4)
+
+
+def test_separation_of_a_sphere_link_is_in_the_object_frame():
+    # python-fcl gives a sphere's nearest point to a mesh in the sphere's own frame: the Salisbury
+    # hand's knuckle (a 9.5 mm sphere) 1 cm off a box face must give the face's point, the sphere's
+    # point on the line between them, and the face's inward normal
+    from graspplan.robot import load_robot
+
+    robot = load_robot("panda_salisbury")
+    box = trimesh.creation.box(extents=(0.04, 0.04, 0.12))
+    checker = HandObjectChecker(robot, box)
+    hand = robot.hand
+    u = np.asarray(hand.preshapes["wide"], float)
+    T_palm_link = hand.link_transforms(u, np.eye(4))[hand.link_names.index("sal_f1_knuckle")]
+    centre = np.array([0.02 + 0.01 + 0.0095, 0.003, 0.01])
+    T = np.eye(4)
+    T[:3, 3] = centre - T_palm_link[:3, 3]
+    checker.place(u, T)
+    p_link, p_obj, gap = checker.separation("sal_f1_knuckle")
+    assert gap == pytest.approx(0.01, abs=1e-5)
+    np.testing.assert_allclose(p_obj, [0.02, 0.003, 0.01], atol=1e-5)
+    np.testing.assert_allclose(p_link, [0.03, 0.003, 0.01], atol=1e-5)  # centre less the radius
+    np.testing.assert_allclose((p_obj - p_link) / gap, [-1.0, 0.0, 0.0], atol=1e-3)
