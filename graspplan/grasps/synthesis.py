@@ -64,9 +64,9 @@ DEFAULT_TORSIONAL_FRICTION = 0.005  # [m], a soft pad's contact patch radius tim
 MAX_WORKERS = 2
 # Part of the cache key: bump it whenever a change here changes the grasps a set would hold,
 # so stale cached sets are rebuilt rather than served.
-SYNTHESIS_VERSION = 6  # 2: fingers stop at one another and the palm; pre-shape synergies; 3: the support;
+SYNTHESIS_VERSION = 7  # 2: fingers stop at one another and the palm; pre-shape synergies; 3: the support;
 # 4: surface samples above the support, rolls square with the support and the footprint; 6: face normals on
-# faces, edge contacts rejected
+# faces, edge contacts rejected; 7: sphere links' nearest points read in the right frame
 # Conservative advancement stops after this many steps (grazing approaches converge slowly).
 _MAX_ADVANCE_STEPS = 60
 _GJK_TOL = 1e-6  # [m] accuracy of fcl distances (GJK)
