@@ -45,3 +45,17 @@ def push_on_surface(mesh: trimesh.Trimesh, points: np.ndarray, inward: np.ndarra
         crease[k] = np.arccos(np.clip(np.min(normals @ normals.T), -1.0, 1.0))
         deviation[k] = np.arccos(np.clip(np.max(-normals @ d), -1.0, 1.0))
     return crease, deviation
+
+
+EDGE_CONTACT_ANGLE_DEG = 20.0  # faces meeting at more than this form an edge; a push this far off them slips
+
+
+def pushes_off_edge(mesh: trimesh.Trimesh, points: np.ndarray, inward: np.ndarray,
+                    limit_deg: float = EDGE_CONTACT_ANGLE_DEG) -> bool:
+    """Whether any push at ``points`` (n, 3) along ``inward`` (n, 3), on an edge or a vertex whose
+    faces meet at more than ``limit_deg``, is more than ``limit_deg`` from every face meeting there:
+    such a contact holds only while the object does not turn (the smallest turn rolls the edge
+    along the finger)."""
+    limit = np.radians(limit_deg)
+    crease, deviation = push_on_surface(mesh, points, inward)
+    return bool(np.any(deviation[crease > limit] > limit))

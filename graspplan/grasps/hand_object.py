@@ -17,6 +17,7 @@ import numpy as np
 import trimesh
 
 from graspplan.geometry.plane import SupportPlane
+from graspplan.robot.geometry import shape_object_points
 from graspplan.scene.geometry import bvh_from_mesh, fcl_transform
 
 # Half the side [m] of the box standing for a support: far beyond any hand pose synthesis tries
@@ -46,7 +47,6 @@ class HandObjectChecker:
         self._shapes = [fcl.CollisionObject(fcl_geometry(s), fcl.Transform()) for s in shapes]
         self._cached_u: np.ndarray | None = None
         self._cached_T = np.zeros((0, 4, 4))
-        self._probe = fcl.CollisionObject(fcl.Sphere(1e-9), fcl.Transform())
         self._object = fcl.CollisionObject(bvh_from_mesh(mesh), fcl.Transform())
         hull = mesh.convex_hull
         faces = np.column_stack([np.full(len(hull.faces), 3), hull.faces]).ravel()
@@ -131,27 +131,13 @@ class HandObjectChecker:
             d = fcl.distance(self._shapes[k], self._object, request, result)
             if d <= 0:
                 return None
-            if best is None or d < best[2]:
-                a, b = (np.asarray(p, float) for p in result.nearest_points)
-                best = (a, b, float(d), k)
+            if best is None or d < best[0]:
+                best = (float(d), k, result)
         if best is None:
             return None
-        a, b, d, k = best
-        # python-fcl keeps neither the argument order of the nearest points for shape-mesh pairs
-        # nor, for a sphere, the frame of the shape's point (it comes in the sphere's own frame):
-        # take the reading in which the object's point lies on the mesh (a point probe there has
-        # distance ~0) and the link's, as given or mapped from the shape's frame, is d away from it.
-        shape = self._shapes[k]
-        R, t = shape.getRotation(), shape.getTranslation()
-        best_reading, best_error = None, np.inf
-        for p_object, p_link in ((b, a), (a, b)):
-            self._probe.setTranslation(p_object)
-            off_mesh = fcl.distance(self._probe, self._object, fcl.DistanceRequest(), fcl.DistanceResult())
-            for candidate in (p_link, R @ p_link + t):
-                error = abs(off_mesh) + abs(np.linalg.norm(candidate - p_object) - d)
-                if error < best_error:
-                    best_reading, best_error = (candidate, p_object, d), error
-        return best_reading
+        d, k, result = best
+        p_link, p_object = shape_object_points(self._shapes[k], self._object, result, d)
+        return p_link, p_object, d
 
     def touching(self, which: np.ndarray | None = None) -> bool:
         """Whether any placed hand shape (or any selected by the bool mask ``which``) hits the object."""

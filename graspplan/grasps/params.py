@@ -10,6 +10,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
+from graspplan.geometry.surface import EDGE_CONTACT_ANGLE_DEG
 from graspplan.ranges import MAX_CONE_EDGES, MAX_FRICTION, MAX_TORSIONAL_FRICTION_M
 from graspplan.schema import StrictModel
 
@@ -44,11 +45,10 @@ class SynthesisParams(StrictModel):
         centring_steps: palm shifts that centre a coupled (parallel-jaw) hand on the object.
         relax: finger opening, as a fraction of each actuated coordinate's range, that must clear
             the object after closing; a hand that still touches then is penetrating, not touching.
-        edge_contact_angle: [deg] faces meeting at more than this angle form an edge or a vertex. A
-            contact there pushes along the direction from the finger to the object, and the grasp
-            is rejected if that push is more than this angle from every face meeting there (it
-            holds only while the object does not turn); elsewhere a contact pushes along the face
-            normal. None: every contact pushes from the finger to the object, none is rejected.
+        edge_contact_angle: [deg] faces meeting at more than this angle form an edge or a vertex; a
+            grasp is rejected if a contact there pushes (from the finger to the object, see
+            :class:`graspplan.robot.hand.HandContact`) more than this angle from every face meeting
+            there (it holds only while the object does not turn). None: no contact is rejected.
         require_force_closure: keep only grasps in force closure.
         chunk_size: hypotheses per task sent to a worker (results never depend on it).
     """
@@ -69,7 +69,7 @@ class SynthesisParams(StrictModel):
     closing_steps: int = Field(default=25, ge=1, le=1000)
     centring_steps: int = Field(default=3, ge=0, le=100)
     relax: float = Field(default=0.02, gt=0, lt=1)
-    edge_contact_angle: float | None = Field(default=20.0, gt=0, le=90)
+    edge_contact_angle: float | None = Field(default=EDGE_CONTACT_ANGLE_DEG, gt=0, le=90)
     require_force_closure: bool = True
     chunk_size: int = Field(default=32, ge=1, le=10_000, exclude=True)
 

@@ -50,7 +50,7 @@ from graspplan.grasps.cache import CachedGraspSet, content_key, hand_fingerprint
 from graspplan.grasps.grasp_set import GraspSet
 from graspplan.grasps.hand_object import HandObjectChecker
 from graspplan.geometry.plane import SupportPlane
-from graspplan.geometry.surface import push_on_surface
+from graspplan.geometry.surface import pushes_off_edge
 from graspplan.grasps.hypotheses import (Hypotheses, expand, frames_from_approach, off_support, sample_rays,
                                         support_rolls)
 from graspplan.grasps.pads import PadPatches
@@ -64,9 +64,10 @@ DEFAULT_TORSIONAL_FRICTION = 0.005  # [m], a soft pad's contact patch radius tim
 MAX_WORKERS = 2
 # Part of the cache key: bump it whenever a change here changes the grasps a set would hold,
 # so stale cached sets are rebuilt rather than served.
-SYNTHESIS_VERSION = 7  # 2: fingers stop at one another and the palm; pre-shape synergies; 3: the support;
+SYNTHESIS_VERSION = 8  # 2: fingers stop at one another and the palm; pre-shape synergies; 3: the support;
 # 4: surface samples above the support, rolls square with the support and the footprint; 6: face normals on
-# faces, edge contacts rejected; 7: sphere links' nearest points read in the right frame
+# faces, edge contacts rejected; 7: sphere links' nearest points read in the right frame; 8: a contact's
+# normal on an edge is the link's push there at the contact (Hand.close_until_contact's, as in a scene)
 # Conservative advancement stops after this many steps (grazing approaches converge slowly).
 _MAX_ADVANCE_STEPS = 60
 _GJK_TOL = 1e-6  # [m] accuracy of fcl distances (GJK)
@@ -253,7 +254,7 @@ class HypothesisEvaluator:
         self.checker.place(relaxed, T_obj_palm)
         if self.checker.touching():
             return _Outcome("finger_not_released")
-        return self._analyse(closing, T_obj_palm, u, relaxed)
+        return self._analyse(closing, T_obj_palm, u)
 
     def _retract_missed(self, closing, u0: np.ndarray) -> np.ndarray:
         """Closed hand coordinates with every finger that touched nothing back at its pre-shape.
@@ -328,32 +329,14 @@ class HypothesisEvaluator:
                 return None
         return travel  # still approaching slowly (grazing): close from here
 
-    def _analyse(self, closing, T_obj_palm: np.ndarray, u: np.ndarray, relaxed: np.ndarray) -> _Outcome:
+    def _analyse(self, closing, T_obj_palm: np.ndarray, u: np.ndarray) -> _Outcome:
         from graspplan.grasp import Contact, analyze
 
         p_obj = np.array([c.position for c in closing.contacts], float).reshape(-1, 3)
         n_obj = np.array([c.normal for c in closing.contacts], float).reshape(-1, 3)
-        # On a face, or a patch of faces that meet at small angles, a finger pushes along the face
-        # normal. On an edge or a vertex the nearest face's normal is wrong: take the direction from
-        # the slightly opened finger to its nearest object point instead (with the check off, for
-        # every contact, as before it existed).
-        self.checker.place(relaxed, T_obj_palm)
-        n_push = n_obj.copy()
-        for k, c in enumerate(closing.contacts):
-            gap = self.checker.separation(c.link)
-            if gap is not None and gap[2] > TOL.zero:
-                n_push[k] = (gap[1] - gap[0]) / gap[2]
-        if self.params.edge_contact_angle is None:
-            n_obj = n_push
-        elif len(n_obj):
-            limit = np.radians(self.params.edge_contact_angle)
-            crease, deviation = push_on_surface(self.obj.mesh, p_obj, n_push)
-            edge = crease > limit
-            n_obj[edge] = n_push[edge]
-            # a finger that pushes on an edge or a vertex, not square on a face meeting there, holds
-            # only while the object does not turn: the smallest turn rolls the edge along the finger
-            if np.any(deviation[edge] > limit):
-                return _Outcome("edge_contact")
+        limit = self.params.edge_contact_angle
+        if limit is not None and len(n_obj) and pushes_off_edge(self.obj.mesh, p_obj, n_obj, limit):
+            return _Outcome("edge_contact")
         torsion = 0.0
         if self.model == "soft_finger":
             # pads push at the centre of their contact patch (see graspplan.grasps.pads)

@@ -20,6 +20,7 @@ import numpy as np
 import trimesh
 
 from graspplan.errors import ContactError, InputError, KinematicsError
+from graspplan.geometry.surface import EDGE_CONTACT_ANGLE_DEG, pushes_off_edge
 from graspplan.planning.baseline import GraspGoal
 from graspplan.planning.cartesian import StepLimits, cartesian_path
 from graspplan.planning.problem import GraspOutcome, GraspPrior, GraspProblem
@@ -169,9 +170,13 @@ class HandGraspEvaluator:
         effort_weight: weight of the effort margin in the combined score (>= 0).
         synergy: the hand synergy the fingers close along (``hand.synergies``; None: each
             finger's own closing direction).
+        edge_contact_angle: [deg] a finger pushing on an edge or a vertex (faces meeting at more
+            than this) more than this off every face there is rejected, as in synthesis
+            (:class:`graspplan.grasps.params.SynthesisParams`).
 
     Grasps whose contacts lie on fewer distinct fingers than ``required_contacts`` (two links of
-    one finger do not oppose each other) or that need more than the actuators can give are
+    one finger do not oppose each other), that push on an edge off its faces, or that need more
+    than the actuators can give are
     returned like grasps without force closure (``force_closure=False``, score 0), so planners
     drop them.
     """
@@ -180,7 +185,8 @@ class HandGraspEvaluator:
                  epsilon_ref: float = 0.1, clearance_scale: float = 0.05, weights=None,
                  centring_range: float = 0.02, centring_tolerance: float = 1e-4, load_factor: float = 2.0,
                  squeeze: float = 1.0, effort_weight: float = 1.0, load_directions: str = "six_or_gravity",
-                 synergy: str | None = None, friction_margin: float = 0.3):
+                 synergy: str | None = None, friction_margin: float = 0.3,
+                 edge_contact_angle: float = EDGE_CONTACT_ANGLE_DEG):
         from graspplan.grasps.params import RankingWeights
         from graspplan.grasps.ranking import obstacle_world, reach_model
         from graspplan.sim.schedule import squeezing_actuators
@@ -222,6 +228,7 @@ class HandGraspEvaluator:
             raise InputError(f"unknown synergy {synergy!r}; synergies: {', '.join(self.hand.synergies) or 'none'}",
                              source="HandGraspEvaluator", field="synergy")
         self.synergy = synergy
+        self.edge_contact_angle = float(edge_contact_angle)
 
     def close(self, T_world_palm: np.ndarray, u0: np.ndarray):
         """Close the hand at T_world_palm (4, 4) from u0 on the target, the obstacles near the hand
@@ -352,6 +359,12 @@ class HandGraspEvaluator:
         if len({c.finger for c in contacts}) < min(self.required_contacts, len(self.hand.fingers)):
             log.debug("grasp rejected: the contacts are on too few fingers")
             return rejected  # two links of one finger do not oppose each other
+        R_world_obj, p_world_obj = self._T_world_obj[:3, :3], self._T_world_obj[:3, 3]
+        p_obj = (np.array([c.position for c in contacts]) - p_world_obj) @ R_world_obj
+        n_obj = np.array([c.normal for c in contacts]) @ R_world_obj
+        if pushes_off_edge(target.mesh, p_obj, n_obj, self.edge_contact_angle):
+            log.debug("grasp rejected: a finger pushes on an edge, off every face there")
+            return rejected  # as synthesis rejects it (SynthesisParams.edge_contact_angle)
         grasp_contacts = [c.to_grasp_contact(self.contact_model, friction=target.friction,
                                              torsional_friction=target.torsional_friction) for c in contacts]
         try:

@@ -130,3 +130,33 @@ def fcl_geometry(shape: LinkShape) -> fcl.CollisionGeometry:
 def fcl_transform(T: np.ndarray) -> fcl.Transform:
     """fcl.Transform of a (4, 4) homogeneous transform."""
     return fcl.Transform(T[:3, :3], T[:3, 3])
+
+
+_PROBE = fcl.CollisionObject(fcl.Sphere(1e-9), fcl.Transform())
+
+
+def shape_object_points(shape: fcl.CollisionObject, obj: fcl.CollisionObject, result: fcl.DistanceResult,
+                        distance: float) -> tuple[np.ndarray, np.ndarray]:
+    """World points (on the shape (3,), on the object (3,)) nearest each other, from the result of
+    ``fcl.distance(shape, obj, ...)`` with nearest points (``distance`` [m] > 0, what it returned).
+
+    python-fcl keeps neither the argument order of the nearest points for shape-mesh pairs nor,
+    for a sphere against a mesh, their frame (each comes in its own object's frame): of the
+    readings (either order, each point as given or mapped from its object's frame), this takes the
+    one whose object point lies on the object (a point probe there is at distance ~0) and whose
+    shape point is ``distance`` from it.
+    """
+    def frames(p: np.ndarray, o: fcl.CollisionObject) -> tuple[np.ndarray, np.ndarray]:
+        return p, o.getRotation() @ p + o.getTranslation()
+
+    a, b = (np.asarray(p, float) for p in result.nearest_points)
+    best, best_error = (a, b), np.inf
+    for p_object_read, p_shape_read in ((b, a), (a, b)):
+        for p_object in frames(p_object_read, obj):
+            _PROBE.setTranslation(p_object)
+            off_object = fcl.distance(_PROBE, obj, fcl.DistanceRequest(), fcl.DistanceResult())
+            for p_shape in frames(p_shape_read, shape):
+                error = abs(off_object) + abs(float(np.linalg.norm(p_shape - p_object)) - distance)
+                if error < best_error:
+                    best, best_error = (p_shape, p_object), error
+    return best

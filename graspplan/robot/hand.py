@@ -34,8 +34,8 @@ import numpy as np
 import trimesh
 
 from graspplan.errors import RobotError
-from graspplan.geometry.surface import adjacent_face_normals
-from graspplan.robot.geometry import LinkShape, fcl_geometry, fcl_transform
+from graspplan.geometry.surface import FEATURE_TOL_M, adjacent_face_normals
+from graspplan.robot.geometry import LinkShape, fcl_geometry, fcl_transform, shape_object_points
 from graspplan.robot.kinematics import KinematicTree
 from graspplan.robot.spec import HandSpec
 from graspplan.robot.urdf import UrdfRobot
@@ -65,8 +65,8 @@ class HandContact:
 
     Attributes:
         position: (3,) world frame, on the object surface (m).
-        normal: (3,) world frame, unit, pointing into the object (the object mesh's face normal,
-            flipped).
+        normal: (3,) world frame, unit, pointing into the object: the direction the link pushes
+            (inside a face the face's normal, flipped; on an edge or a vertex from the link to it).
         link: the finger link that touches; finger: its finger.
     """
 
@@ -391,6 +391,7 @@ class Hand:
         # groups move disjoint actuators: one direction closes them all at one rate
         directions = self.closing_directions(synergy)
         direction = np.sum([directions[group[0]] for group in self._finger_groups()], axis=0)
+        closing = direction.copy()
         u_final, touching, stages = u0, [], []
         t_total, budget = 0.0, max_steps * len(self.fingers)
         while budget > 0:
@@ -412,22 +413,28 @@ class Hand:
                 break
         stopped = [False] * len(self.fingers)
         contacts: list[HandContact] = []
+        if touching:  # each link's motion as the hand closes, for contacts without a push direction
+            T_world_link = self.link_transforms(u_final, T_world_palm)
+            T_world_link_on = self.link_transforms(u_final + 1e-4 * closing, T_world_palm)
         for k, finger in enumerate(self.fingers):
             for link in finger.link_names:
                 on_link = [touch for touch in touching if self._shapes[touch[0]].link == link]
                 if on_link:
                     stopped[k] = True
-                    contacts.append(self._contact(min(on_link, key=lambda touch: touch[1]), obj_mesh, T_world_obj,
-                                                  link, finger.name))
+                    touch = min(on_link, key=lambda touch: touch[1])
+                    row = self.link_names.index(link)
+                    p_on = T_world_link_on[row] @ np.linalg.solve(T_world_link[row], np.r_[touch[2], 1.0])
+                    contacts.append(self._contact(touch, p_on[:3] - touch[2], obj_mesh, T_world_obj, link,
+                                                  finger.name))
         return ClosingResult(u_final, self.coupling @ u_final, tuple(contacts), tuple(stopped),
                              _closing_path(u0, stages, u_final))
 
     def _advance(self, scene: _ClosingScene, u0: np.ndarray, direction: np.ndarray, max_steps: int):
         """Move u = u0 + t * direction from t = 0 until a finger shape comes within the resolution
         of the object, an obstacle, another finger or the palm, t reaches the actuator limits, or
-        ``max_steps`` steps are taken. Returns t there, the shapes touching the object as (shape
-        index, gap, object point (3,) world, approach (3,) world), the shapes stopped by anything
-        else (indices) and the steps taken."""
+        ``max_steps`` steps are taken. Returns t there, the shapes touching the object as
+        :meth:`_ClosingScene.object_touch` gives them, the shapes stopped by anything else
+        (indices) and the steps taken."""
         moving = direction != 0
         room = np.where(direction[moving] > 0, self.u_upper[moving] - u0[moving], self.u_lower[moving] - u0[moving])
         t_max = max(float(np.min(room / direction[moving])), 0.0)
@@ -484,18 +491,27 @@ class Hand:
             t += step
         return t, [], [], max_steps
 
-    def _contact(self, touch, obj_mesh, T_world_obj, link: str, finger: str) -> HandContact:
-        """Contact of one link from (shape, gap, object point, approach): the point projected onto
-        the mesh; the inward normal is the flipped normal of the nearest face (at an edge or a
-        vertex, of the adjacent face that best faces the finger's approach)."""
-        _, _, p_world, approach = touch
+    def _contact(self, touch, motion: np.ndarray, obj_mesh, T_world_obj, link: str, finger: str) -> HandContact:
+        """Contact of one link from (shape, gap, object point, push) and the link's motion (3,)
+        world there as the hand closes: the point projected onto the mesh. Its inward normal
+        inside a face is the face's; on an edge or a vertex it is the push, the direction from the
+        link's nearest point to the object's (a sphere on a rim pushes down into the rim as well as
+        across it), or, for a link too close for that direction or overlapping, the normal of the
+        face meeting there that best faces the link's motion."""
+        _, _, p_world, push = touch
         R_world_obj, p_world_obj = T_world_obj[:3, :3], T_world_obj[:3, 3]
         p_obj = R_world_obj.T @ (p_world - p_world_obj)
         closest, _, triangle = trimesh.proximity.closest_point(obj_mesh, p_obj[None, :])
-        inward = -adjacent_face_normals(obj_mesh, closest[0], int(triangle[0]))
-        n_obj = inward[np.argmax(inward @ (R_world_obj.T @ approach))]
+        inward = -adjacent_face_normals(obj_mesh, closest[0], int(triangle[0]), FEATURE_TOL_M)
+        if len(inward) > 1 and np.any(push):
+            n_obj = R_world_obj.T @ push
+        else:
+            n_obj = inward[np.argmax(inward @ (R_world_obj.T @ motion))]
         position = R_world_obj @ closest[0] + p_world_obj
         return HandContact(position, R_world_obj @ n_obj, link, finger)
+
+
+_DIRECTION_GAP_M = 1e-5  # ten times fcl's distance accuracy: nearest points closer give no direction
 
 
 class _ClosingScene:
@@ -561,7 +577,9 @@ class _ClosingScene:
         return fcl.distance(self._object(a), self._object(b), self._plain, fcl.DistanceResult())
 
     def object_touch(self, i: int):
-        """(gap [m], the touch (shape, gap, object point, approach) or None) of shape i."""
+        """(gap [m], the touch (shape, gap, object point, push) or None) of shape i; push: the unit
+        direction (world) from the link's nearest point to the object's, zeros when the link
+        overlaps the object or is closer than ``_DIRECTION_GAP_M`` (the points then give none)."""
         shape, o = self.hand._shapes[i], self._object(i)
         T_world_link = self._poses[self.hand._shape_link_row[i]]
         result = fcl.DistanceResult()
@@ -570,8 +588,9 @@ class _ClosingScene:
             depth, p_object = _penetration_point(o, self.obj, shape, T_world_link)
             return gap, (i, depth, p_object, np.zeros(3))
         if gap <= self.resolution:
-            p_link, p_object = _nearest_points(result, shape, T_world_link, self.obj_mesh, self.T_world_obj)
-            return gap, (i, float(gap), p_object, p_object - p_link)
+            p_link, p_object = shape_object_points(o, self.obj, result, gap)
+            push = (p_object - p_link) / gap if gap > _DIRECTION_GAP_M else np.zeros(3)
+            return gap, (i, float(gap), p_object, push)
         return gap, None
 
 
@@ -584,22 +603,6 @@ def _closing_path(u0: np.ndarray, stages: list[tuple[float, float, np.ndarray]],
     path = np.array(path if len(path) > 1 else [u0, u0], dtype=float)
     path[-1] = u_final
     return path
-
-
-def _nearest_points(result: fcl.DistanceResult, shape: LinkShape, T_world_link: np.ndarray,
-                    obj_mesh: trimesh.Trimesh, T_world_obj: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """World points (link, object) closest to each other. fcl's sphere-vs-mesh distance returns its
-    nearest points in the objects' local frames (and swapped), so for a sphere they are recomputed:
-    the object point is the mesh point closest to the sphere's centre."""
-    if shape.kind != "sphere":
-        return tuple(np.asarray(p, dtype=float) for p in result.nearest_points)
-    T_world_shape = T_world_link @ shape.T_link_shape
-    centre = T_world_shape[:3, 3]
-    R_world_obj, p_world_obj = T_world_obj[:3, :3], T_world_obj[:3, 3]
-    closest, _, _ = trimesh.proximity.closest_point(obj_mesh, (R_world_obj.T @ (centre - p_world_obj))[None, :])
-    p_object = R_world_obj @ closest[0] + p_world_obj
-    towards = p_object - centre
-    return centre + shape.params[0] * towards / np.linalg.norm(towards), p_object
 
 
 def _penetration_point(link_obj: fcl.CollisionObject, obj: fcl.CollisionObject, shape: LinkShape,
