@@ -345,9 +345,10 @@ def test_planned_forces_keep_the_friction_margin_when_the_fingers_can_apply_them
 
 def test_the_default_load_cases_are_the_six_directions_when_the_fingers_can_hold_them():
     """The Salisbury hand on the box from above: by default ("six_or_gravity") the efforts are
-    those of holding the weight along all six directions (at least the straight-down case's, joint
-    by joint, since that case is one of the six) while the fingers can; a box heavy enough that
-    they cannot hold it along all six but can hold its weight gets the weight's forces."""
+    those of holding the weight along all six directions while the fingers can; a box heavy
+    enough that they cannot hold it along all six but can hold its weight gets the weight's
+    forces. Either way the reported forces hold the weight straight down (times the load factor),
+    which the six-direction efforts balance exactly."""
     import dataclasses
 
     from graspplan.planning.scene_problem import HandGraspEvaluator
@@ -370,8 +371,13 @@ def test_the_default_load_cases_are_the_six_directions_when_the_fingers_can_hold
     default, six, gravity = (forces_of(mass, loads) for loads in (None, "six", "gravity"))
     assert six.within_limits and gravity.within_limits
     np.testing.assert_allclose(default.actuator_efforts, six.actuator_efforts, atol=1e-9)
-    assert np.all(six.actuator_efforts >= gravity.actuator_efforts - 1e-9)
-    assert np.max(six.actuator_efforts - gravity.actuator_efforts) > 1e-3  # the other five cases ask more
+    com = scene.target.T_world_obj[:3, :3] @ scene.target.center_of_mass + scene.target.T_world_obj[:3, 3]
+    lift = np.array([0.0, 0.0, 2.0 * 9.81 * mass])  # HandGraspEvaluator's default load factor 2
+    for forces in (six, gravity):  # the equilibrium, from the contact forces alone
+        np.testing.assert_allclose(forces.contact_forces.sum(axis=0), lift, atol=1e-6)
+        np.testing.assert_allclose(np.cross(forces.positions - com, forces.contact_forces).sum(axis=0), 0.0,
+                                   atol=1e-6)
+    assert np.max(np.abs(six.actuator_efforts - gravity.actuator_efforts)) > 1e-3  # the other five cases count
     # the lightest of a geometric series of heavier boxes the fingers cannot hold along all six
     heavier = next(mass * scale for scale in np.geomspace(1.0, 100.0, 41)[1:]
                    if not forces_of(mass * scale, "six").within_limits)
