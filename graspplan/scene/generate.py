@@ -30,8 +30,9 @@ Every object from the pools is:
 - resting in a stable pose: a mesh in one of trimesh's stable poses whose centre of mass lies
   inside its support polygon by at least a ``MIN_TIP_ANGLE_RAD`` tipping angle; a box on a face,
   a cylinder upright or on its side, a capsule on its side, a sphere as it is; then a random yaw;
+  its lowest point ``RESTING_CLEARANCE_M`` above its support (see there);
 - apart from everything: at least ``MIN_GAP_M`` from every other object, board and wall, and from
-  the robot in its start configuration with any pre-shape; touching only its support;
+  the robot in its start configuration with any pre-shape; only its support is nearer;
 - reachable: its centre within the arm's sampled reach (less ``REACH_MARGIN_M``) and inverse
   kinematics placing the tcp there from above or from the side.
 
@@ -67,7 +68,9 @@ from graspplan.schema import parse_model
 log = logging.getLogger(__name__)
 
 FAMILIES = ("tabletop", "shelf", "bin", "wall")
-GENERATOR_VERSION = 2  # written into each scene file's header; raise it when the same seed changes meaning
+# Written into each scene file's header; raise it when the same seed changes meaning. 3: every pool
+# object rests RESTING_CLEARANCE_M above its support (version 2 rested it on the support exactly).
+GENERATOR_VERSION = 3
 
 WIDTH_FRACTION = (0.5, 0.85)  # graspable width / the hand's widest aperture
 MIN_WIDTH_M = 0.02  # no object is narrower than this (a finger must find something to hold)
@@ -75,6 +78,14 @@ MIN_HEIGHT_FRACTION = 0.5  # of the aperture: fingers as long as the hand is wid
 MIN_HEIGHT_M = 0.03  # and never lower than the shipped tabletop's block
 MAX_EXTENT_M = 0.25
 MIN_GAP_M = 0.005
+# Every pool object's lowest point is this far above its support [m]. pybullet simulates a mesh as
+# convex hulls grown by its 1 mm collision margin (primitives exactly), so a mesh resting exactly on
+# its support starts 1 mm inside it there: the physics verdict's "no penetration before anything
+# moves" (1 mm tolerance) then read it as 0.9979-1.0010 mm deep, a failure whenever the pose's
+# rounding to 1 um lowered it (35 of 160 development scenes, panda_gripper, generator version 2),
+# and the first step pushed it up by 1 mm. At 1 mm the grown hulls touch the support; primitives,
+# and meshes in MuJoCo (no margin), settle 1 mm; the shipped mug stands 1 mm above its table too.
+RESTING_CLEARANCE_M = 1e-3
 MIN_TIP_ANGLE_RAD = math.radians(10.0)
 REACH_MARGIN_M = 0.15
 DENSITY_KG_M3 = 400.0
@@ -578,7 +589,7 @@ class _Builder:
             return None
         T_support_obj = np.eye(4)
         T_support_obj[:3, :3] = c.R_support_obj
-        T_support_obj[:3, 3] = (xy[0], xy[1], c.depth)
+        T_support_obj[:3, 3] = (xy[0], xy[1], c.depth + RESTING_CLEARANCE_M)
         T_world_obj = support.T_world_support @ T_support_obj
         if fits is not None and not fits(c, T_world_obj):
             return None

@@ -19,10 +19,11 @@ from graspplan.robot import load_robot
 from graspplan.robot.aperture import hand_aperture, widest_aperture
 from graspplan.scene import load_scene
 from graspplan.scene.generate import (
-    FAMILIES, MIN_GAP_M, MIN_HEIGHT_FRACTION, MIN_HEIGHT_M, MIN_WIDTH_M, WALL_GAP_RANGE_M, WIDTH_FRACTION,
-    generate_scene, scene_name, write_scene)
+    FAMILIES, MIN_GAP_M, MIN_HEIGHT_FRACTION, MIN_HEIGHT_M, MIN_WIDTH_M, RESTING_CLEARANCE_M, WALL_GAP_RANGE_M,
+    WIDTH_FRACTION, generate_scene, scene_name, write_scene)
 from graspplan.scene.pools import SPLITS, get_entry, min_width, pool_entries, pool_summary
 from graspplan.sim.bullet_world import BulletWorld
+from graspplan.sim.validate import ValidationParams
 
 REPO = Path(__file__).resolve().parents[2]
 STRUCTURE = ("table", "wall", "box")  # names of static structure (plus shelf_* and bin_*)
@@ -169,6 +170,33 @@ def test_objects_come_from_the_split_asked_for(generated):
         elif not _is_structure(obj["name"]):
             assert scene.split == "development"  # primitives are development objects only
     assert all(get_entry(o.entry).split == scene.split for o in scene.objects if o.entry)
+
+
+SUPPORT_OF = {"tabletop": "table", "wall": "table", "shelf": "shelf_floor", "bin": "bin_floor"}
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_targets_start_clear_of_their_support_in_physics(family, scenes_dir):
+    """Seeds 0-4 of every family: the target, loaded as the physics verdict loads it (its simulated
+    geometry), lies RESTING_CLEARANCE_M above its support (its lowest vertex against the support's
+    top, independently of the generator's fcl), the scene loader finds that support, and pybullet
+    reports no penetration beyond the verdict's tolerance with the robot at its start (the
+    verdict's "before anything moves"). Generator version 2 rested targets exactly on their
+    supports, and pybullet's 1 mm margin on a mesh's hulls read 1.0003-1.0006 mm for the mesh
+    targets of wall, shelf and bin seed 2 and tabletop seed 4."""
+    tol = ValidationParams().penetration_tol_m
+    for seed in range(5):
+        _, loaded = _generated(family, seed, "panda_gripper", "development", scenes_dir)
+        target = loaded.target
+        support = next(o for o in loaded.obstacles if o.name == SUPPORT_OF[family])
+        lowest = float(target.mesh_world.vertices[:, 2].min())
+        top = float(support.mesh_world.vertices[:, 2].max())
+        assert lowest - top == pytest.approx(RESTING_CLEARANCE_M, abs=2e-6), (family, seed, target.name)
+        assert target.support is not None, (family, seed)
+        with BulletWorld(loaded.robot, target, loaded.obstacles) as world:
+            world.reset(loaded.q_start)
+            found = world.penetrations(tol)
+        assert found == (), (family, seed, target.name, found)
 
 
 def test_objects_rest_stably(generated):
