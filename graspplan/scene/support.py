@@ -21,7 +21,8 @@ from graspplan.tolerances import TOL
 
 UP_WORLD = np.array([0.0, 0.0, 1.0])  # against gravity
 # An obstacle this close [m] under the target's lowest point supports it (the shipped mug stands
-# 1 mm above its table; the generator keeps neighbours 5 mm away, so none is mistaken for one).
+# 1 mm above its table, and the generator's objects 1 mm above their supports; the generator keeps
+# neighbours 5 mm away, so none is mistaken for one).
 SUPPORT_GAP_M = 2e-3
 # An obstacle axis closer than this [deg] to vertical gives no edge direction (the next axis does).
 _MIN_TILT_DEG = 10.0
