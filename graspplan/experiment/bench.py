@@ -858,7 +858,9 @@ def success_figure(runs: tuple[BenchRun, ...]):
 def write_plots(runs: tuple[BenchRun, ...], out_dir: Path) -> list[Path]:
     """success_rate.png (:func:`success_figure`), planning_time.png and grasp_quality.png
     (matplotlib, Agg, no display), one group of bars per family (a scene file's family is its
-    scene) and robot."""
+    scene) and robot; none when there are no runs (no generated scene was feasible)."""
+    if not runs:
+        return []
     keys, planners, groups, width, x, labels = _plot_groups(runs)
     paths = []
 

@@ -105,6 +105,16 @@ def test_results_csv_reads_back_and_plots_are_png(written):
     assert not list(out.rglob("*.tmp"))
 
 
+def test_a_sweep_without_runs_writes_its_table_and_summary_and_no_plots(tmp_path):
+    """No feasible generated scene leaves no run: the outputs say so instead of failing on the plots
+    (experiments/bench_generated.py --quick --split development raised ZeroDivisionError there)."""
+    paths = write_bench_outputs(BenchOutcome((), 3.0, 5.0), tmp_path, setup="test sweep")
+    rows = list(csv.DictReader((tmp_path / "results.csv").open()))
+    assert rows == [] and (tmp_path / "results.csv").read_text().startswith(",".join(COLUMNS[:2]))
+    assert json.loads((tmp_path / "summary.json").read_text())["runs"] == 0
+    assert not list(tmp_path.glob("*.png")) and all(p.is_file() for p in paths)
+
+
 def test_ompl_log_becomes_a_planner_arena_database_with_ompls_own_script(written, tmp_path):
     out, _ = written
     log = out / "ompl" / "box_on_table_panda_barrett.log"
