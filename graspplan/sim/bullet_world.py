@@ -178,12 +178,14 @@ class BulletWorld(PhysicsWorld):
     def _load_robot(self, robot) -> int:
         position, quaternion = pose_from_transform(np.asarray(robot.T_world_base, dtype=float))
         try:
-            return pb.loadURDF(
+            body = pb.loadURDF(
                 str(robot.urdf_path), position, quaternion, useFixedBase=True,
                 flags=pb.URDF_USE_INERTIA_FROM_FILE | pb.URDF_USE_SELF_COLLISION, physicsClientId=self.client,
             )
         except pb.error as exc:
             raise RobotError(f"pybullet cannot load the URDF: {exc}", source=robot.urdf_path) from None
+        _repair_inertias(body, robot.urdf_path, self.client)
+        return body
 
     def _index_robot(self, robot) -> tuple[np.ndarray, dict[str, int]]:
         """Map the model's joint names to pybullet joint indices and link names to link indices."""
@@ -470,3 +472,30 @@ class BulletWorld(PhysicsWorld):
                                          physicsClientId=c)
             collect(points, robot_link, robot_link)
         return tuple(sorted((Penetration(a, b, d) for (a, b), d in found.items()), key=lambda p: p.distance_m))
+
+
+def _repair_inertias(body: int, urdf_path, client: int) -> None:
+    """Give every link that pybullet loaded with mass but no inertia the inertia of its collision
+    geometry at that mass (what pybullet computes when not told to read the file's).
+
+    pybullet zeroes an inertia tensor that no body can have (principal moments breaking the
+    triangle inequality): the Allegro URDF's distal links, whose file tensors have principal
+    moments 2.3, 3.5 and 7.3e-6 kg m^2, came out with none, and a link with mass but no rotational
+    inertia is not a finger a controller can hold still.
+    """
+    links = [k for k in range(pb.getNumJoints(body, physicsClientId=client))
+             if pb.getDynamicsInfo(body, k, physicsClientId=client)[0] > 0.0
+             and not np.any(pb.getDynamicsInfo(body, k, physicsClientId=client)[2])]
+    if not links:
+        return
+    probe = pb.connect(pb.DIRECT)
+    try:
+        reference = pb.loadURDF(str(urdf_path), useFixedBase=True, physicsClientId=probe)
+        for k in links:
+            inertia = pb.getDynamicsInfo(reference, k, physicsClientId=probe)[2]
+            pb.changeDynamics(body, k, localInertiaDiagonal=inertia, physicsClientId=client)
+            log.debug("link %d of %s: the file's inertia is impossible; its collision geometry's %s used",
+                      k, urdf_path, inertia)
+    finally:
+        pb.disconnect(probe)
+

@@ -71,6 +71,37 @@ def test_object_frame_inertia_and_friction_as_specified(robot, table):
             assert pb.getDynamicsInfo(world.robot_id, link, physicsClientId=world.client)[1] == pytest.approx(1.0)
 
 
+def test_every_robot_link_with_mass_has_rotational_inertia(table):
+    """The Allegro URDF's distal links carry inertia tensors no body can have (principal moments
+    2.3, 3.5 and 7.3e-6 kg m^2: the two smaller sum to less than the largest); pybullet, told to
+    read the file's inertias, zeroes them. The world gives those links their collision geometry's
+    inertia instead, as pybullet computes it when not told to read the file's; the other links keep
+    the file's."""
+    robot = load_robot("panda_allegro")
+    obj = mesh_object(transform_from_xyz_rpy([0.6, 0.0, 0.05], [0.0, 0.0, 0.0]))
+    client = pb.connect(pb.DIRECT)
+    try:
+        from_file = pb.loadURDF(str(robot.urdf_path), useFixedBase=True, flags=pb.URDF_USE_INERTIA_FROM_FILE,
+                                physicsClientId=client)
+        from_shapes = pb.loadURDF(str(robot.urdf_path), useFixedBase=True, physicsClientId=client)
+        n = pb.getNumJoints(from_file, physicsClientId=client)
+        file_inertia = [np.array(pb.getDynamicsInfo(from_file, k, physicsClientId=client)[2]) for k in range(n)]
+        shape_inertia = [np.array(pb.getDynamicsInfo(from_shapes, k, physicsClientId=client)[2]) for k in range(n)]
+        masses = [pb.getDynamicsInfo(from_file, k, physicsClientId=client)[0] for k in range(n)]
+        names = [pb.getJointInfo(from_file, k, physicsClientId=client)[12].decode() for k in range(n)]
+    finally:
+        pb.disconnect(client)
+    zeroed = {k for k in range(n) if masses[k] > 0 and not np.any(file_inertia[k])}
+    assert {names[k] for k in zeroed} == {"link_3.0", "link_7.0", "link_11.0", "link_15.0"}
+    with BulletWorld(robot, obj, [table]) as world:
+        assert pb.getNumJoints(world.robot_id, physicsClientId=world.client) == n
+        for k in range(n):
+            inertia = np.array(pb.getDynamicsInfo(world.robot_id, k, physicsClientId=world.client)[2])
+            np.testing.assert_allclose(inertia, shape_inertia[k] if k in zeroed else file_inertia[k], rtol=1e-9)
+            if masses[k] > 0:
+                assert np.all(inertia > 0)
+
+
 def test_dropped_mesh_object_comes_to_rest_on_the_table(robot, table):
     # the offset box stands on its 4 x 6 cm face, object origin 5 mm above the table top (z = 0)
     T_world_obj = transform_from_xyz_rpy([0.6, 0.0, 0.005], [0.0, 0.0, 0.0])
