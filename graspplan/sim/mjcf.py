@@ -195,8 +195,9 @@ def urdf_link_dynamics(path: str | Path) -> dict[str, LinkDynamics]:
 
 def physical_inertia(inertia: np.ndarray, link: str) -> np.ndarray:
     """The inertia tensor (3, 3) [kg m^2], with its largest principal moment lowered to the sum of
-    the other two where it exceeds it (no rigid body has such an inertia, and MuJoCo refuses it;
-    pybullet takes it as given). Logged, naming the link."""
+    the other two where it exceeds it (no rigid body has such an inertia: MuJoCo refuses it, and
+    pybullet zeroes it, where BulletWorld gives the link its collision geometry's inertia instead,
+    so the two engines differ on such links). Logged, naming the link."""
     moments, axes = np.linalg.eigh(inertia)
     if moments[0] + moments[1] >= moments[2]:
         return inertia
