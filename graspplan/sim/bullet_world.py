@@ -28,6 +28,7 @@ them apart, and their meshes touch at their joints).
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import logging
 import tempfile
@@ -483,19 +484,26 @@ def _repair_inertias(body: int, urdf_path, client: int) -> None:
     moments 2.3, 3.5 and 7.3e-6 kg m^2, came out with none, and a link with mass but no rotational
     inertia is not a finger a controller can hold still.
     """
-    links = [k for k in range(pb.getNumJoints(body, physicsClientId=client))
-             if pb.getDynamicsInfo(body, k, physicsClientId=client)[0] > 0.0
-             and not np.any(pb.getDynamicsInfo(body, k, physicsClientId=client)[2])]
+    dynamics = [pb.getDynamicsInfo(body, k, physicsClientId=client)
+                for k in range(pb.getNumJoints(body, physicsClientId=client))]
+    links = [k for k, info in enumerate(dynamics) if info[0] > 0.0 and not np.any(info[2])]
     if not links:
         return
+    inertias = _collision_inertias(str(urdf_path))
+    for k in links:
+        pb.changeDynamics(body, k, localInertiaDiagonal=inertias[k], physicsClientId=client)
+        log.debug("link %d of %s: the file's inertia is impossible; its collision geometry's %s used",
+                  k, urdf_path, inertias[k])
+
+
+@functools.lru_cache(maxsize=None)
+def _collision_inertias(urdf_path: str) -> tuple[tuple[float, float, float], ...]:
+    """Each link's inertia diagonal [kg m^2] as pybullet computes it from the link's collision
+    geometry, read once per URDF (a world is built for every verdict run)."""
     probe = pb.connect(pb.DIRECT)
     try:
-        reference = pb.loadURDF(str(urdf_path), useFixedBase=True, physicsClientId=probe)
-        for k in links:
-            inertia = pb.getDynamicsInfo(reference, k, physicsClientId=probe)[2]
-            pb.changeDynamics(body, k, localInertiaDiagonal=inertia, physicsClientId=client)
-            log.debug("link %d of %s: the file's inertia is impossible; its collision geometry's %s used",
-                      k, urdf_path, inertia)
+        body = pb.loadURDF(urdf_path, useFixedBase=True, physicsClientId=probe)
+        return tuple(tuple(pb.getDynamicsInfo(body, k, physicsClientId=probe)[2])
+                     for k in range(pb.getNumJoints(body, physicsClientId=probe)))
     finally:
         pb.disconnect(probe)
-
