@@ -455,38 +455,49 @@ class Hand:
         stop = np.r_[scene.resolution, np.full(len(scene.obstacles), scene.clearance)]
         bound = np.zeros((len(shapes), 1 + len(scene.obstacles)))
         pair_bound = np.zeros(len(pairs))
+        # constant over the steps (the loop below runs a few dozen times per closing: it asks
+        # numpy for as little as it can, with the arithmetic of the bounds unchanged)
+        shape_speed = speed[shapes, None]
+        shape_list, pair_list = shapes.tolist(), pairs.tolist()
+        obstacles, clearance = len(scene.obstacles) > 0, scene.clearance
         t = 0.0
         for steps in range(1, max_steps + 1):
             scene.place(u0 + t * direction)
-            pair_bound = np.maximum(pair_bound, scene.sphere_gaps(pairs))  # both are lower bounds
-            bound[:, 1:] = np.maximum(bound[:, 1:], scene.box_gaps(shapes))
-            horizon = bound / speed[shapes, None]
-            pair_horizon = pair_bound / pair_speed
-            nearest = min(float(np.min(horizon)), float(np.min(pair_horizon, initial=np.inf)))
+            if pair_list:
+                pair_bound = np.maximum(pair_bound, scene.sphere_gaps(pairs))  # both are lower bounds
+            if obstacles:
+                bound[:, 1:] = np.maximum(bound[:, 1:], scene.box_gaps(shapes))
+            horizon = bound / shape_speed
+            nearest = float(horizon.min())
+            if pair_list:
+                pair_horizon = pair_bound / pair_speed
+                nearest = min(nearest, float(pair_horizon.min()))
             ask = (bound <= stop) | (horizon <= 2.0 * nearest)
-            ask_pairs = (pair_bound <= scene.clearance) | (pair_horizon <= 2.0 * nearest)
             touching, blocked = [], set()
-            for k in np.flatnonzero(ask.any(axis=1)):
-                i = shapes[k]
-                for j in np.flatnonzero(ask[k, 1:]):
-                    bound[k, 1 + j] = scene.obstacle_distance(i, j)
-                if np.any(bound[k, 1:] <= scene.clearance):
-                    blocked.add(i)
+            for k in ask.any(axis=1).nonzero()[0].tolist():
+                i = shape_list[k]
+                if obstacles:
+                    for j in ask[k, 1:].nonzero()[0].tolist():
+                        bound[k, 1 + j] = scene.obstacle_distance(i, j)
+                    if (bound[k, 1:] <= clearance).any():
+                        blocked.add(i)
                 if ask[k, 0]:
                     bound[k, 0], touch = scene.object_touch(i)
                     if touch is not None:
                         touching.append(touch)
-            for m in np.flatnonzero(ask_pairs):
-                a, b = pairs[m]
-                pair_bound[m] = scene.pair_distance(a, b)
-                if pair_bound[m] <= scene.clearance:
-                    blocked.update(int(i) for i in (a, b) if speed[i] > 0)
+            if pair_list:
+                ask_pairs = (pair_bound <= clearance) | (pair_horizon <= 2.0 * nearest)
+                for m in ask_pairs.nonzero()[0].tolist():
+                    a, b = pair_list[m]
+                    pair_bound[m] = scene.pair_distance(a, b)
+                    if pair_bound[m] <= clearance:
+                        blocked.update(i for i in (a, b) if speed[i] > 0)
             if touching or blocked:
                 return t, touching, sorted(blocked), steps
             if t >= t_max:
                 return t_max, [], [], steps
             step = min(nearest, t_max - t)  # no gap can close in it
-            bound -= speed[shapes, None] * step
+            bound -= shape_speed * step
             pair_bound -= pair_speed * step
             t += step
         return t, [], [], max_steps
@@ -533,6 +544,9 @@ class _ClosingScene:
         self.objects = [fcl.CollisionObject(g, fcl.Transform()) for g in hand._fcl]
         self._request = fcl.DistanceRequest(enable_nearest_points=True)
         self._plain = fcl.DistanceRequest()
+        self._link_transforms = hand._tree.link_transforms_at(T_world_palm)
+        self._shape_rows = hand._shape_link_row.tolist()
+        self._T_link_shape = [s.T_link_shape for s in hand._shapes]
         self.place(u0)
         pairs = hand._self_pairs
         near = self.sphere_gaps(pairs) <= clearance
@@ -543,18 +557,20 @@ class _ClosingScene:
     def place(self, u: np.ndarray) -> None:
         """Pose the hand at coordinates u: link poses and bounding spheres now, each shape's fcl
         object when it is first asked about (most shapes are not asked at most steps)."""
-        T_world_link = self.hand.link_transforms(u, self.T_world_palm)
+        T_world_link = self._link_transforms(self.hand.coupling @ u)  # the poses Hand.link_transforms gives
         self._poses = T_world_link
-        self._placed = np.zeros(len(self.objects), dtype=bool)
+        self._placed = [False] * len(self.objects)
         self.centres = np.einsum("nij,nj->ni", T_world_link[self.hand._shape_link_row, :3], self.hand._sphere_centre)
 
     def _object(self, i: int) -> fcl.CollisionObject:
         """Shape i's fcl object, posed at the last :meth:`place`."""
+        o = self.objects[i]
         if not self._placed[i]:
-            shape = self.hand._shapes[i]
-            self.objects[i].setTransform(fcl_transform(self._poses[self.hand._shape_link_row[i]] @ shape.T_link_shape))
+            T_world_shape = self._poses[self._shape_rows[i]] @ self._T_link_shape[i]
+            o.setRotation(T_world_shape[:3, :3])  # as setTransform(fcl_transform(.)), without building a Transform
+            o.setTranslation(T_world_shape[:3, 3])
             self._placed[i] = True
-        return self.objects[i]
+        return o
 
     def box_gaps(self, shapes: np.ndarray) -> np.ndarray:
         """Lower bounds (k, n_obstacles) [m] on the gaps of shapes (k,) to the obstacles, from their
@@ -567,8 +583,10 @@ class _ClosingScene:
     def sphere_gaps(self, pairs: np.ndarray) -> np.ndarray:
         """Lower bounds (m,) [m] on the gaps of shape pairs (m, 2) from their bounding spheres."""
         c, r = self.centres, self.hand._sphere_radius
-        return (np.linalg.norm(c[pairs[:, 0]] - c[pairs[:, 1]], axis=1) - r[pairs[:, 0]] - r[pairs[:, 1]]
-                if len(pairs) else np.zeros(0))
+        if not len(pairs):
+            return np.zeros(0)
+        d = c[pairs[:, 0]] - c[pairs[:, 1]]
+        return np.sqrt(np.add.reduce(d * d, axis=1)) - r[pairs[:, 0]] - r[pairs[:, 1]]  # np.linalg.norm's sum
 
     def obstacle_distance(self, i: int, j: int) -> float:
         return fcl.distance(self._object(i), self.obstacles[j], self._plain, fcl.DistanceResult())

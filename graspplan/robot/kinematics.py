@@ -10,7 +10,7 @@ link poses do not depend on whether it was asked for alone or in a batch.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -213,6 +213,25 @@ class KinematicTree:
     def link_transforms(self, q: np.ndarray, T_world_root: np.ndarray) -> np.ndarray:
         """T_world_link of every link for one q (n_dof,) -> (n_links, 4, 4)."""
         return self._forward(np.asarray(q, dtype=float)[None], T_world_root, frames=False)[1][0]
+
+    def link_transforms_at(self, T_world_root: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+        """For a root held at T_world_root (4, 4): a function q (n_dof,) -> T_world_link
+        (n_links, 4, 4), the poses :meth:`link_transforms` gives (the same compiled code), without
+        its per-call array conversions, for loops that pose one tree many times (closing a hand).
+
+        The function reuses its buffers: the array it returns is overwritten by its next call."""
+        T = np.array(T_world_root, dtype=float).reshape(1, 4, 4)  # a copy: later edits of the caller's do not count
+        Q = np.empty((1, self.n_dof))
+        frames_out = np.empty((1, len(self.tables.q_cols) + 1, 4, 4))
+        links_out = np.empty((1, len(self.link_names), 4, 4))
+        tables, link_frame, link_offset = self.tables, self.link_frame, self.link_offset
+
+        def link_transforms(q: np.ndarray) -> np.ndarray:
+            Q[0] = q
+            forward_kinematics_into(Q, T, *tables, link_frame, link_offset, frames_out, links_out)
+            return links_out[0]
+
+        return link_transforms
 
 
 def _rotation_z_to(axis: np.ndarray) -> np.ndarray:
