@@ -57,6 +57,8 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--against", type=Path, help="folder of a reference run to compare with")
     parser.add_argument("--scene", type=Path, action="append", default=[], help="a scene whose target to add")
     parser.add_argument("--hand", action="append", choices=HANDS, help="only these robots (default: all)")
+    parser.add_argument("--params", action="append", choices=("default", "all"),
+                        help="only these parameter sets (default: both)")
     parser.add_argument("--quick", action="store_true", help="48 hypotheses on the mug only")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -66,24 +68,28 @@ def main(argv: list[str] | None = None) -> dict:
         robot = load_robot(robot_name)
         for label, obj in objs.items():
             for params_name, params in parameter_sets(args.quick).items():
+                if args.params and not args.quick and params_name not in args.params:
+                    continue
                 name = f"{robot_name}__{label}__{params_name}"
                 start = time.process_time()
                 grasps = build_grasp_set(robot, obj, params, workers=1)
                 cpu_s[name] = time.process_time() - start
                 grasps.save_npz(args.out / f"{name}.npz")
+                (args.out / "cpu_s.json").write_text(json.dumps(cpu_s, indent=1))  # so far
                 print(f"{name}: {len(grasps)} grasps of {grasps.n_hypotheses} in {cpu_s[name]:.1f} s CPU",
                       file=sys.stderr)
-    (args.out / "cpu_s.json").write_text(json.dumps(cpu_s, indent=1))
     figures: dict = {"identical": None, "compared": 0, "mismatches": [], "cpu_s": cpu_s,
                      "cpu_ratio_reference_over_this": {}}
     if args.against is not None:
-        reference_cpu = json.loads((args.against / "cpu_s.json").read_text())
-        for name in cpu_s:
+        timed = args.against / "cpu_s.json"
+        reference_cpu = json.loads(timed.read_text()) if timed.exists() else {}
+        for name in cpu_s:  # what this run made; the reference may hold more
             reference = GraspSet.load_npz(args.against / f"{name}.npz")
             if not GraspSet.load_npz(args.out / f"{name}.npz").equals(reference):
                 figures["mismatches"].append(name)
             figures["compared"] += 1
-            figures["cpu_ratio_reference_over_this"][name] = reference_cpu[name] / cpu_s[name]
+            if name in reference_cpu:
+                figures["cpu_ratio_reference_over_this"][name] = reference_cpu[name] / cpu_s[name]
         figures["identical"] = not figures["mismatches"]
     print(json.dumps(figures))
     return figures

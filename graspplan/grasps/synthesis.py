@@ -335,7 +335,9 @@ class HypothesisEvaluator:
         p_obj = np.array([c.position for c in closing.contacts], float).reshape(-1, 3)
         n_obj = np.array([c.normal for c in closing.contacts], float).reshape(-1, 3)
         limit = self.params.edge_contact_angle
-        if limit is not None and len(n_obj) and pushes_off_edge(self.obj.mesh, p_obj, n_obj, limit):
+        # the faces met at each contact, as closing found them (the object frame is its world frame)
+        if limit is not None and len(n_obj) and pushes_off_edge([c.face_normals for c in closing.contacts], n_obj,
+                                                                limit):
             return _Outcome("edge_contact")
         torsion = 0.0
         if self.model == "soft_finger":

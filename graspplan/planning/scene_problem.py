@@ -359,10 +359,7 @@ class HandGraspEvaluator:
         if len({c.finger for c in contacts}) < min(self.required_contacts, len(self.hand.fingers)):
             log.debug("grasp rejected: the contacts are on too few fingers")
             return rejected  # two links of one finger do not oppose each other
-        R_world_obj, p_world_obj = self._T_world_obj[:3, :3], self._T_world_obj[:3, 3]
-        p_obj = (np.array([c.position for c in contacts]) - p_world_obj) @ R_world_obj
-        n_obj = np.array([c.normal for c in contacts]) @ R_world_obj
-        if pushes_off_edge(target.mesh, p_obj, n_obj, self.edge_contact_angle):
+        if pushes_off_edge([c.face_normals for c in contacts], [c.normal for c in contacts], self.edge_contact_angle):
             log.debug("grasp rejected: a finger pushes on an edge, off every face there")
             return rejected  # as synthesis rejects it (SynthesisParams.edge_contact_angle)
         grasp_contacts = [c.to_grasp_contact(self.contact_model, friction=target.friction,

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import logging
 import weakref
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -68,12 +68,17 @@ class HandContact:
         normal: (3,) world frame, unit, pointing into the object: the direction the link pushes
             (inside a face the face's normal, flipped; on an edge or a vertex from the link to it).
         link: the finger link that touches; finger: its finger.
+        face_normals: (k, 3) world frame, unit, outward: the normals of the object's faces that meet
+            at the contact (within ``FEATURE_TOL_M``; the nearest face first), the faces the normal
+            was chosen from; what :func:`graspplan.geometry.surface.pushes_off_edge` judges the
+            push by. Empty for a contact not found on a mesh (one made by hand).
     """
 
     position: np.ndarray
     normal: np.ndarray
     link: str
     finger: str
+    face_normals: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
     def to_grasp_contact(self, model: str = "point_friction", friction: float = 0.5,
                          torsional_friction: float = 0.0) -> Contact:
@@ -513,13 +518,14 @@ class Hand:
         R_world_obj, p_world_obj = T_world_obj[:3, :3], T_world_obj[:3, 3]
         p_obj = R_world_obj.T @ (p_world - p_world_obj)
         closest, _, triangle = trimesh.proximity.closest_point(obj_mesh, p_obj[None, :])
-        inward = -adjacent_face_normals(obj_mesh, closest[0], int(triangle[0]), FEATURE_TOL_M)
+        outward = adjacent_face_normals(obj_mesh, closest[0], int(triangle[0]), FEATURE_TOL_M)
+        inward = -outward
         if len(inward) > 1 and np.any(push):
             n_obj = R_world_obj.T @ push
         else:
             n_obj = inward[np.argmax(inward @ (R_world_obj.T @ motion))]
         position = R_world_obj @ closest[0] + p_world_obj
-        return HandContact(position, R_world_obj @ n_obj, link, finger)
+        return HandContact(position, R_world_obj @ n_obj, link, finger, outward @ R_world_obj.T)
 
 
 _DIRECTION_GAP_M = 1e-5  # ten times fcl's distance accuracy: nearest points closer give no direction

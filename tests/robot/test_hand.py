@@ -375,3 +375,32 @@ def test_a_finger_stops_at_an_obstacle_it_would_pass_through(panda_allegro):
             assert plate_gap(a + f * (b - a), index) >= 0.0
     ring = [hand.actuated_names.index(f"ring_flex{k}") for k in (1, 2, 3)]
     np.testing.assert_allclose(blocked.u[ring], free.u[ring])
+
+
+@pytest.mark.parametrize("kind", ["box_edge", "cylinder_rim"])
+def test_contacts_carry_the_faces_a_fresh_query_finds_there(panda_barrett, kind):
+    """Each contact's face normals (world, outward) are those of every face within FEATURE_TOL_M
+    of its point, as a brute-force search over all triangles finds them; closing here puts a finger
+    on an edge (a box turned 45 degrees: finger 3 meets its vertical edge) and on a rim (a short
+    cylinder whose far cap the distal links reach), so some contact carries faces meeting at an edge."""
+    from graspplan.geometry.surface import FEATURE_TOL_M, push_angles
+
+    hand = panda_barrett.hand
+    if kind == "box_edge":
+        mesh, T_world_obj = trimesh.creation.box(extents=[0.05, 0.05, 0.2]), pose([0.0, 0.0, 0.175], [0.0, 0.0, np.pi / 4])
+    else:
+        mesh, T_world_obj = trimesh.creation.cylinder(radius=0.03, height=0.1, sections=64), pose([0.0, 0.0, 0.13])
+    T_world_palm = pose([0.002, -0.001, 0.0], [0.0, 0.0, 0.05])  # a little off the objects' symmetry
+    result = hand.close_until_contact(T_world_palm, hand.preshapes["spherical"], mesh, T_world_obj)
+    assert len({c.finger for c in result.contacts}) == 3
+    creases = []
+    for c in result.contacts:
+        p_obj = np.linalg.inv(T_world_obj)[:3] @ np.r_[c.position, 1.0]
+        on = trimesh.triangles.closest_point(mesh.triangles, np.repeat(p_obj[None], len(mesh.faces), axis=0))
+        near = np.linalg.norm(on - p_obj, axis=1) <= FEATURE_TOL_M
+        expected = (T_world_obj[:3, :3] @ mesh.face_normals[near].T).T
+        assert c.face_normals.shape == expected.shape
+        np.testing.assert_allclose(np.array(sorted(map(tuple, c.face_normals))), np.array(sorted(map(tuple, expected))),
+                                   atol=1e-12)
+        creases.append(push_angles(c.face_normals, c.normal)[0])
+    assert max(np.degrees(creases)) > 20.0  # a contact on an edge or a rim, not only on flat faces
