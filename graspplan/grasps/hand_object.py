@@ -77,7 +77,8 @@ class HandObjectChecker:
         """Pose every hand shape for hand coordinates ``u`` (n_actuated,) and palm pose (4, 4)."""
         T_obj_shape = T_obj_palm @ self._palm_shapes(np.asarray(u, float))
         for obj, T in zip(self._shapes, T_obj_shape):
-            obj.setTransform(fcl_transform(T))
+            obj.setRotation(T[:3, :3])  # as setTransform(fcl_transform(T)), without building a Transform
+            obj.setTranslation(T[:3, 3])
 
     def _palm_shapes(self, u: np.ndarray) -> np.ndarray:
         """(k, 4, 4) shape poses in the palm frame at u; the last u is remembered, because the

@@ -465,13 +465,18 @@ class Hand:
         shape_speed = speed[shapes, None]
         shape_list, pair_list = shapes.tolist(), pairs.tolist()
         obstacles, clearance = len(scene.obstacles) > 0, scene.clearance
+        unbounded = obstacles and not np.isfinite(scene.obstacle_bounds).any()
+        shape_radius = self._sphere_radius[shapes][:, None]
+        pair_spheres = (pairs[:, 0], pairs[:, 1], self._sphere_radius[pairs[:, 0]], self._sphere_radius[pairs[:, 1]])
         t = 0.0
         for steps in range(1, max_steps + 1):
             scene.place(u0 + t * direction)
             if pair_list:
-                pair_bound = np.maximum(pair_bound, scene.sphere_gaps(pairs))  # both are lower bounds
-            if obstacles:
-                bound[:, 1:] = np.maximum(bound[:, 1:], scene.box_gaps(shapes))
+                pair_bound = np.maximum(pair_bound, scene.sphere_gaps(*pair_spheres))  # both are lower bounds
+            if unbounded:  # obstacles without bounding boxes: box_gaps would be 0 for every shape
+                np.maximum(bound[:, 1:], 0.0, out=bound[:, 1:])
+            elif obstacles:
+                bound[:, 1:] = np.maximum(bound[:, 1:], scene.box_gaps(shapes, shape_radius))
             horizon = bound / shape_speed
             nearest = float(horizon.min())
             if pair_list:
@@ -544,6 +549,7 @@ class _ClosingScene:
         if obstacle_bounds is None:
             obstacle_bounds = np.tile([[-np.inf], [np.inf]], (len(obstacles), 1, 3))
         self.obstacle_bounds = np.asarray(obstacle_bounds, dtype=float).reshape(len(obstacles), 2, 3)
+        self._bounds_lower, self._bounds_upper = self.obstacle_bounds[None, :, 0], self.obstacle_bounds[None, :, 1]
         self.obj_mesh, self.T_world_obj = obj_mesh, T_world_obj
         self.obj = _fcl_mesh_object(obj_mesh, T_world_obj)
         self.obstacles = obstacles
@@ -555,7 +561,8 @@ class _ClosingScene:
         self._T_link_shape = [s.T_link_shape for s in hand._shapes]
         self.place(u0)
         pairs = hand._self_pairs
-        near = self.sphere_gaps(pairs) <= clearance
+        radius = hand._sphere_radius
+        near = self.sphere_gaps(pairs[:, 0], pairs[:, 1], radius[pairs[:, 0]], radius[pairs[:, 1]]) <= clearance
         apart = np.ones(len(pairs), dtype=bool)
         apart[near] = [self.pair_distance(a, b) > clearance for a, b in pairs[near]]
         self.pairs = pairs[apart]
@@ -578,21 +585,20 @@ class _ClosingScene:
             self._placed[i] = True
         return o
 
-    def box_gaps(self, shapes: np.ndarray) -> np.ndarray:
+    def box_gaps(self, shapes: np.ndarray, radius: np.ndarray) -> np.ndarray:
         """Lower bounds (k, n_obstacles) [m] on the gaps of shapes (k,) to the obstacles, from their
-        bounding spheres and the obstacles' bounding boxes."""
+        bounding spheres (radius (k, 1) [m]) and the obstacles' bounding boxes."""
         c = self.centres[shapes][:, None, :]
-        lo, hi = self.obstacle_bounds[None, :, 0], self.obstacle_bounds[None, :, 1]
-        outside = np.linalg.norm(c - np.clip(c, lo, hi), axis=2)
-        return np.maximum(outside - self.hand._sphere_radius[shapes][:, None], 0.0)
+        d = c - np.minimum(np.maximum(c, self._bounds_lower), self._bounds_upper)  # np.clip's
+        return np.maximum(np.sqrt(np.add.reduce(d * d, axis=2)) - radius, 0.0)  # np.linalg.norm's sum
 
-    def sphere_gaps(self, pairs: np.ndarray) -> np.ndarray:
-        """Lower bounds (m,) [m] on the gaps of shape pairs (m, 2) from their bounding spheres."""
-        c, r = self.centres, self.hand._sphere_radius
-        if not len(pairs):
+    def sphere_gaps(self, a: np.ndarray, b: np.ndarray, radius_a: np.ndarray, radius_b: np.ndarray) -> np.ndarray:
+        """Lower bounds (m,) [m] on the gaps of shape pairs (shapes a (m,) and b (m,), their bounding
+        spheres' radii radius_a, radius_b (m,) [m]) from their bounding spheres."""
+        if not len(a):
             return np.zeros(0)
-        d = c[pairs[:, 0]] - c[pairs[:, 1]]
-        return np.sqrt(np.add.reduce(d * d, axis=1)) - r[pairs[:, 0]] - r[pairs[:, 1]]  # np.linalg.norm's sum
+        d = self.centres[a] - self.centres[b]
+        return np.sqrt(np.add.reduce(d * d, axis=1)) - radius_a - radius_b  # np.linalg.norm's sum
 
     def obstacle_distance(self, i: int, j: int) -> float:
         return fcl.distance(self._object(i), self.obstacles[j], self._plain, fcl.DistanceResult())
