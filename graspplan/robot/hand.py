@@ -557,8 +557,7 @@ class _ClosingScene:
         self._request = fcl.DistanceRequest(enable_nearest_points=True)
         self._plain = fcl.DistanceRequest()
         self._link_transforms = hand._tree.link_transforms_at(T_world_palm)
-        self._shape_rows = hand._shape_link_row.tolist()
-        self._T_link_shape = [s.T_link_shape for s in hand._shapes]
+        self._T_link_shape = np.array([s.T_link_shape for s in hand._shapes], dtype=float).reshape(-1, 4, 4)
         self.place(u0)
         pairs = hand._self_pairs
         radius = hand._sphere_radius
@@ -573,13 +572,15 @@ class _ClosingScene:
         T_world_link = self._link_transforms(self.hand.coupling @ u)  # the poses Hand.link_transforms gives
         self._poses = T_world_link
         self._placed = [False] * len(self.objects)
-        self.centres = np.einsum("nij,nj->ni", T_world_link[self.hand._shape_link_row, :3], self.hand._sphere_centre)
+        rows = self.hand._shape_link_row
+        self.centres = np.einsum("nij,nj->ni", T_world_link[rows, :3], self.hand._sphere_centre)
+        self._shape_poses = T_world_link[rows] @ self._T_link_shape  # each shape's link pose @ its offset
 
     def _object(self, i: int) -> fcl.CollisionObject:
         """Shape i's fcl object, posed at the last :meth:`place`."""
         o = self.objects[i]
         if not self._placed[i]:
-            T_world_shape = self._poses[self._shape_rows[i]] @ self._T_link_shape[i]
+            T_world_shape = self._shape_poses[i]
             o.setRotation(T_world_shape[:3, :3])  # as setTransform(fcl_transform(.)), without building a Transform
             o.setTranslation(T_world_shape[:3, 3])
             self._placed[i] = True
