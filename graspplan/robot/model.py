@@ -26,13 +26,22 @@ from graspplan.robot.urdf import MOVABLE_JOINT_TYPES, UrdfRobot, transform_from_
 log = logging.getLogger(__name__)
 
 
+# np.allclose(R @ R.T, eye(3), atol=1e-6) and np.allclose(T[3], [0, 0, 0, 1]) as their tolerances
+# (atol + rtol |expected|, rtol 1e-5; atol 1e-8 for the last row), without allclose's per-call cost
+_EYE3 = np.eye(3)
+_ORTHONORMAL_TOL = 1e-6 + 1e-5 * _EYE3
+_LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
+_LAST_ROW_TOL = 1e-8 + 1e-5 * _LAST_ROW
+
+
 def check_transform(T: np.ndarray, field: str) -> np.ndarray:
     """Validate a (4, 4) rigid transform and return it as float64."""
     T = np.asarray(T, dtype=float)
     if T.shape != (4, 4) or not np.all(np.isfinite(T)):
         raise RobotError(f"expected a finite (4, 4) transform, got shape {T.shape}", field=field)
     R = T[:3, :3]
-    if not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0 or not np.allclose(T[3], [0, 0, 0, 1]):
+    if (not (np.abs(R @ R.T - _EYE3) <= _ORTHONORMAL_TOL).all() or np.linalg.det(R) < 0
+            or not (np.abs(T[3] - _LAST_ROW) <= _LAST_ROW_TOL).all()):
         raise RobotError("not a rigid transform (rotation must be orthonormal, last row 0 0 0 1)", field=field)
     return T
 
