@@ -54,6 +54,16 @@ class HandObjectChecker:
             fcl.Convex(np.asarray(hull.vertices, float), len(hull.faces), faces), fcl.Transform()
         )
         self.support_obstacles = () if support is None else (support_box(support),)
+        self._support = support
+        # bounding spheres (shape frame centre, radius [m]) of the shapes and of the hull (object frame),
+        # for lower bounds that spare the distance queries of shapes far from the nearest one
+        centroids = [s.mesh.vertices.mean(axis=0) for s in shapes]
+        self._sphere_centre = np.array(centroids, float).reshape(-1, 3)
+        self._sphere_radius = np.array([np.max(np.linalg.norm(s.mesh.vertices - c, axis=1))
+                                        for s, c in zip(shapes, centroids)])
+        self._hull_centre = np.asarray(hull.vertices, float).mean(axis=0)
+        self._hull_radius = float(np.max(np.linalg.norm(hull.vertices - self._hull_centre, axis=1)))
+        self._T_obj_shape = np.zeros((len(shapes), 4, 4))
         finger_links = {name for f in self.hand.fingers for name in f.link_names}
         self.is_finger_shape = np.array([s.link in finger_links for s in shapes])
         self.finger_shapes = {f.name: np.array([s.link in f.link_names for s in shapes]) for f in self.hand.fingers}
@@ -76,6 +86,7 @@ class HandObjectChecker:
     def place(self, u: np.ndarray, T_obj_palm: np.ndarray) -> None:
         """Pose every hand shape for hand coordinates ``u`` (n_actuated,) and palm pose (4, 4)."""
         T_obj_shape = T_obj_palm @ self._palm_shapes(np.asarray(u, float))
+        self._T_obj_shape = T_obj_shape
         for obj, T in zip(self._shapes, T_obj_shape):
             obj.setRotation(T[:3, :3])  # as setTransform(fcl_transform(T)), without building a Transform
             obj.setTranslation(T[:3, 3])
@@ -88,10 +99,19 @@ class HandObjectChecker:
             self._cached_u, self._cached_T = u.copy(), T_palm_link[self._shape_row] @ self._T_link_shape
         return self._cached_T
 
-    def distance_lower_bound(self, which: np.ndarray | None = None) -> float:
-        """A lower bound [m] on :meth:`distance` (to fcl's GJK tolerance, ~1e-6 m): the distance to
-        the object's convex hull (cheap, convex against convex), which contains the object."""
-        return float(min(self._hull_distances(which), default=np.inf))
+    def distance_lower_bound(self) -> float:
+        """A lower bound [m] on :meth:`distance` (to fcl's GJK tolerance, ~1e-6 m): the distance of
+        the placed hand to the object's convex hull (cheap, convex against convex), which contains
+        the object."""
+        centres = self._sphere_centres()
+        gaps = np.linalg.norm(centres - self._hull_centre, axis=1) - self._sphere_radius - self._hull_radius
+        request = fcl.DistanceRequest()
+        return _nearest(gaps, lambda k: fcl.distance(self._shapes[k], self._hull, request, fcl.DistanceResult()))
+
+    def _sphere_centres(self) -> np.ndarray:
+        """(k, 3) the placed shapes' bounding-sphere centres, object frame [m]."""
+        T = self._T_obj_shape
+        return np.einsum("kij,kj->ki", T[:, :3, :3], self._sphere_centre) + T[:, :3, 3]
 
     def distance(self, which: np.ndarray | None = None) -> float:
         """Smallest distance [m] between the placed hand (or the shapes selected by the bool mask
@@ -149,9 +169,13 @@ class HandObjectChecker:
 
     def support_distance(self) -> float:
         """Smallest distance [m] between the placed hand and the support (inf without one; 0 touching)."""
+        if self._support is None:
+            return np.inf
+        (box,) = self.support_obstacles
+        # the support lies below its plane: a shape is at least its sphere's height above it away
+        gaps = self._support.height(self._sphere_centres()) - self._sphere_radius
         request = fcl.DistanceRequest()
-        return float(min((max(fcl.distance(obj, box, request, fcl.DistanceResult()), 0.0)
-                          for box in self.support_obstacles for obj in self._shapes), default=np.inf))
+        return _nearest(gaps, lambda k: fcl.distance(self._shapes[k], box, request, fcl.DistanceResult()))
 
     def touching_support(self) -> bool:
         """Whether any placed hand shape reaches into the support (below its plane)."""
@@ -164,6 +188,24 @@ class HandObjectChecker:
     @staticmethod
     def _collide(a: fcl.CollisionObject, b: fcl.CollisionObject) -> bool:
         return fcl.collide(a, b, fcl.CollisionRequest(), fcl.CollisionResult()) > 0
+
+
+# A shape whose lower bound exceeds the nearest distance found by this much [m] is not asked: it
+# cannot be nearer (fcl's distances hold to ~1e-6 m), so the smallest distance is the one asking
+# every shape would give, to the bit.
+_SKIP_MARGIN_M = 1e-3
+
+
+def _nearest(lower: np.ndarray, distance) -> float:
+    """min over k of max(distance(k), 0) [m] (inf for no k), given lower bounds ``lower`` (k,) [m]
+    on the distances: shapes are asked in the order of their bounds until a bound exceeds the
+    smallest distance found by ``_SKIP_MARGIN_M``."""
+    best = np.inf
+    for k in np.argsort(lower, kind="stable").tolist():
+        if lower[k] >= best + _SKIP_MARGIN_M:
+            break
+        best = min(best, max(distance(k), 0.0))
+    return float(best)
 
 
 def support_box(support: SupportPlane) -> fcl.CollisionObject:

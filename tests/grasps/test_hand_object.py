@@ -81,3 +81,33 @@ def test_separation_of_a_sphere_link_is_in_the_object_frame():
     np.testing.assert_allclose(p_obj, [0.02, 0.003, 0.01], atol=1e-5)
     np.testing.assert_allclose(p_link, [0.03, 0.003, 0.01], atol=1e-5)  # centre less the radius
     np.testing.assert_allclose((p_obj - p_link) / gap, [-1.0, 0.0, 0.0], atol=1e-3)
+
+
+def test_nearest_distances_equal_asking_every_shape(barrett, monkeypatch):
+    """distance_lower_bound and support_distance skip shapes whose bounding spheres are far; the
+    smallest distance is still the one every shape's fcl query gives, to the bit, on seeded poses
+    of the hand around an object standing on a table."""
+    import fcl
+    from scipy.spatial.transform import Rotation
+
+    from graspplan.geometry.plane import SupportPlane
+
+    box = trimesh.creation.box(extents=(0.05, 0.06, 0.12))
+    table = SupportPlane.from_point_and_normal([0.0, 0.0, -0.06], [0.0, 0.0, 1.0])
+    checker = HandObjectChecker(barrett, box, table)
+    rng = np.random.default_rng(0)
+    request = fcl.DistanceRequest()
+    asked = []
+    distance = fcl.distance
+    monkeypatch.setattr(fcl, "distance", lambda *args: asked.append(1) or distance(*args))
+    for _ in range(40):
+        T = np.eye(4)
+        T[:3, :3] = Rotation.from_rotvec(rng.normal(size=3)).as_matrix()
+        T[:3, 3] = rng.uniform([-0.2, -0.2, 0.0], [0.2, 0.2, 0.3])
+        checker.place(barrett.hand.preshapes["wide"], T)
+        to_hull = [max(distance(s, checker._hull, request, fcl.DistanceResult()), 0.0) for s in checker._shapes]
+        (support,) = checker.support_obstacles
+        to_support = [max(distance(s, support, request, fcl.DistanceResult()), 0.0) for s in checker._shapes]
+        assert checker.distance_lower_bound() == min(to_hull)
+        assert checker.support_distance() == min(to_support)
+    assert len(asked) < 0.5 * 2 * 40 * len(checker._shapes)  # the bounds spared most of the queries
