@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING
 import fcl
 import numpy as np
 import trimesh
+from numba import njit
 
 from graspplan.errors import RobotError
 from graspplan.geometry.surface import FEATURE_TOL_M, adjacent_face_normals
@@ -460,29 +461,24 @@ class Hand:
         stop = np.r_[scene.resolution, np.full(len(scene.obstacles), scene.clearance)]
         bound = np.zeros((len(shapes), 1 + len(scene.obstacles)))
         pair_bound = np.zeros(len(pairs))
-        # constant over the steps (the loop below runs a few dozen times per closing: it asks
-        # numpy for as little as it can, with the arithmetic of the bounds unchanged)
-        shape_speed = speed[shapes, None]
+        # constant over the steps (the loop below runs a few dozen times per closing: the bounds'
+        # arithmetic is compiled, :func:`_update_bounds`, and the loop asks numpy for little else)
+        shape_speed = np.ascontiguousarray(speed[shapes])
         shape_list, pair_list = shapes.tolist(), pairs.tolist()
         obstacles, clearance = len(scene.obstacles) > 0, scene.clearance
         unbounded = obstacles and not np.isfinite(scene.obstacle_bounds).any()
         shape_radius = self._sphere_radius[shapes][:, None]
-        pair_spheres = (pairs[:, 0], pairs[:, 1], self._sphere_radius[pairs[:, 0]], self._sphere_radius[pairs[:, 1]])
+        pair_a, pair_b = np.ascontiguousarray(pairs[:, 0]), np.ascontiguousarray(pairs[:, 1])
+        radius_a, radius_b = self._sphere_radius[pair_a], self._sphere_radius[pair_b]
+        ask = np.zeros(bound.shape, dtype=bool)
+        ask_pairs = np.zeros(len(pairs), dtype=bool)
         t = 0.0
         for steps in range(1, max_steps + 1):
             scene.place(u0 + t * direction)
-            if pair_list:
-                pair_bound = np.maximum(pair_bound, scene.sphere_gaps(*pair_spheres))  # both are lower bounds
-            if unbounded:  # obstacles without bounding boxes: box_gaps would be 0 for every shape
-                np.maximum(bound[:, 1:], 0.0, out=bound[:, 1:])
-            elif obstacles:
+            if obstacles and not unbounded:
                 bound[:, 1:] = np.maximum(bound[:, 1:], scene.box_gaps(shapes, shape_radius))
-            horizon = bound / shape_speed
-            nearest = float(horizon.min())
-            if pair_list:
-                pair_horizon = pair_bound / pair_speed
-                nearest = min(nearest, float(pair_horizon.min()))
-            ask = (bound <= stop) | (horizon <= 2.0 * nearest)
+            nearest = _update_bounds(scene.centres, pair_a, pair_b, radius_a, radius_b, pair_speed, pair_bound,
+                                     shape_speed, bound, stop, clearance, unbounded, ask, ask_pairs)
             touching, blocked = [], set()
             for k in ask.any(axis=1).nonzero()[0].tolist():
                 i = shape_list[k]
@@ -495,19 +491,17 @@ class Hand:
                     bound[k, 0], touch = scene.object_touch(i)
                     if touch is not None:
                         touching.append(touch)
-            if pair_list:
-                ask_pairs = (pair_bound <= clearance) | (pair_horizon <= 2.0 * nearest)
-                for m in ask_pairs.nonzero()[0].tolist():
-                    a, b = pair_list[m]
-                    pair_bound[m] = scene.pair_distance(a, b)
-                    if pair_bound[m] <= clearance:
-                        blocked.update(i for i in (a, b) if speed[i] > 0)
+            for m in ask_pairs.nonzero()[0].tolist():
+                a, b = pair_list[m]
+                pair_bound[m] = scene.pair_distance(a, b)
+                if pair_bound[m] <= clearance:
+                    blocked.update(i for i in (a, b) if speed[i] > 0)
             if touching or blocked:
                 return t, touching, sorted(blocked), steps
             if t >= t_max:
                 return t_max, [], [], steps
             step = min(nearest, t_max - t)  # no gap can close in it
-            bound -= shape_speed * step
+            bound -= shape_speed[:, None] * step
             pair_bound -= pair_speed * step
             t += step
         return t, [], [], max_steps
@@ -531,6 +525,46 @@ class Hand:
             n_obj = inward[np.argmax(inward @ (R_world_obj.T @ motion))]
         position = R_world_obj @ closest[0] + p_world_obj
         return HandContact(position, R_world_obj @ n_obj, link, finger, outward @ R_world_obj.T)
+
+
+@njit(cache=True)
+def _update_bounds(centres, pair_a, pair_b, radius_a, radius_b, pair_speed, pair_bound, shape_speed, bound, stop,
+                   clearance, unbounded, ask, ask_pairs):
+    """One closing step's bounds (see :meth:`Hand._advance`), in place: each pair's gap bound
+    raised to its bounding spheres' gap (centres (n_shapes, 3) world [m], pairs of shapes pair_a,
+    pair_b (m,), their radii (m,) [m]); with ``unbounded`` obstacles (no bounding boxes) the
+    obstacle columns of ``bound`` (k, 1 + n_obstacles) raised to 0; then which gaps to ask fcl
+    about (``ask`` (k, 1 + n_obstacles), ``ask_pairs`` (m,)): those within their ``stop`` (k,) or
+    ``clearance`` [m], or whose horizon (bound / speed) is within twice the nearest. Returns the
+    nearest horizon (unit t).
+
+    Element by element what numpy's np.maximum, np.linalg.norm (its sum: x0^2 + x1^2, + x2^2),
+    the divisions and np.min compute, to the bit."""
+    nearest = np.inf
+    for k in range(bound.shape[0]):
+        for j in range(bound.shape[1]):
+            if unbounded and j > 0 and not (bound[k, j] >= 0.0 or np.isnan(bound[k, j])):
+                bound[k, j] = 0.0
+            h = bound[k, j] / shape_speed[k]
+            if h < nearest:
+                nearest = h
+    pair_nearest = np.inf
+    for m in range(pair_a.shape[0]):
+        a, b = pair_a[m], pair_b[m]
+        d0, d1, d2 = centres[a, 0] - centres[b, 0], centres[a, 1] - centres[b, 1], centres[a, 2] - centres[b, 2]
+        gap = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - radius_a[m] - radius_b[m]
+        if not (pair_bound[m] >= gap or np.isnan(pair_bound[m])):
+            pair_bound[m] = gap
+        h = pair_bound[m] / pair_speed[m]
+        if h < pair_nearest:
+            pair_nearest = h
+    nearest = min(nearest, pair_nearest)
+    for k in range(bound.shape[0]):
+        for j in range(bound.shape[1]):
+            ask[k, j] = bound[k, j] <= stop[j] or bound[k, j] / shape_speed[k] <= 2.0 * nearest
+    for m in range(pair_a.shape[0]):
+        ask_pairs[m] = pair_bound[m] <= clearance or pair_bound[m] / pair_speed[m] <= 2.0 * nearest
+    return nearest
 
 
 _DIRECTION_GAP_M = 1e-5  # ten times fcl's distance accuracy: nearest points closer give no direction
