@@ -21,8 +21,9 @@ task time is comparable between engines and their start-up is measured apart (``
   process runs the tasks itself, one after the other.
 
 Either way, ``run(fn, items)`` yields ``(index, result)`` pairs in completion order; an exception
-raised by ``fn`` (or a worker that died) is yielded as the result, so the caller decides what a
-failed task means. ``fn`` and the initializer must be module-level functions of an importable
+raised by ``fn`` (or a worker that died: on the pool a :class:`~graspplan.errors.WorkerDied`, within
+a fraction of a second, where a bare ``multiprocessing`` pool would wait for the lost result
+forever) is yielded as the result, so the caller decides what a failed task means. ``fn`` and the initializer must be module-level functions of an importable
 module. Leaving the block stops the workers; when it is left by an exception (an interruption
 included) they are stopped at once, mid-task: the caller is the only writer of any result. (A
 caller that stops reading a pool's results without an exception leaves its queued tasks to run to
@@ -32,7 +33,9 @@ their end before the block is left.)
 from __future__ import annotations
 
 import abc
+import collections
 import contextlib
+import itertools
 import logging
 import multiprocessing
 import multiprocessing.pool
@@ -45,11 +48,10 @@ import sys
 import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 from urllib.parse import urlsplit
 
-from graspplan.errors import InputError
+from graspplan.errors import InputError, WorkerDied
 from graspplan.signals import worker_pool
 
 log = logging.getLogger(__name__)
@@ -233,14 +235,31 @@ class _SerialRunner(Runner):
         if initializer is not None:
             initializer(*initargs)
         self.startup_s = time.perf_counter() - t0
+        self._tickets = itertools.count()
+        self._done: collections.deque[tuple[int, Any]] = collections.deque()
+
+    @staticmethod
+    def _result(fn: Callable[[Any], Any], item: Any) -> Any:
+        try:
+            return fn(item)
+        except Exception as exc:  # as a pool would hand it back
+            return exc
+
+    def submit(self, fn: Callable[[Any], Any], item: Any) -> int:
+        """Run ``fn(item)`` now; returns the ticket :meth:`next_done` gives its result by."""
+        ticket = next(self._tickets)
+        self._done.append((ticket, self._result(fn, item)))
+        return ticket
+
+    def next_done(self) -> tuple[int, Any]:
+        """The earliest submitted task not yet taken: its ticket and its result (or exception)."""
+        if not self._done:
+            raise ValueError("next_done: no task is pending")
+        return self._done.popleft()
 
     def __call__(self, fn, items):
         for i, item in enumerate(items):
-            try:
-                result = fn(item)
-            except Exception as exc:  # as a pool would hand it back
-                result = exc
-            yield i, result
+            yield i, self._result(fn, item)
 
 
 # A pool worker's state, set by _start_pool_worker: the start-up barrier, the queue on which it
@@ -268,17 +287,17 @@ def _all_started(_: int) -> None:
         raise _pool_worker["error"]
 
 
-def _pool_call(task: tuple[Callable[[Any], Any], int, int, Any]) -> tuple[int, Any]:
-    """Task ``i`` of call ``call`` in a pool worker: announced first (so that the caller knows whose
+def _pool_call(task: tuple[Callable[[Any], Any], int, Any]) -> tuple[int, Any]:
+    """The task with this ticket in a pool worker: announced first (so that the caller knows whose
     it was if this process dies), its exception returned as its result."""
-    fn, call, i, item = task
-    _pool_worker["notices"].put((call, i, os.getpid()))
+    fn, ticket, item = task
+    _pool_worker["notices"].put((ticket, os.getpid()))
     try:
         if _pool_worker["error"] is not None:  # a worker started in place of a dead one, not set up
             raise _pool_worker["error"]
-        return i, fn(item)
+        return ticket, fn(item)
     except Exception as exc:
-        return i, exc
+        return ticket, exc
 
 
 @contextlib.contextmanager
@@ -295,75 +314,114 @@ def _thread_limits() -> Iterator[None]:
             os.environ.pop(name, None)
 
 
-def _alive_children() -> set[int]:
-    return {process.pid for process in multiprocessing.active_children()}
-
-
 class _PoolRunner(Runner):
-    """``workers`` local processes of a :func:`graspplan.signals.worker_pool` (spawned: no forked
-    OMPL, pybullet or thread state; SIGINT ignored, SIGTERM ends them quietly, terminated when the
-    block is left by an exception), every one started and set up before the first task:
-    ``startup_s`` covers the same work as Ray's actors'. A worker whose process dies mid-task
-    yields a ``BrokenProcessPool`` error for that task; the pool starts another in its place."""
+    """``workers`` local processes of a :func:`graspplan.signals.worker_pool` (spawned by default:
+    no forked OMPL, pybullet or thread state; SIGINT ignored, SIGTERM ends them quietly, terminated
+    when the block is left by an exception), every one started and set up before the first task:
+    ``startup_s`` covers the same work as Ray's actors'.
 
-    def __init__(self, workers: int, initializer: Callable[..., None] | None, initargs: tuple):
+    A worker whose process dies mid-task (a signal, a crash in a C library) yields a
+    :class:`~graspplan.errors.WorkerDied` for that task within about :data:`_WATCH_S` of the death,
+    where a ``multiprocessing`` pool would wait for its result forever; the pool starts another
+    worker in its place. (Each task announces itself and its worker's pid before it runs; a worker
+    killed between taking a task and announcing it, a few instructions, is not seen.)"""
+
+    def __init__(self, workers: int, initializer: Callable[..., None] | None, initargs: tuple,
+                 context: Any = None):
         self.engine, self.workers = "pool", workers
         self._initializer = (initializer, initargs)
-        self._calls = 0
+        self._context = multiprocessing.get_context("spawn") if context is None else context
+        self._tickets = itertools.count()
+        self._pending: set[int] = set()  # tickets handed out whose result has not been taken
+        self._running: dict[int, int] = {}  # ticket -> pid of the worker that announced it
+        self._processes: dict[int, multiprocessing.process.BaseProcess] = {}  # pid -> every worker seen alive
         self._lost = 0  # tasks whose worker died
 
     @contextlib.contextmanager
     def started(self) -> Iterator[Runner]:
         """The runner with its workers up for the block (see :func:`task_runner`)."""
-        context = multiprocessing.get_context("spawn")
-        self._notices = context.SimpleQueue()
-        initargs = (context.Barrier(self.workers), self._notices, *self._initializer)
+        self._notices = self._context.SimpleQueue()
+        self._results: queue.SimpleQueue = queue.SimpleQueue()
+        initargs = (self._context.Barrier(self.workers), self._notices, *self._initializer)
         t0 = time.perf_counter()
-        before = _alive_children()
+        before = set(self._alive())
         with contextlib.ExitStack() as stack:
             with _thread_limits():
-                self._pool = stack.enter_context(worker_pool(self.workers, _start_pool_worker, initargs, context))
-            self._workers = _alive_children() - before
-            self._wait(self._pool.map_async(_all_started, range(self.workers), chunksize=1))
+                self._pool = stack.enter_context(worker_pool(self.workers, _start_pool_worker, initargs,
+                                                             self._context))
+            self._wait_started(self._pool.map_async(_all_started, range(self.workers), chunksize=1),
+                               set(self._alive()) - before)
             self.startup_s = time.perf_counter() - t0
             yield self
             if self._lost:  # their results never come: the pool would wait for them as it closes
                 self._pool.terminate()
 
-    def _wait(self, result: multiprocessing.pool.AsyncResult) -> Any:
+    def _alive(self) -> dict[int, multiprocessing.process.BaseProcess]:
+        """This process's live children by pid, remembered (a dead one's exit code is read later)."""
+        alive = {process.pid: process for process in multiprocessing.active_children()}
+        self._processes.update(alive)
+        return alive
+
+    def _died(self, pid: int) -> WorkerDied:
+        process = self._processes.get(pid)
+        return WorkerDied(pid, None if process is None else process.exitcode)
+
+    def _wait_started(self, result: multiprocessing.pool.AsyncResult, workers: set[int]) -> None:
         """``result.get()``, but a worker that dies meanwhile is an error rather than a wait forever."""
         while not result.ready():
             result.wait(_WATCH_S)
-            if not result.ready() and not self._workers <= _alive_children():
-                raise BrokenProcessPool("a pool worker died while the workers were being set up")
-        return result.get()
+            if not result.ready() and (dead := workers - set(self._alive())):
+                raise self._died(min(dead)).during("the pool's workers were being set up")
+        result.get()
+
+    def submit(self, fn: Callable[[Any], Any], item: Any) -> int:
+        """Queue ``fn(item)`` on the workers; returns the ticket :meth:`next_done` gives its result by."""
+        ticket = next(self._tickets)
+        self._pool.apply_async(_pool_call, ((fn, ticket, item),), callback=self._results.put,
+                               error_callback=lambda exc, ticket=ticket: self._results.put((ticket, exc)))
+        self._pending.add(ticket)  # after: an error above is a task that does not pickle
+        return ticket
+
+    def next_done(self) -> tuple[int, Any]:
+        """The next submitted task to finish: its ticket and its result, the exception it raised, or
+        a :class:`~graspplan.errors.WorkerDied` if its worker's process died."""
+        if not self._pending:
+            raise ValueError("next_done: no task is pending")
+        watched = time.monotonic()
+        while True:
+            try:
+                ticket, result = self._results.get(timeout=_WATCH_S)
+            except queue.Empty:  # nothing came meanwhile
+                ticket = result = None
+            while not self._notices.empty():  # read as they come: a full pipe would stop the workers
+                announced, pid = self._notices.get()
+                if announced in self._pending:
+                    self._running[announced] = pid
+            if ticket in self._pending:
+                self._pending.discard(ticket)
+                self._running.pop(ticket, None)
+                return ticket, result
+            if ticket is None or time.monotonic() - watched >= _WATCH_S:  # has a worker died?
+                watched = time.monotonic()
+                alive = self._alive()
+                dead = next(((lost, pid) for lost, pid in self._running.items() if pid not in alive), None)
+                if dead is not None:
+                    lost, pid = dead
+                    del self._running[lost]
+                    self._pending.discard(lost)
+                    self._lost += 1
+                    return lost, self._died(pid)
 
     def __call__(self, fn, items):
-        self._calls += 1
-        call = self._calls  # a task of an earlier call stopped early may still announce itself
-        results: queue.SimpleQueue = queue.SimpleQueue()
-        pending = {i: self._pool.apply_async(_pool_call, ((fn, call, i, item),), callback=results.put,
-                                             error_callback=lambda exc, i=i: results.put((i, exc)))
-                   for i, item in enumerate(items)}  # an error here: a result that does not pickle
-        running: dict[int, int] = {}  # task index -> pid of the worker that announced it
-        while pending:
-            try:
-                i, result = results.get(timeout=_WATCH_S)
-            except queue.Empty:  # nothing came meanwhile: has a worker died?
-                i, result = None, None
-            while not self._notices.empty():  # read as they come: a full pipe would stop the workers
-                task_call, j, pid = self._notices.get()
-                if task_call == call and j in pending:
-                    running[j] = pid
-            if i is None:
-                alive = _alive_children()
-                for j in [j for j, pid in running.items() if pid not in alive]:
-                    del pending[j]
-                    self._lost += 1
-                    yield j, BrokenProcessPool(f"the pool worker running this task (pid {running.pop(j)}) died")
-            elif pending.pop(i, None) is not None:
-                running.pop(i, None)
-                yield i, result
+        tickets = {self.submit(fn, item): i for i, item in enumerate(items)}
+        try:
+            for _ in range(len(tickets)):
+                ticket, result = self.next_done()
+                yield tickets[ticket], result
+        finally:  # stopped early: a result still to come is dropped (see task_runner)
+            self._pending.difference_update(tickets)
+            for ticket in tickets:
+                self._running.pop(ticket, None)
 
 
 class _TaskActor:
@@ -455,7 +513,7 @@ class _RayRunner(Runner):
 @contextlib.contextmanager
 def task_runner(engine: str, *, address: str | None = None, workers: int = 2, limit: int | None = None,
                 initializer: Callable[..., None] | None = None, initargs: tuple = (),
-                log_to_driver: bool = False) -> Iterator[Runner]:
+                log_to_driver: bool = False, context: Any = None) -> Iterator[Runner]:
     """The :class:`Runner` of ``engine`` for the block, its workers started and set up.
 
     Args:
@@ -467,9 +525,16 @@ def task_runner(engine: str, *, address: str | None = None, workers: int = 2, li
         initializer, initargs: run once in every worker before its first task (what a task would
             otherwise load each time: robots, configs); must be importable module-level functions.
         log_to_driver: Ray workers' output on the driver's stderr.
+        context: the pool's multiprocessing context (default: spawn).
 
     Leaving the block stops the workers (at once when it is left by an exception, an interruption
     included) and, for a cluster started here, the cluster.
+
+    The pool engine's runners also take tasks one at a time, for a caller that chooses its next
+    task from the answers so far: ``submit(fn, item)`` returns a ticket, ``next_done()`` the next
+    finished task's ``(ticket, result)`` (with one worker: in submission order, each task run as it
+    is submitted). A task whose worker died has a :class:`~graspplan.errors.WorkerDied` as its
+    result. Use either these or ``run(fn, items)`` at a time, not both.
     """
     check_engine(engine)
     if engine == "pool":
@@ -477,7 +542,7 @@ def task_runner(engine: str, *, address: str | None = None, workers: int = 2, li
         if n <= 1:
             yield _SerialRunner(initializer, initargs)
             return
-        with _PoolRunner(n, initializer, initargs).started() as runner:
+        with _PoolRunner(n, initializer, initargs, context).started() as runner:
             yield runner
         return
     t0 = time.perf_counter()

@@ -21,21 +21,21 @@ accepts them (:func:`expand_generated`). The report groups runs by family (a sce
 its name) and robot (:func:`summarize_families`): success, planning time, physics hold and the
 failure taxonomy of the runs that did not end in a held grasp.
 The workers keep out of the command's signal handling and are
-stopped when it is interrupted (:func:`graspplan.signals.worker_pool`).
+stopped when it is interrupted (:func:`graspplan.signals.worker_pool`); a worker whose process dies
+mid-task (a signal, a crash in a C library) ends the sweep with a
+:class:`~graspplan.errors.WorkerDied` naming the query or seed it was on
+(:func:`graspplan.distributed.task_runner`), the other workers stopped.
 """
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import dataclasses
 import io
 import json
 import logging
-import multiprocessing
 import os
 import platform
-import queue
 import socket
 import time
 from collections.abc import Callable
@@ -47,10 +47,10 @@ from typing import Any
 import numpy as np
 
 from graspplan.atomic import atomic_path, write_text_atomic
-from graspplan.errors import InputError
+from graspplan.errors import InputError, WorkerDied
 from graspplan.experiment.config import ExperimentConfig, scene_path
 from graspplan.planning.result import PlanStats, PlanStatus
-from graspplan.signals import worker_pool
+from graspplan.distributed import task_runner
 
 log = logging.getLogger(__name__)
 
@@ -349,56 +349,37 @@ class _EntrySeeds:
         return out
 
 
-class _InlineJobs:
-    """Oracle questions answered in this process, one at a time."""
-
-    def __init__(self):
-        self._done: list[tuple[int, SeedVerdict]] = []
-
-    def submit(self, tag: int, job: tuple) -> None:
-        self._done.append((tag, _oracle_job(job)))
-
-    def next_done(self) -> tuple[int, SeedVerdict]:
-        return self._done.pop(0)
-
-
-class _PoolJobs:
-    """Oracle questions answered by a worker pool, taken in the order they finish."""
-
-    def __init__(self, pool):
-        self._pool = pool
-        self._done: queue.SimpleQueue = queue.SimpleQueue()
-
-    def submit(self, tag: int, job: tuple) -> None:
-        self._pool.apply_async(_oracle_job, (job,), callback=lambda v: self._done.put((tag, v)),
-                               error_callback=lambda exc: self._done.put((tag, exc)))
-
-    def next_done(self) -> tuple[int, SeedVerdict]:
-        tag, answer = self._done.get()
-        if isinstance(answer, BaseException):
-            raise answer
-        return tag, answer
-
-
-def _check_seeds(states: list[_EntrySeeds], jobs, capacity: int, scenes_dir, progress: ProgressCallback | None,
+def _check_seeds(states: list[_EntrySeeds], runner, capacity: int, scenes_dir, progress: ProgressCallback | None,
                  total: int) -> None:
     """Keep ``capacity`` questions in flight over all entries (the first entry that has a seed to
-    check gets the free worker) until no entry has one: a slow scene holds up one worker only."""
-    in_flight = done = 0
+    check gets the free worker) until no entry has one: a slow scene holds up one worker only.
+    ``runner`` takes the questions one at a time (``submit`` / ``next_done``, see
+    :func:`graspplan.distributed.task_runner`).
+
+    Raises:
+        WorkerDied: a worker's process died while it checked a seed (named in the message).
+    """
+    asked: dict[int, tuple[int, tuple]] = {}  # ticket -> (entry index, job)
+    done = 0
     while True:
-        while in_flight < capacity:
+        while len(asked) < capacity:
             question = next(((tag, seed) for tag, state in enumerate(states)
                              if (seed := state.next_seed()) is not None), None)
             if question is None:
                 break
             tag, seed = question
             entry = states[tag].entry
-            jobs.submit(tag, (entry.generate, entry.split, entry.robot, entry.preshape, seed, str(scenes_dir)))
-            in_flight += 1
-        if not in_flight:
+            job = (entry.generate, entry.split, entry.robot, entry.preshape, seed, str(scenes_dir))
+            asked[runner.submit(_oracle_job, job)] = (tag, job)
+        if not asked:
             return
-        tag, verdict = jobs.next_done()
-        in_flight -= 1
+        ticket, verdict = runner.next_done()
+        tag, job = asked.pop(ticket)
+        if isinstance(verdict, WorkerDied):
+            family, split, robot, _, seed, _ = job
+            raise verdict.during(f"checking {family} ({split}) seed {seed} for {robot}") from None
+        if isinstance(verdict, BaseException):
+            raise verdict
         states[tag].record(verdict)
         done += 1
         if progress:
@@ -423,15 +404,10 @@ def expand_generated(config: ExperimentConfig, scenes_dir: str | os.PathLike, *,
     workers = config.bench.workers if workers is None else workers
     total = sum(len(e.seeds) for e in entries)
     states = [_EntrySeeds(e) for e in entries]
-    with contextlib.ExitStack() as stack:
-        if workers > 1:
-            jobs = _PoolJobs(stack.enter_context(worker_pool(
-                workers, _init_worker, (config, cache_dir, logging.getLogger().getEffectiveLevel()),
-                multiprocessing.get_context("spawn"))))
-        else:
-            _init_worker(config, cache_dir)
-            jobs = _InlineJobs()
-        _check_seeds(states, jobs, workers, scenes_dir, progress, total)
+    # a pool worker gets the log level of this process; with one worker, this process answers
+    initargs = (config, cache_dir) + ((logging.getLogger().getEffectiveLevel(),) if workers > 1 else ())
+    with task_runner("pool", workers=workers, initializer=_init_worker, initargs=initargs) as runner:
+        _check_seeds(states, runner, workers, scenes_dir, progress, total)
     out = []
     for state in states:
         entry, verdicts = state.entry, state.verdicts()
@@ -549,8 +525,10 @@ def physics_columns(verdict, compared=None) -> dict:
         robust_hold_rate=nan if rate is None else rate, compare_physics=_outcome(compared))
 
 
-def _run_indexed(item: tuple[int, BenchCase]) -> tuple[int, BenchRun]:
-    return item[0], run_case(item[1])
+def _case_name(case: BenchCase) -> str:
+    """The query in words, e.g. "grasp_rrt on tabletop_development_0003.yaml for panda_gripper, seed 2"."""
+    return (f"{case.planner} on {Path(case.scene).name}" + (f" for {case.robot}" if case.robot else "") +
+            f", seed {case.seed}")
 
 
 @dataclass(frozen=True)
@@ -587,26 +565,15 @@ def run_bench(config: ExperimentConfig, *, workers: int | None = None, progress:
     generated = expand_generated(config, scenes_dir, workers=workers, cache_dir=cache_dir, progress=oracle_progress)
     expand_s = time.perf_counter() - t_expand
     cases = bench_cases(config, generated)
+    engine = config.bench.engine
+    if engine == "pool":
+        workers = min(workers, len(cases))  # no idle process; one: the runs in this process
     log.info("bench: %d runs on %s", len(cases), f"{workers} worker processes" if workers > 1 else "this process")
     t0 = time.perf_counter()
     prepared = prepare_sweep(config, cache_dir, generated)
     runs: list[BenchRun | None] = [None] * len(cases)
     done = 0
-    if config.bench.engine == "ray":
-        from graspplan.distributed import task_runner
-
-        del prepared  # Ray workers build their own, as pool workers do
-        initargs = (config, cache_dir, logging.getLogger().getEffectiveLevel())
-        with task_runner("ray", workers=workers, limit=len(cases), initializer=_init_worker,
-                         initargs=initargs) as run:
-            for i, result in run(run_case, cases):
-                if isinstance(result, BaseException):
-                    raise result
-                runs[i] = result
-                done += 1
-                if progress:
-                    progress(done, len(cases))
-    elif workers <= 1:
+    if engine == "pool" and workers <= 1:
         _init_worker(config, cache_dir, prepared=prepared)
         for i, case in enumerate(cases):
             runs[i] = run_case(case)
@@ -615,12 +582,15 @@ def run_bench(config: ExperimentConfig, *, workers: int | None = None, progress:
                 progress(done, len(cases))
     else:
         del prepared  # workers build their own (scenes hold fcl and pybullet objects that do not pickle)
-        # spawn: workers start clean (no forked OMPL or pybullet state, no inherited threads)
-        context = multiprocessing.get_context("spawn")
         initargs = (config, cache_dir, logging.getLogger().getEffectiveLevel())
-        with worker_pool(workers, _init_worker, initargs, context) as pool:
-            for i, run in pool.imap_unordered(_run_indexed, list(enumerate(cases))):
-                runs[i] = run
+        with task_runner(engine, workers=workers, limit=len(cases), initializer=_init_worker,
+                         initargs=initargs) as run:
+            for i, result in run(run_case, cases):
+                if isinstance(result, WorkerDied):
+                    raise result.during(f"running {_case_name(cases[i])}") from None
+                if isinstance(result, BaseException):
+                    raise result
+                runs[i] = result
                 done += 1
                 if progress:
                     progress(done, len(cases))

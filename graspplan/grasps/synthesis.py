@@ -30,12 +30,14 @@ Everything is geometric (python-fcl), no physics. Hypotheses are generated once 
 process from the seed; workers only evaluate them, in chunks whose results are reassembled in
 hypothesis order, so the set is the same for any number of workers. The workers keep out of the
 command's signal handling and are stopped when it is interrupted
-(:func:`graspplan.signals.worker_pool`).
+(:func:`graspplan.signals.worker_pool`); a worker whose process dies mid-chunk is a
+:class:`~graspplan.errors.WorkerDied` (:func:`graspplan.distributed.task_runner`).
 """
 
 from __future__ import annotations
 
 import logging
+import multiprocessing
 import os
 from collections import Counter
 from collections.abc import Callable
@@ -45,7 +47,8 @@ import numpy as np
 import trimesh
 
 from graspplan import signals
-from graspplan.errors import InputError
+from graspplan.distributed import task_runner
+from graspplan.errors import InputError, WorkerDied
 from graspplan.grasps.cache import CachedGraspSet, content_key, hand_fingerprint, load_or_build
 from graspplan.grasps.grasp_set import GraspSet
 from graspplan.grasps.hand_object import HandObjectChecker
@@ -411,13 +414,22 @@ def evaluate_hypotheses(
             if progress:
                 progress(done, len(hyps))
         return outcomes
-    with signals.worker_pool(min(workers, MAX_WORKERS), _init_worker, (robot.name, obj, params)) as pool:
-        for chunk, result in zip(chunks, pool.imap(_evaluate_in_worker, chunks)):  # in order: deterministic
-            outcomes.extend(result)
-            done += len(chunk)
+    results: list[list[_Outcome]] = [[] for _ in chunks]
+    # the platform's start method, as before (fork on Linux: the workers start at once)
+    with task_runner("pool", workers=min(workers, MAX_WORKERS), initializer=_init_worker,
+                     initargs=(robot.name, obj, params), context=multiprocessing.get_context()) as run:
+        for i, result in run(_evaluate_in_worker, chunks):
+            if isinstance(result, WorkerDied):
+                first = i * params.chunk_size
+                raise result.during(f"evaluating grasp hypotheses {first}-{first + len(chunks[i]) - 1} of "
+                                    f"{len(hyps)} for hand '{robot.hand.name}'") from None
+            if isinstance(result, BaseException):
+                raise result
+            results[i] = result
+            done += len(chunks[i])
             if progress:
                 progress(done, len(hyps))
-    return outcomes
+    return [outcome for result in results for outcome in result]  # in hypothesis order: deterministic
 
 
 def build_grasp_set(

@@ -7,14 +7,13 @@ from __future__ import annotations
 import os
 import socket
 import time
-from concurrent.futures.process import BrokenProcessPool
 
 import pytest
 
 from graspplan.db import GraspStore, build_database, folder_sources
 from graspplan.db.build import load_build_robots
 from graspplan.distributed import CONNECT_TIMEOUT_S, task_runner
-from graspplan.errors import InputError
+from graspplan.errors import InputError, WorkerDied
 from graspplan.robot.registry import _load_robot
 
 from .conftest import FAST, HAND, test_meshes, write_meshes
@@ -141,7 +140,8 @@ def test_a_pool_worker_that_dies_costs_its_task_only_and_the_pool_goes_on():
         results = dict(run(_exit_on_one, range(6)))
         again = dict(run(_exit_on_one, [0, 2, 3, 4]))  # on the worker started in its place, and the other
     assert sorted(results) == list(range(6))  # every item answered once, the crash among them
-    assert isinstance(results[1], BrokenProcessPool) and "died" in str(results[1])
+    assert isinstance(results[1], WorkerDied) and results[1].exitcode == 1  # the status os._exit gave
+    assert "died (exit status 1)" in str(results[1])
     assert all(results[i] == i for i in results if i != 1)  # the other worker's tasks, and the queued ones
     assert again == {0: 0, 1: 2, 2: 3, 3: 4}  # (index, result)
 

@@ -222,7 +222,7 @@ def test_a_bad_fourth_scene_fails_before_the_first_run(tmp_path, monkeypatch, ba
         raise AssertionError("a run started before the sweep was checked")
 
     monkeypatch.setattr(bench, "run_case", no_run)
-    monkeypatch.setattr(bench, "worker_pool", no_run)  # the sweep's process pool (graspplan.signals)
+    monkeypatch.setattr(bench, "task_runner", no_run)  # the sweep's process pool (graspplan.distributed)
     with pytest.raises(getattr(graspplan.errors, error), match=message):
         run_bench(load_config(path))  # a missing scene file is refused as the config loads
 

@@ -269,6 +269,9 @@ def test_generated_entries_keep_the_first_feasible_seeds(tmp_path, monkeypatch):
         ("bin_development_0003.yaml", 0, "bin", "development"), ("bin_development_0003.yaml", 1, "bin", "development")]
 
 
+SHUFFLED_FAMILIES = ("tabletop", "shelf", "bin")
+
+
 class _ShuffledJobs:
     """Questions answered in a random order (as a pool's workers finish them): the answer is a
     fixed function of the seed, so any order must keep the scenes the sequential search keeps."""
@@ -279,15 +282,18 @@ class _ShuffledJobs:
         self.asked: list[tuple[int, int]] = []
         self.most_in_flight = 0
 
-    def submit(self, tag, job):
-        self.pending.append((tag, job))
+    def submit(self, fn, job):
+        ticket = len(self.asked)
+        tag = SHUFFLED_FAMILIES.index(job[0])  # the test's entries: one per family
+        self.pending.append((ticket, tag, job))
         self.asked.append((tag, job[4]))
         self.most_in_flight = max(self.most_in_flight, len(self.pending))
+        return ticket
 
     def next_done(self):
-        tag, job = self.pending.pop(int(self.rng.integers(len(self.pending))))
+        ticket, tag, job = self.pending.pop(int(self.rng.integers(len(self.pending))))
         seed = job[4]
-        return tag, SeedVerdict(seed, f"{job[0]}_{seed}", self.feasible(tag, seed), "", 0.0, False)
+        return ticket, SeedVerdict(seed, f"{job[0]}_{seed}", self.feasible(tag, seed), "", 0.0, False)
 
 
 def _sequential(entry, feasible_seed) -> list[int]:
@@ -312,7 +318,7 @@ def test_answers_in_any_order_keep_the_scenes_and_ask_only_what_the_seed_order_a
     for _ in range(20):
         entries = [BenchScene(generate=family, split="development", robot="panda_gripper",
                               count=int(rng.integers(1, 4)), max_seeds=int(rng.integers(4, 9)))
-                   for family in ("tabletop", "shelf", "bin")]
+                   for family in SHUFFLED_FAMILIES]
         table = rng.random((len(entries), 16)) < 0.4
 
         def feasible(tag, seed):
