@@ -5,8 +5,9 @@ Each subcommand lives in ``graspplan.commands.<name>`` with ``register(subparser
 
 What every command promises, and how (a new command follows the same conventions):
 
-- Exit status 0 done, 1 valid input but no plan or grasp (a
-  :class:`~graspplan.errors.GraspPlanError` with ``exit_code`` 1), 2 bad input (an
+- Exit status 0 done, 1 valid input but no plan or grasp, or work that could not be done (a
+  :class:`~graspplan.errors.GraspPlanError` with ``exit_code`` 1: a failed solver, a worker process
+  that died mid-task), 2 bad input (an
   :class:`~graspplan.errors.InputError`, any OSError on an input or output, a bad argument), 130 /
   143 stopped by SIGINT / SIGTERM (:mod:`graspplan.signals`, set up here around the command).
 - An error is one line on stderr: ``graspplan <command>: error: <file>: <key>: <what>``; argparse's

@@ -23,7 +23,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "physics hold and why runs failed. "
         "The files land in DIR together when the sweep is done. DIR must be new or empty; with --force it may hold "
         "an earlier bench's files (and nothing else), which are replaced. Exit status: 0 done (whatever the success "
-        "rate), 2 bad input, 130 / 143 interrupted (SIGINT / SIGTERM; the workers are stopped).",
+        "rate), 1 a worker process died (the line names the seed or run it was on; the other workers are stopped), "
+        "2 bad input, 130 / 143 interrupted (SIGINT / SIGTERM; the workers are stopped).",
     )
     parser.add_argument("config", metavar="CONFIG.yaml", help="experiment config with a bench section")
     parser.add_argument("--out", required=True, metavar="DIR", help="output directory")

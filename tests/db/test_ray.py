@@ -146,6 +146,44 @@ def test_a_pool_worker_that_dies_costs_its_task_only_and_the_pool_goes_on():
     assert again == {0: 0, 1: 2, 2: 3, 3: 4}  # (index, result)
 
 
+def _square_or_exit_on_one(item: int) -> int:
+    if item == 1:
+        os._exit(7)
+    if item < 0:
+        raise ValueError(f"negative: {item}")
+    return item * item
+
+
+def _answers(run, tickets: dict[int, int]) -> dict[int, object]:
+    answers = {}
+    while len(answers) < len(tickets):
+        ticket, result = run.next_done()
+        answers[tickets[ticket]] = result
+    return answers
+
+
+def test_a_pool_takes_tasks_one_at_a_time_and_names_the_one_whose_worker_died():
+    """submit / next_done (the oracle's way): every task answered once by its ticket, the one whose
+    worker ended with status 7 as a WorkerDied saying so, and a task submitted after the answers
+    runs on the worker started in the dead one's place."""
+    with task_runner("pool", workers=2) as run:
+        answers = _answers(run, {run.submit(_square_or_exit_on_one, i): i for i in [0, 1, 2, 3, -4]})
+        later = _answers(run, {run.submit(_square_or_exit_on_one, i): i for i in [5, 6]})
+        with pytest.raises(ValueError, match="no task is pending"):
+            run.next_done()
+    assert isinstance(answers[1], WorkerDied) and answers[1].exitcode == 7
+    assert isinstance(answers[-4], ValueError) and str(answers[-4]) == "negative: -4"
+    assert {i: answers[i] for i in (0, 2, 3)} == {0: 0, 2: 4, 3: 9} and later == {5: 25, 6: 36}
+
+
+def test_one_worker_answers_tasks_one_at_a_time_in_this_process_in_order():
+    with task_runner("pool", workers=1) as run:
+        tickets = [run.submit(_square_or_exit_on_one, i) for i in [2, -1, 3]]
+        done = [run.next_done() for _ in tickets]
+    assert [ticket for ticket, _ in done] == tickets
+    assert done[0][1] == 4 and isinstance(done[1][1], ValueError) and done[2][1] == 9
+
+
 def _refuse(_name: str) -> None:
     raise ValueError("no robots here")
 
