@@ -15,19 +15,20 @@ task time is comparable between engines and their start-up is measured apart (``
   for minutes). The workers are actors, one per CPU of the cluster, each holding its CPU; calls
   are queued on them and collected with a ``ray.wait`` loop; Ray's object store is kept small
   (results are small).
-- ``"pool"``: a local process pool, :func:`graspplan.signals.worker_pool` (spawned workers: no
-  forked OMPL, pybullet or thread state; they treat signals as every graspplan pool does), its
+- ``"pool"``: a local process pool, :func:`graspplan.signals.worker_pool` (spawned workers unless
+  told otherwise: no forked OMPL, pybullet or thread state; they treat signals as every graspplan
+  pool does), its
   workers limited to one BLAS/OpenMP thread each as Ray's are; with one worker, the calling
   process runs the tasks itself, one after the other.
 
 Either way, ``run(fn, items)`` yields ``(index, result)`` pairs in completion order; an exception
-raised by ``fn`` (or a worker that died: on the pool a :class:`~graspplan.errors.WorkerDied`, within
+raised by ``fn`` (or a worker that died: on the pool a :class:`~graspplan.errors.WorkerDied` within
 a fraction of a second, where a bare ``multiprocessing`` pool would wait for the lost result
-forever) is yielded as the result, so the caller decides what a failed task means. ``fn`` and the initializer must be module-level functions of an importable
-module. Leaving the block stops the workers; when it is left by an exception (an interruption
-included) they are stopped at once, mid-task: the caller is the only writer of any result. (A
-caller that stops reading a pool's results without an exception leaves its queued tasks to run to
-their end before the block is left.)
+forever) is yielded as the result, so the caller decides what a failed task means. ``fn`` and the
+initializer must be module-level functions of an importable module. Leaving the block stops the
+workers; when it is left by an exception (an interruption included) they are stopped at once,
+mid-task: the caller is the only writer of any result. (A caller that stops reading a pool's
+results without an exception leaves its queued tasks to run to their end before the block is left.)
 """
 
 from __future__ import annotations
@@ -336,6 +337,7 @@ class _PoolRunner(Runner):
         self._running: dict[int, int] = {}  # ticket -> pid of the worker that announced it
         self._processes: dict[int, multiprocessing.process.BaseProcess] = {}  # pid -> every worker seen alive
         self._lost = 0  # tasks whose worker died
+        self._watched = 0.0  # when the workers were last looked at (time.monotonic)
 
     @contextlib.contextmanager
     def started(self) -> Iterator[Runner]:
@@ -387,7 +389,6 @@ class _PoolRunner(Runner):
         a :class:`~graspplan.errors.WorkerDied` if its worker's process died."""
         if not self._pending:
             raise ValueError("next_done: no task is pending")
-        watched = time.monotonic()
         while True:
             try:
                 ticket, result = self._results.get(timeout=_WATCH_S)
@@ -401,8 +402,8 @@ class _PoolRunner(Runner):
                 self._pending.discard(ticket)
                 self._running.pop(ticket, None)
                 return ticket, result
-            if ticket is None or time.monotonic() - watched >= _WATCH_S:  # has a worker died?
-                watched = time.monotonic()
+            if ticket is None or time.monotonic() - self._watched >= _WATCH_S:  # has a worker died?
+                self._watched = time.monotonic()  # (also while other results stream in)
                 alive = self._alive()
                 dead = next(((lost, pid) for lost, pid in self._running.items() if pid not in alive), None)
                 if dead is not None:

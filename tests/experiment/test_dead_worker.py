@@ -72,5 +72,6 @@ def test_a_worker_that_dies_mid_run_ends_the_sweep(monkeypatch):
         with pytest.raises(WorkerDied) as raised:
             bench.run_bench(config)
     assert raised.value.exitcode == -signal.SIGKILL
-    assert str(raised.value).endswith("died (signal 9, SIGKILL) while running grasp_rrt on box_on_table.yaml for panda_barrett, seed 1")
+    assert str(raised.value).endswith(
+        "died (signal 9, SIGKILL) while running grasp_rrt on box_on_table.yaml for panda_barrett, seed 1")
     assert _no_worker_left() == []
