@@ -3,7 +3,8 @@
 The convention every ``graspplan`` command follows; :func:`graspplan.cli.main` sets it up around
 the whole command, and a command needs nothing more than to write its outputs through
 :func:`graspplan.atomic.output_dir` or :func:`graspplan.atomic.output_file` (and to start process
-pools with :func:`worker_pool`):
+pools with :func:`worker_pool`, or through :func:`graspplan.distributed.task_runner`, which also
+reports a worker that died):
 
 - :func:`handled` installs handlers that record the signal and raise :class:`Interrupted`, a
   ``KeyboardInterrupt``: ``except Exception`` in a library does not catch it, and ``finally``
@@ -196,6 +197,11 @@ def worker_pool(processes: int, initializer: Callable[..., None] | None = None, 
     """A ``multiprocessing`` pool whose workers keep out of the command's signal handling (see the
     module docstring). Leaving the block normally closes the pool and waits for its workers;
     leaving it by an exception (an interruption included) terminates them.
+
+    The pool replaces a worker whose process dies (a signal, a crash in a C library) and the task
+    it was running never returns: a caller that waits for results runs its tasks through
+    :func:`graspplan.distributed.task_runner` (``"pool"``, built on this pool), which reports such
+    a task as a :class:`~graspplan.errors.WorkerDied` instead.
 
     A forked worker starts with both signals blocked (it inherits the signal mask of the thread
     that forks it) until its set-up has run. A spawned one starts afresh: it ignores SIGINT from the
