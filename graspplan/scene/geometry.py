@@ -10,6 +10,11 @@ from graspplan.robot.geometry import LinkShape, fcl_geometry, fcl_transform
 from graspplan.scene.objects import SceneObject
 
 _OVERLAP_SAMPLES = 600
+# pybullet (the physics verdict's default engine) simulates a mesh as convex hulls grown by this
+# collision margin [m] (primitives exactly): a mesh nearer an obstacle than this starts inside it
+# there, by as much as it is nearer (measured: a mesh resting exactly on its support reads 0.998 to
+# 1.001 mm deep, at the verdict's 1 mm tolerance).
+MESH_COLLISION_MARGIN_M = 1e-3
 
 
 def object_shape(obj: SceneObject) -> tuple[str, tuple[float, ...]]:
@@ -30,6 +35,13 @@ def fcl_object_geometry(obj: SceneObject) -> fcl.CollisionGeometry:
     if kind == "mesh":
         return bvh_from_mesh(obj.mesh)
     return fcl_geometry(LinkShape(obj.name, -1, kind, params, obj.mesh, np.eye(4)))
+
+
+def distance(a: SceneObject, b: SceneObject) -> float:
+    """fcl's distance between two objects [m] (0 or less when they touch or overlap)."""
+    return float(fcl.distance(fcl.CollisionObject(fcl_object_geometry(a), fcl_transform(a.T_world_obj)),
+                              fcl.CollisionObject(fcl_object_geometry(b), fcl_transform(b.T_world_obj)),
+                              fcl.DistanceRequest(), fcl.DistanceResult()))
 
 
 def bvh_from_mesh(mesh: trimesh.Trimesh) -> fcl.BVHModel:

@@ -20,7 +20,7 @@ from graspplan.errors import RobotError, SceneError
 from graspplan.schema import load_yaml_model
 from graspplan.scene.collision import CollisionWorld
 from graspplan.scene.objects import SceneObject, build_object, transform_from_pose
-from graspplan.scene.geometry import penetration_depth
+from graspplan.scene.geometry import MESH_COLLISION_MARGIN_M, distance, penetration_depth
 from graspplan.scene.schema import SceneSpec
 
 if TYPE_CHECKING:
@@ -30,6 +30,8 @@ log = logging.getLogger(__name__)
 
 # The target may rest on an obstacle (depth 0) but not start inside one by more than this [m].
 START_PENETRATION_TOL_M = 1e-3
+# A gap this much below the collision margin [m] is the margin itself, rounded (poses to 1 um).
+_MARGIN_ROUNDING_M = 1e-5
 
 
 @dataclass(frozen=True, eq=False)
@@ -79,6 +81,22 @@ def _check_target_free(target: SceneObject, obstacles: list[SceneObject], source
                     log.debug("%s: obstacles '%s' and '%s' overlap by %.1f mm", source, a.name, b.name, depth * 1000)
 
 
+def _warn_within_margin(target: SceneObject, obstacles: list[SceneObject], source) -> None:
+    """Warn when a mesh target starts nearer an obstacle than pybullet's collision margin: the
+    physics verdict would find it up to that deep inside the obstacle before anything moves, a
+    reading at its 1 mm tolerance that fails or passes on rounding (the shipped and generated
+    targets stand 1 mm above their supports for this reason)."""
+    if target.primitive is not None:
+        return
+    for i, obstacle in enumerate(obstacles):
+        gap = distance(target, obstacle)
+        if gap < MESH_COLLISION_MARGIN_M - _MARGIN_ROUNDING_M:
+            log.warning("%s: target: the mesh '%s' starts %.2f mm from '%s' (obstacles[%d]), nearer than pybullet's "
+                        "%.0f mm collision margin: the physics verdict may find it overlapping before anything "
+                        "moves; raise it to %.0f mm above", source, target.name, max(gap, 0.0) * 1000,
+                        obstacle.name, i, MESH_COLLISION_MARGIN_M * 1000, MESH_COLLISION_MARGIN_M * 1000)
+
+
 def load_scene(path: str | os.PathLike, robot: str | None = None) -> Scene:
     """Load a scene file.
 
@@ -104,6 +122,7 @@ def load_scene(path: str | os.PathLike, robot: str | None = None) -> Scene:
     ]
     _check_target_free(target, obstacles, path)
     target = _as_simulated(target, obstacles)
+    _warn_within_margin(target, obstacles, path)
     robot_name = spec.robot if robot is None else robot
     try:
         robot_model = load_robot(robot_name, T_world_base=transform_from_pose(spec.base))

@@ -107,6 +107,7 @@ from graspplan.sim.verdict import (
     Trial,
     penetration_summary,
 )
+from graspplan.scene.geometry import MESH_COLLISION_MARGIN_M
 from graspplan.sim.world import WorldParams, actuator_effort_limits
 
 log = logging.getLogger(__name__)
@@ -273,10 +274,22 @@ def _verdict(setup: _RunSetup, reason: str, *, penetration=(), push=(0.0, 0.0), 
                           tests=tuple(tests), moments=tuple(moments), simulated_s=simulated_s)
 
 
-def _penetration_reason(found, when: str, tol: float) -> str:
+def _penetration_reason(found, when: str, tol: float, hint: str = "") -> str:
     deepest = found[0]
     return (f"penetration {when}: {deepest.body_a} / {deepest.body_b} overlap by {-deepest.distance_m * 1000:.1f} mm "
-            f"(tolerance {tol * 1000:.1f} mm)")
+            f"(tolerance {tol * 1000:.1f} mm){hint}")
+
+
+def _margin_hint(found, target, engine: str) -> str:
+    """For a mesh target overlapping an obstacle before anything moves: why (the scene's fault, not
+    the plan's; the scene loader warns about it too, :mod:`graspplan.scene.scene`)."""
+    deepest = found[0]
+    if engine != "pybullet" or target.primitive is not None or deepest.body_a != "target" \
+            or not deepest.body_b.startswith("obstacle:"):
+        return ""
+    margin_mm = MESH_COLLISION_MARGIN_M * 1000
+    return (f"; pybullet grows a mesh by its {margin_mm:.0f} mm collision margin, so a mesh target must stand "
+            f"{margin_mm:.0f} mm clear of its support")
 
 
 def _finger_contact(penetration, fingers: frozenset[str]) -> bool:
@@ -310,7 +323,9 @@ def _run(setup: _RunSetup, target, *, full: bool, wall: dict[str, float] | None 
         world.reset(setup.trajectory.q[0])
         found = world.penetrations(tol)  # rule 2
         if found:
-            return _verdict(setup, _penetration_reason(found, "before anything moves", tol), penetration=found,
+            hint = _margin_hint(found, target, params.engine)
+            reason = _penetration_reason(found, "before anything moves", tol, hint)
+            return _verdict(setup, reason, penetration=found,
                             moments=moments[:1])
         push = (0.0, 0.0)
         driver = ScheduleDriver(world, robot, schedule, setup.effort)

@@ -1,3 +1,5 @@
+import logging
+
 import numpy as np
 import pytest
 import yaml
@@ -238,3 +240,25 @@ def test_target_is_reachable_collision_free(shipped_scene, scene_name, robot_nam
     with PybulletMirror(world) as mirror:  # collision-free by pybullet's judgement too, not only fcl's
         assert not mirror.in_collision(q)
     np.testing.assert_allclose(robot.tool_pose(q)[:3, 3], T[:3, 3], atol=1e-3)
+
+
+@pytest.mark.parametrize("z, warns", [(0.0, True), (0.0005, True), (0.001, False)])
+def test_a_mesh_target_nearer_its_support_than_pybullets_margin_is_warned_about(tmp_path, caplog, z, warns):
+    # The shipped mug stands 1 mm above its table (its mesh's lowest point at the pose's z).
+    mug = {"name": "mug", "mesh": {"path": "pybullet_data:objects/mug_col.obj", "scale": 0.75},
+           "pose": {"xyz": [0.5, 0.0, z]}, "mass": 0.25}
+    path = _write(tmp_path, _variant(target=mug))
+    with caplog.at_level(logging.WARNING, logger="graspplan.scene.scene"):
+        graspplan.load_scene(path)
+    warned = [r.getMessage() for r in caplog.records if "collision margin" in r.getMessage()]
+    assert bool(warned) == warns
+    if warns:
+        assert "scene.yaml" in warned[0] and "'table' (obstacles[0])" in warned[0]
+        assert f"starts {z * 1000:.2f} mm from" in warned[0]
+
+
+def test_a_primitive_target_resting_on_its_support_is_not_warned_about(tmp_path, caplog):
+    path = _write(tmp_path, _variant(**{"target.pose": {"xyz": [0.5, 0.0, 0.025]}}))  # the cube on the table
+    with caplog.at_level(logging.WARNING, logger="graspplan.scene.scene"):
+        graspplan.load_scene(path)
+    assert "collision margin" not in caplog.text

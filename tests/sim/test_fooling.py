@@ -209,3 +209,18 @@ def test_a_strong_well_centred_power_grasp_is_held_by_every_test(engine):
     for test in verdict.tests:
         assert test.ran and test.held, (test.name, test.reason)
         assert test.worst_slip_m < 0.005 and test.worst_rotation_deg < 5.0, test
+
+
+def test_a_mesh_target_sunk_into_its_table_is_a_start_penetration_that_names_the_collision_margin(real_plan):
+    """The mug 0.3 mm into the table (the scene loader lets a target start up to 1 mm inside): pybullet
+    reads it 1.3 mm deep, its 1 mm collision margin on top, and the reason says why."""
+    scene, trajectory = real_plan
+    T_world_obj = scene.target.T_world_obj.copy()
+    T_world_obj[2, 3] -= 0.0013  # the shipped mug stands 1 mm above the table
+    sunk = dataclasses.replace(scene.target, T_world_obj=T_world_obj)
+    table = next(o for o in scene.obstacles if o.name == "table")
+    assert penetration_depth(sunk, table) == pytest.approx(3e-4, abs=5e-5)
+    verdict = validate_grasp(dataclasses.replace(scene, target=sunk), trajectory)
+    assert not verdict.success and verdict.tests == ()
+    assert verdict.reason.startswith("penetration before anything moves: target / obstacle:table overlap by 1.3 mm")
+    assert verdict.reason.endswith("so a mesh target must stand 1 mm clear of its support")
