@@ -47,10 +47,10 @@ from typing import Any
 import numpy as np
 
 from graspplan.atomic import atomic_path, write_text_atomic
+from graspplan.distributed import task_runner
 from graspplan.errors import InputError, WorkerDied
 from graspplan.experiment.config import ExperimentConfig, scene_path
 from graspplan.planning.result import PlanStats, PlanStatus
-from graspplan.distributed import task_runner
 
 log = logging.getLogger(__name__)
 
