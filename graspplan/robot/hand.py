@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import logging
 import weakref
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING
 import fcl
 import numpy as np
 import trimesh
+from numba import njit
 
 from graspplan.errors import RobotError
 from graspplan.geometry.surface import FEATURE_TOL_M, adjacent_face_normals
@@ -68,12 +69,17 @@ class HandContact:
         normal: (3,) world frame, unit, pointing into the object: the direction the link pushes
             (inside a face the face's normal, flipped; on an edge or a vertex from the link to it).
         link: the finger link that touches; finger: its finger.
+        face_normals: (k, 3) world frame, unit, outward: the normals of the object's faces that meet
+            at the contact (within ``FEATURE_TOL_M``; the nearest face first), the faces the normal
+            was chosen from; what :func:`graspplan.geometry.surface.pushes_off_edge` judges the
+            push by. Empty for a contact not found on a mesh (one made by hand).
     """
 
     position: np.ndarray
     normal: np.ndarray
     link: str
     finger: str
+    face_normals: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
     def to_grasp_contact(self, model: str = "point_friction", friction: float = 0.5,
                          torsional_friction: float = 0.0) -> Contact:
@@ -455,38 +461,47 @@ class Hand:
         stop = np.r_[scene.resolution, np.full(len(scene.obstacles), scene.clearance)]
         bound = np.zeros((len(shapes), 1 + len(scene.obstacles)))
         pair_bound = np.zeros(len(pairs))
+        # constant over the steps (the loop below runs a few dozen times per closing: the bounds'
+        # arithmetic is compiled, :func:`_update_bounds`, and the loop asks numpy for little else)
+        shape_speed = np.ascontiguousarray(speed[shapes])
+        shape_list, pair_list = shapes.tolist(), pairs.tolist()
+        obstacles, clearance = len(scene.obstacles) > 0, scene.clearance
+        unbounded = obstacles and not np.isfinite(scene.obstacle_bounds).any()
+        shape_radius = self._sphere_radius[shapes][:, None]
+        pair_a, pair_b = np.ascontiguousarray(pairs[:, 0]), np.ascontiguousarray(pairs[:, 1])
+        radius_a, radius_b = self._sphere_radius[pair_a], self._sphere_radius[pair_b]
+        ask = np.zeros(bound.shape, dtype=bool)
+        ask_pairs = np.zeros(len(pairs), dtype=bool)
         t = 0.0
         for steps in range(1, max_steps + 1):
             scene.place(u0 + t * direction)
-            pair_bound = np.maximum(pair_bound, scene.sphere_gaps(pairs))  # both are lower bounds
-            bound[:, 1:] = np.maximum(bound[:, 1:], scene.box_gaps(shapes))
-            horizon = bound / speed[shapes, None]
-            pair_horizon = pair_bound / pair_speed
-            nearest = min(float(np.min(horizon)), float(np.min(pair_horizon, initial=np.inf)))
-            ask = (bound <= stop) | (horizon <= 2.0 * nearest)
-            ask_pairs = (pair_bound <= scene.clearance) | (pair_horizon <= 2.0 * nearest)
+            if obstacles and not unbounded:
+                bound[:, 1:] = np.maximum(bound[:, 1:], scene.box_gaps(shapes, shape_radius))
+            nearest = _update_bounds(scene.centres, pair_a, pair_b, radius_a, radius_b, pair_speed, pair_bound,
+                                     shape_speed, bound, stop, clearance, unbounded, ask, ask_pairs)
             touching, blocked = [], set()
-            for k in np.flatnonzero(ask.any(axis=1)):
-                i = shapes[k]
-                for j in np.flatnonzero(ask[k, 1:]):
-                    bound[k, 1 + j] = scene.obstacle_distance(i, j)
-                if np.any(bound[k, 1:] <= scene.clearance):
-                    blocked.add(i)
+            for k in ask.any(axis=1).nonzero()[0].tolist():
+                i = shape_list[k]
+                if obstacles:
+                    for j in ask[k, 1:].nonzero()[0].tolist():
+                        bound[k, 1 + j] = scene.obstacle_distance(i, j)
+                    if (bound[k, 1:] <= clearance).any():
+                        blocked.add(i)
                 if ask[k, 0]:
                     bound[k, 0], touch = scene.object_touch(i)
                     if touch is not None:
                         touching.append(touch)
-            for m in np.flatnonzero(ask_pairs):
-                a, b = pairs[m]
+            for m in ask_pairs.nonzero()[0].tolist():
+                a, b = pair_list[m]
                 pair_bound[m] = scene.pair_distance(a, b)
-                if pair_bound[m] <= scene.clearance:
-                    blocked.update(int(i) for i in (a, b) if speed[i] > 0)
+                if pair_bound[m] <= clearance:
+                    blocked.update(i for i in (a, b) if speed[i] > 0)
             if touching or blocked:
                 return t, touching, sorted(blocked), steps
             if t >= t_max:
                 return t_max, [], [], steps
             step = min(nearest, t_max - t)  # no gap can close in it
-            bound -= speed[shapes, None] * step
+            bound -= shape_speed[:, None] * step
             pair_bound -= pair_speed * step
             t += step
         return t, [], [], max_steps
@@ -502,13 +517,54 @@ class Hand:
         R_world_obj, p_world_obj = T_world_obj[:3, :3], T_world_obj[:3, 3]
         p_obj = R_world_obj.T @ (p_world - p_world_obj)
         closest, _, triangle = trimesh.proximity.closest_point(obj_mesh, p_obj[None, :])
-        inward = -adjacent_face_normals(obj_mesh, closest[0], int(triangle[0]), FEATURE_TOL_M)
+        outward = adjacent_face_normals(obj_mesh, closest[0], int(triangle[0]), FEATURE_TOL_M)
+        inward = -outward
         if len(inward) > 1 and np.any(push):
             n_obj = R_world_obj.T @ push
         else:
             n_obj = inward[np.argmax(inward @ (R_world_obj.T @ motion))]
         position = R_world_obj @ closest[0] + p_world_obj
-        return HandContact(position, R_world_obj @ n_obj, link, finger)
+        return HandContact(position, R_world_obj @ n_obj, link, finger, outward @ R_world_obj.T)
+
+
+@njit(cache=True)
+def _update_bounds(centres, pair_a, pair_b, radius_a, radius_b, pair_speed, pair_bound, shape_speed, bound, stop,
+                   clearance, unbounded, ask, ask_pairs):
+    """One closing step's bounds (see :meth:`Hand._advance`), in place: each pair's gap bound
+    raised to its bounding spheres' gap (centres (n_shapes, 3) world [m], pairs of shapes pair_a,
+    pair_b (m,), their radii (m,) [m]); with ``unbounded`` obstacles (no bounding boxes) the
+    obstacle columns of ``bound`` (k, 1 + n_obstacles) raised to 0; then which gaps to ask fcl
+    about (``ask`` (k, 1 + n_obstacles), ``ask_pairs`` (m,)): those within their ``stop`` (k,) or
+    ``clearance`` [m], or whose horizon (bound / speed) is within twice the nearest. Returns the
+    nearest horizon (unit t).
+
+    Element by element what numpy's np.maximum, np.linalg.norm (its sum: x0^2 + x1^2, + x2^2),
+    the divisions and np.min compute, to the bit."""
+    nearest = np.inf
+    for k in range(bound.shape[0]):
+        for j in range(bound.shape[1]):
+            if unbounded and j > 0 and not (bound[k, j] >= 0.0 or np.isnan(bound[k, j])):
+                bound[k, j] = 0.0
+            h = bound[k, j] / shape_speed[k]
+            if h < nearest:
+                nearest = h
+    pair_nearest = np.inf
+    for m in range(pair_a.shape[0]):
+        a, b = pair_a[m], pair_b[m]
+        d0, d1, d2 = centres[a, 0] - centres[b, 0], centres[a, 1] - centres[b, 1], centres[a, 2] - centres[b, 2]
+        gap = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - radius_a[m] - radius_b[m]
+        if not (pair_bound[m] >= gap or np.isnan(pair_bound[m])):
+            pair_bound[m] = gap
+        h = pair_bound[m] / pair_speed[m]
+        if h < pair_nearest:
+            pair_nearest = h
+    nearest = min(nearest, pair_nearest)
+    for k in range(bound.shape[0]):
+        for j in range(bound.shape[1]):
+            ask[k, j] = bound[k, j] <= stop[j] or bound[k, j] / shape_speed[k] <= 2.0 * nearest
+    for m in range(pair_a.shape[0]):
+        ask_pairs[m] = pair_bound[m] <= clearance or pair_bound[m] / pair_speed[m] <= 2.0 * nearest
+    return nearest
 
 
 _DIRECTION_GAP_M = 1e-5  # ten times fcl's distance accuracy: nearest points closer give no direction
@@ -527,15 +583,19 @@ class _ClosingScene:
         if obstacle_bounds is None:
             obstacle_bounds = np.tile([[-np.inf], [np.inf]], (len(obstacles), 1, 3))
         self.obstacle_bounds = np.asarray(obstacle_bounds, dtype=float).reshape(len(obstacles), 2, 3)
+        self._bounds_lower, self._bounds_upper = self.obstacle_bounds[None, :, 0], self.obstacle_bounds[None, :, 1]
         self.obj_mesh, self.T_world_obj = obj_mesh, T_world_obj
         self.obj = _fcl_mesh_object(obj_mesh, T_world_obj)
         self.obstacles = obstacles
         self.objects = [fcl.CollisionObject(g, fcl.Transform()) for g in hand._fcl]
         self._request = fcl.DistanceRequest(enable_nearest_points=True)
         self._plain = fcl.DistanceRequest()
+        self._link_transforms = hand._tree.link_transforms_at(T_world_palm)
+        self._T_link_shape = np.array([s.T_link_shape for s in hand._shapes], dtype=float).reshape(-1, 4, 4)
         self.place(u0)
         pairs = hand._self_pairs
-        near = self.sphere_gaps(pairs) <= clearance
+        radius = hand._sphere_radius
+        near = self.sphere_gaps(pairs[:, 0], pairs[:, 1], radius[pairs[:, 0]], radius[pairs[:, 1]]) <= clearance
         apart = np.ones(len(pairs), dtype=bool)
         apart[near] = [self.pair_distance(a, b) > clearance for a, b in pairs[near]]
         self.pairs = pairs[apart]
@@ -543,32 +603,37 @@ class _ClosingScene:
     def place(self, u: np.ndarray) -> None:
         """Pose the hand at coordinates u: link poses and bounding spheres now, each shape's fcl
         object when it is first asked about (most shapes are not asked at most steps)."""
-        T_world_link = self.hand.link_transforms(u, self.T_world_palm)
+        T_world_link = self._link_transforms(self.hand.coupling @ u)  # the poses Hand.link_transforms gives
         self._poses = T_world_link
-        self._placed = np.zeros(len(self.objects), dtype=bool)
-        self.centres = np.einsum("nij,nj->ni", T_world_link[self.hand._shape_link_row, :3], self.hand._sphere_centre)
+        self._placed = [False] * len(self.objects)
+        rows = self.hand._shape_link_row
+        self.centres = np.einsum("nij,nj->ni", T_world_link[rows, :3], self.hand._sphere_centre)
+        self._shape_poses = T_world_link[rows] @ self._T_link_shape  # each shape's link pose @ its offset
 
     def _object(self, i: int) -> fcl.CollisionObject:
         """Shape i's fcl object, posed at the last :meth:`place`."""
+        o = self.objects[i]
         if not self._placed[i]:
-            shape = self.hand._shapes[i]
-            self.objects[i].setTransform(fcl_transform(self._poses[self.hand._shape_link_row[i]] @ shape.T_link_shape))
+            T_world_shape = self._shape_poses[i]
+            o.setRotation(T_world_shape[:3, :3])  # as setTransform(fcl_transform(.)), without building a Transform
+            o.setTranslation(T_world_shape[:3, 3])
             self._placed[i] = True
-        return self.objects[i]
+        return o
 
-    def box_gaps(self, shapes: np.ndarray) -> np.ndarray:
+    def box_gaps(self, shapes: np.ndarray, radius: np.ndarray) -> np.ndarray:
         """Lower bounds (k, n_obstacles) [m] on the gaps of shapes (k,) to the obstacles, from their
-        bounding spheres and the obstacles' bounding boxes."""
+        bounding spheres (radius (k, 1) [m]) and the obstacles' bounding boxes."""
         c = self.centres[shapes][:, None, :]
-        lo, hi = self.obstacle_bounds[None, :, 0], self.obstacle_bounds[None, :, 1]
-        outside = np.linalg.norm(c - np.clip(c, lo, hi), axis=2)
-        return np.maximum(outside - self.hand._sphere_radius[shapes][:, None], 0.0)
+        d = c - np.minimum(np.maximum(c, self._bounds_lower), self._bounds_upper)  # np.clip's
+        return np.maximum(np.sqrt(np.add.reduce(d * d, axis=2)) - radius, 0.0)  # np.linalg.norm's sum
 
-    def sphere_gaps(self, pairs: np.ndarray) -> np.ndarray:
-        """Lower bounds (m,) [m] on the gaps of shape pairs (m, 2) from their bounding spheres."""
-        c, r = self.centres, self.hand._sphere_radius
-        return (np.linalg.norm(c[pairs[:, 0]] - c[pairs[:, 1]], axis=1) - r[pairs[:, 0]] - r[pairs[:, 1]]
-                if len(pairs) else np.zeros(0))
+    def sphere_gaps(self, a: np.ndarray, b: np.ndarray, radius_a: np.ndarray, radius_b: np.ndarray) -> np.ndarray:
+        """Lower bounds (m,) [m] on the gaps of shape pairs (shapes a (m,) and b (m,), their bounding
+        spheres' radii radius_a, radius_b (m,) [m]) from their bounding spheres."""
+        if not len(a):
+            return np.zeros(0)
+        d = self.centres[a] - self.centres[b]
+        return np.sqrt(np.add.reduce(d * d, axis=1)) - radius_a - radius_b  # np.linalg.norm's sum
 
     def obstacle_distance(self, i: int, j: int) -> float:
         return fcl.distance(self._object(i), self.obstacles[j], self._plain, fcl.DistanceResult())
