@@ -20,7 +20,9 @@
 # first time, more on a shared machine. The sweep is 960 runs of up to 10 s, each solved one replayed
 # 10 times in physics (about 3 s of CPU each). Measured on the evaluation split (panda_gripper, one
 # feasible scene per family, at most 3 seeds; load 1.5-4): 10 scenes checked in 15 min on 2 workers
-# (12 s to 290 s each, 2 feasible), then 8 runs in 4.5 min.
+# (12 s to 290 s each, 2 feasible), then 8 runs in 4.5 min. Grasp synthesis (so the oracle's cost)
+# has been about 2x faster for the multi-finger hands and 1.3x for the gripper since 18 Dec 2026 (the
+# same grasp sets); the figures above are from before.
 extends: base.yaml
 time_limit: 10.0
 physics:
