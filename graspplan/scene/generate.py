@@ -58,7 +58,7 @@ from scipy.spatial import ConvexHull
 
 from graspplan.errors import InputError, KinematicsError, SceneError
 from graspplan.robot.geometry import LinkShape, fcl_geometry, fcl_transform, primitive_mesh
-from graspplan.scene.geometry import MESH_COLLISION_MARGIN_M, fcl_object_geometry
+from graspplan.scene.geometry import MESH_COLLISION_MARGIN_M, distance, fcl_object_geometry
 from graspplan.scene.objects import Primitive, SceneObject, build_object
 from graspplan.scene.shapes import enclosing_sphere
 from graspplan.scene.pools import SPLITS, PoolEntry, check_split, get_entry, pool_entries
@@ -82,8 +82,8 @@ MIN_GAP_M = 0.005
 # convex hulls grown by its 1 mm collision margin (MESH_COLLISION_MARGIN_M; primitives exactly), so
 # a mesh resting exactly on its support starts 1 mm inside it there: the physics verdict's "no
 # penetration before anything moves" (1 mm tolerance) then read it as 0.9979-1.0010 mm deep, a
-# failure whenever the pose's rounding to 1 um lowered it (35 of 160 development scenes, panda_gripper, generator version 2),
-# and the first step pushed it up by 1 mm. At 1 mm the grown hulls touch the support; primitives,
+# failure whenever the pose's rounding to 1 um lowered it (35 of 160 development scenes,
+# panda_gripper, generator version 2), and the first step pushed it up by 1 mm. At 1 mm the grown hulls touch the support; primitives,
 # and meshes in MuJoCo (no margin), settle 1 mm; the shipped mug stands 1 mm above its table too.
 RESTING_CLEARANCE_M = MESH_COLLISION_MARGIN_M
 MIN_TIP_ANGLE_RAD = math.radians(10.0)
@@ -285,13 +285,6 @@ def stable_rotations(entry: PoolEntry) -> tuple[tuple[np.ndarray, float], ...]:
             if tip_angle(mesh, T[:3, :3], mesh.center_mass) >= MIN_TIP_ANGLE_RAD]
     total = sum(p for _, p in kept)
     return tuple((R, p / total) for R, p in kept) if total > 0 else ()
-
-
-def distance(a: fcl.CollisionObject, b: fcl.CollisionObject) -> float:
-    """Distance [m] between two placed fcl objects (0 when they touch or overlap)."""
-    if fcl.collide(a, b, fcl.CollisionRequest(), fcl.CollisionResult()):
-        return 0.0
-    return float(fcl.distance(a, b, fcl.DistanceRequest(), fcl.DistanceResult()))
 
 
 @dataclass(frozen=True, eq=False)

@@ -37,11 +37,16 @@ def fcl_object_geometry(obj: SceneObject) -> fcl.CollisionGeometry:
     return fcl_geometry(LinkShape(obj.name, -1, kind, params, obj.mesh, np.eye(4)))
 
 
-def distance(a: SceneObject, b: SceneObject) -> float:
-    """fcl's distance between two objects [m] (0 or less when they touch or overlap)."""
-    return float(fcl.distance(fcl.CollisionObject(fcl_object_geometry(a), fcl_transform(a.T_world_obj)),
-                              fcl.CollisionObject(fcl_object_geometry(b), fcl_transform(b.T_world_obj)),
-                              fcl.DistanceRequest(), fcl.DistanceResult()))
+def placed_fcl_object(obj: SceneObject) -> fcl.CollisionObject:
+    """The object's fcl geometry placed at its pose."""
+    return fcl.CollisionObject(fcl_object_geometry(obj), fcl_transform(obj.T_world_obj))
+
+
+def distance(a: fcl.CollisionObject, b: fcl.CollisionObject) -> float:
+    """Distance [m] between two placed fcl objects (0 when they touch or overlap)."""
+    if fcl.collide(a, b, fcl.CollisionRequest(), fcl.CollisionResult()):
+        return 0.0
+    return float(fcl.distance(a, b, fcl.DistanceRequest(), fcl.DistanceResult()))
 
 
 def bvh_from_mesh(mesh: trimesh.Trimesh) -> fcl.BVHModel:
@@ -77,12 +82,7 @@ def penetration_depth(a: SceneObject, b: SceneObject) -> float:
     sample) of either object inside the other, a lower bound of the true penetration depth that is
     exact for the usual case of one object sunk into another.
     """
-    if not fcl.collide(
-        fcl.CollisionObject(fcl_object_geometry(a), fcl_transform(a.T_world_obj)),
-        fcl.CollisionObject(fcl_object_geometry(b), fcl_transform(b.T_world_obj)),
-        fcl.CollisionRequest(),
-        fcl.CollisionResult(),
-    ):
+    if not fcl.collide(placed_fcl_object(a), placed_fcl_object(b), fcl.CollisionRequest(), fcl.CollisionResult()):
         return 0.0
     rng = np.random.default_rng(0)  # fixed: a scene must load the same way every time
     return max(

@@ -20,7 +20,7 @@ from graspplan.errors import RobotError, SceneError
 from graspplan.schema import load_yaml_model
 from graspplan.scene.collision import CollisionWorld
 from graspplan.scene.objects import SceneObject, build_object, transform_from_pose
-from graspplan.scene.geometry import MESH_COLLISION_MARGIN_M, distance, penetration_depth
+from graspplan.scene.geometry import MESH_COLLISION_MARGIN_M, distance, penetration_depth, placed_fcl_object
 from graspplan.scene.schema import SceneSpec
 
 if TYPE_CHECKING:
@@ -88,12 +88,13 @@ def _warn_within_margin(target: SceneObject, obstacles: list[SceneObject], sourc
     targets stand 1 mm above their supports for this reason)."""
     if target.primitive is not None:
         return
+    placed = placed_fcl_object(target)
     for i, obstacle in enumerate(obstacles):
-        gap = distance(target, obstacle)
+        gap = distance(placed, placed_fcl_object(obstacle))
         if gap < MESH_COLLISION_MARGIN_M - _MARGIN_ROUNDING_M:
             log.warning("%s: target: the mesh '%s' starts %.2f mm from '%s' (obstacles[%d]), nearer than pybullet's "
                         "%.0f mm collision margin: the physics verdict may find it overlapping before anything "
-                        "moves; raise it to %.0f mm above", source, target.name, max(gap, 0.0) * 1000,
+                        "moves; raise it to %.0f mm above", source, target.name, gap * 1000,
                         obstacle.name, i, MESH_COLLISION_MARGIN_M * 1000, MESH_COLLISION_MARGIN_M * 1000)
 
 

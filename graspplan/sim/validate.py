@@ -83,6 +83,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from graspplan.errors import InputError
+from graspplan.scene.geometry import MESH_COLLISION_MARGIN_M
 from graspplan.sim.engines import DEFAULT_ENGINE, check_engine, world_class
 from graspplan.sim.hold_tests import (
     HeldState,
@@ -107,7 +108,6 @@ from graspplan.sim.verdict import (
     Trial,
     penetration_summary,
 )
-from graspplan.scene.geometry import MESH_COLLISION_MARGIN_M
 from graspplan.sim.world import WorldParams, actuator_effort_limits
 
 log = logging.getLogger(__name__)
